@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(sprayd VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Boom-pressure controller for agricultural sprayers")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+if(DEFINED ENV{CI})
+  set(_werror_default ON)
+else()
+  set(_werror_default OFF)
+endif()
+option(SPRAYD_WERROR "Treat compiler warnings as errors (on when CI is set)" ${_werror_default})
+option(SPRAYD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPRAYD_BUILD_TESTS "Build the test suite" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Warnings apply to the project's own targets only (not to imported headers).
+add_library(sprayd_warnings INTERFACE)
+target_compile_options(sprayd_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+if(SPRAYD_WERROR)
+  target_compile_options(sprayd_warnings INTERFACE -Werror)
+endif()
+
+if(SPRAYD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(tui)
+add_subdirectory(bench)
+
+if(SPRAYD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,43 @@
+// spraybench: benchmarks of sprayd's control quality, simulation and system figures.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "config/toml_reader.hpp"
+#include "micro.hpp"
+#include "sim_command.hpp"
+
+int main(int argc, char** argv) {
+    // `micro` hands everything after it to Google Benchmark (--benchmark_filter=... etc.).
+    if (argc >= 2 && std::string(argv[1]) == "micro") {
+        std::vector<char*> args{argv[0]};
+        for (int i = 2; i < argc; ++i)
+            args.push_back(argv[i]);
+        int n = static_cast<int>(args.size());
+        return sprayd::bench::run_micro(n, args.data());
+    }
+
+    CLI::App app{"spraybench: control quality, simulation speed and system benchmarks of sprayd"};
+    app.require_subcommand(1);
+    sprayd::bench::SimOptions sim;
+    sprayd::bench::add_sim_command(app, sim);
+    app.add_subcommand("micro",
+                       "Google Benchmark micro figures: simulator real-time factor, controller "
+                       "step cost (options after it go to Google Benchmark, e.g. "
+                       "--benchmark_filter=Smc)");
+    try {
+        app.parse(argc, argv);
+        if (app.got_subcommand("sim")) return sprayd::bench::run_sim(sim);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    } catch (const sprayd::config::ConfigError& e) {
+        std::fprintf(stderr, "spraybench: %s\n", e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "spraybench: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

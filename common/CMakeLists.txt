@@ -1,0 +1,21 @@
+# The library every program links: models, control, configuration.
+add_library(sprayd_common STATIC
+  config/toml_reader.cpp
+  config/settings.cpp
+  model/plant_params.cpp
+  model/direction_delay.cpp
+  model/duct.cpp
+  model/evaluation_model.cpp
+  model/reduced_model.cpp
+  control/paper_smc.cpp
+  control/stability.cpp
+  control/registry.cpp
+  sim/closed_loop.cpp
+  sim/metrics.cpp
+)
+target_include_directories(sprayd_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sprayd_common
+  PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+  PRIVATE sprayd_warnings)
+# Eigen and toml++ are system headers: their warnings are not ours.
+set_target_properties(sprayd_common PROPERTIES NO_SYSTEM_FROM_IMPORTED OFF)

@@ -1,0 +1,169 @@
+#include "config/toml_reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace sprayd::config {
+
+std::string format_number(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
+}
+
+TableReader::TableReader(const toml::table* table, std::string path, std::vector<Problem>& problems)
+    : table_(table), path_(std::move(path)), problems_(&problems) {}
+
+std::string TableReader::full(std::string_view key) const {
+    return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+void TableReader::problem(std::string_view key, std::string message) {
+    problems_->push_back({full(key), std::move(message)});
+}
+
+const toml::node* TableReader::get(std::string_view key) {
+    seen_.emplace_back(key);
+    if (table_ == nullptr) return nullptr;
+    return table_->get(key);
+}
+
+void TableReader::number(std::string_view key, double& out, double min, double max,
+                         std::string_view unit) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return;
+    std::string range = "between " + format_number(min) + " and " + format_number(max);
+    if (!unit.empty()) range += " " + std::string(unit);
+    double v = 0.0;
+    if (auto i = n->value_exact<int64_t>()) {
+        v = static_cast<double>(*i);
+    } else if (auto d = n->value_exact<double>()) {
+        v = *d;
+    } else {
+        problem(key, "must be a number " + range);
+        return;
+    }
+    if (!std::isfinite(v) || v < min || v > max) {
+        problem(key, "is " + format_number(v) + "; must be " + range);
+        return;
+    }
+    out = v;
+}
+
+void TableReader::integer(std::string_view key, int& out, int min, int max) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return;
+    std::string range = "a whole number from " + std::to_string(min) + " to " + std::to_string(max);
+    auto i = n->value_exact<int64_t>();
+    if (!i) {
+        problem(key, "must be " + range);
+        return;
+    }
+    if (*i < min || *i > max) {
+        problem(key, "is " + std::to_string(*i) + "; must be " + range);
+        return;
+    }
+    out = static_cast<int>(*i);
+}
+
+void TableReader::boolean(std::string_view key, bool& out) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return;
+    auto b = n->value_exact<bool>();
+    if (!b) {
+        problem(key, "must be true or false");
+        return;
+    }
+    out = *b;
+}
+
+void TableReader::text(std::string_view key, std::string& out) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return;
+    auto s = n->value_exact<std::string>();
+    if (!s) {
+        problem(key, "must be a string");
+        return;
+    }
+    out = *s;
+}
+
+void TableReader::choice(std::string_view key, std::string& out,
+                         std::initializer_list<std::string_view> allowed) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return;
+    std::string list;
+    for (auto a : allowed)
+        list += (list.empty() ? "\"" : ", \"") + std::string(a) + "\"";
+    auto s = n->value_exact<std::string>();
+    if (!s) {
+        problem(key, "must be one of " + list);
+        return;
+    }
+    if (std::find(allowed.begin(), allowed.end(), *s) == allowed.end()) {
+        problem(key, "is \"" + *s + "\"; must be one of " + list);
+        return;
+    }
+    out = *s;
+}
+
+TableReader TableReader::table(std::string_view key) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return TableReader(nullptr, full(key), *problems_);
+    if (!n->is_table()) {
+        problem(key, "must be a table ([" + full(key) + "])");
+        return TableReader(nullptr, full(key), *problems_);
+    }
+    return TableReader(n->as_table(), full(key), *problems_);
+}
+
+void TableReader::finish() {
+    if (table_ == nullptr) return;
+    std::string known;
+    for (const auto& s : seen_)
+        known += (known.empty() ? "" : ", ") + s;
+    for (const auto& [k, v] : *table_) {
+        (void)v;
+        if (std::find(seen_.begin(), seen_.end(), k.str()) == seen_.end()) {
+            problem(k.str(), "is not a known key here (known: " + known + ")");
+        }
+    }
+}
+
+void throw_if_any(const std::vector<Problem>& problems, std::string_view source) {
+    if (problems.empty()) return;
+    std::ostringstream os;
+    os << source << ": " << problems.size() << (problems.size() == 1 ? " problem" : " problems");
+    for (const auto& p : problems)
+        os << "\n  " << p.key << " " << p.message;
+    throw ConfigError(os.str(), problems);
+}
+
+namespace {
+ConfigError parse_error(const toml::parse_error& e, std::string_view source) {
+    std::ostringstream os;
+    const auto& b = e.source().begin;
+    os << source << ":" << b.line << ":" << b.column << ": TOML syntax error: " << e.description();
+    return ConfigError(os.str(), {{std::string(source), std::string(e.description())}});
+}
+}  // namespace
+
+toml::table parse_file(const std::string& file) {
+    try {
+        return toml::parse_file(file);
+    } catch (const toml::parse_error& e) {
+        throw parse_error(e, file);
+    }
+}
+
+toml::table parse_text(std::string_view text, std::string_view source) {
+    try {
+        return toml::parse(text, source);
+    } catch (const toml::parse_error& e) {
+        throw parse_error(e, source);
+    }
+}
+
+}  // namespace sprayd::config

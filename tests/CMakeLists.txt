@@ -1,0 +1,57 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One gtest binary per component; `ctest` runs each test case on its own.
+function(sprayd_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE sprayd_common GTest::gtest GTest::gtest_main sprayd_warnings)
+  target_compile_definitions(${name} PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+endfunction()
+
+sprayd_test(test_config)
+sprayd_test(test_plant_params)
+sprayd_test(test_direction_delay)
+sprayd_test(test_duct)
+sprayd_test(test_evaluation_model)
+sprayd_test(test_reduced_model)
+sprayd_test(test_stability)
+sprayd_test(test_paper_smc)
+sprayd_test(test_metrics)
+
+# The command lines, as a user runs them.
+set(SPRAYCTL $<TARGET_FILE:sprayctl>)
+set(SPRAYBENCH $<TARGET_FILE:spraybench>)
+add_test(NAME cli.analyze_json COMMAND ${SPRAYCTL} analyze --hmax 0.2 --E 7 --json)
+set_tests_properties(cli.analyze_json PROPERTIES PASS_REGULAR_EXPRESSION
+  "\"e_max_lmi_analytic\":5\\.0,\"e_max_theorem2\":7\\.85398.*\"stable\":true")
+add_test(NAME cli.analyze_unstable COMMAND ${SPRAYCTL} analyze --hmax 0.23 --E 7 --json)
+set_tests_properties(cli.analyze_unstable PROPERTIES PASS_REGULAR_EXPRESSION "\"stable\":false")
+add_test(NAME cli.analyze_theorem4 COMMAND ${SPRAYCTL} analyze --hmax 0.2 --E 4 --c0 2 --c1 2.72 --delta-max 0.36)
+set_tests_properties(cli.analyze_theorem4 PROPERTIES PASS_REGULAR_EXPRESSION "e_max_theorem4 +5\\.236 1/s")
+add_test(NAME cli.analyze_text COMMAND ${SPRAYCTL} analyze --hmax 0.2 --E 7)
+set_tests_properties(cli.analyze_text PROPERTIES PASS_REGULAR_EXPRESSION
+  "e_max_theorem2 +7\\.854.*e_max_lmi_analytic +5 .*dominant_root +-0\\.408.*stable +yes")
+add_test(NAME cli.analyze_bad_hmax COMMAND ${SPRAYCTL} analyze --hmax -1 --E 7)
+set_tests_properties(cli.analyze_bad_hmax PROPERTIES PASS_REGULAR_EXPRESSION "--hmax")
+add_test(NAME cli.analyze_bad_exit COMMAND ${SPRAYCTL} analyze --hmax -1 --E 7)
+set_tests_properties(cli.analyze_bad_exit PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.analyze_theorem4_needs_all COMMAND ${SPRAYCTL} analyze --hmax 0.2 --c0 2)
+set_tests_properties(cli.analyze_theorem4_needs_all PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.analyze_theorem4_bad_delta COMMAND ${SPRAYCTL} analyze --hmax 0.2 --c0 2.72 --c1 2.72 --delta-max 0.1)
+set_tests_properties(cli.analyze_theorem4_bad_delta PROPERTIES PASS_REGULAR_EXPRESSION "\\(42\\)")
+
+add_test(NAME cli.sim_csv COMMAND ${SPRAYBENCH} sim --step 2:3 --duration 0.05 --csv)
+set_tests_properties(cli.sim_csv PROPERTIES PASS_REGULAR_EXPRESSION
+  "^t,setpoint_bar,pressure_bar,valve_deg,voltage_v\n0\\.000,2\\.0000,")
+add_test(NAME cli.sim_hold COMMAND ${SPRAYBENCH} sim --hold-deg 71.457 --duration 2 --every 500)
+set_tests_properties(cli.sim_hold PROPERTIES PASS_REGULAR_EXPRESSION "mean pressure over the last 0\\.5 s 3\\.0")
+add_test(NAME cli.sim_bad_step COMMAND ${SPRAYBENCH} sim --step 2-3)
+set_tests_properties(cli.sim_bad_step PROPERTIES PASS_REGULAR_EXPRESSION "A:B")
+add_test(NAME cli.sim_bad_controller COMMAND ${SPRAYBENCH} sim --controller nope --duration 0.01)
+set_tests_properties(cli.sim_bad_controller PROPERTIES PASS_REGULAR_EXPRESSION "known controllers: paper-smc")
+add_test(NAME cli.sim_config COMMAND ${SPRAYBENCH} sim --config ${PROJECT_SOURCE_DIR}/etc/sprayd.toml --duration 0.01 --csv)
+# Benchmarks run once, tiny, so they cannot rot.
+add_test(NAME bench.micro_once COMMAND ${SPRAYBENCH} micro --benchmark_min_time=0.001)
+set_tests_properties(bench.micro_once PROPERTIES PASS_REGULAR_EXPRESSION "BM_EvaluationModelSecond.*BM_PaperSmcUpdate")
