@@ -8,7 +8,7 @@
 namespace sprayd::bench {
 
 struct SimOptions {
-    std::string controller = "paper-smc";
+    std::string controller = "sprayd";
     std::string plant = "full";
     std::string step = "2:3";
     std::optional<double> hold_deg;

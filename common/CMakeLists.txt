@@ -8,6 +8,7 @@ add_library(sprayd_common STATIC
   model/evaluation_model.cpp
   model/reduced_model.cpp
   control/paper_smc.cpp
+  control/sprayd_controller.cpp
   control/stability.cpp
   control/registry.cpp
   sim/closed_loop.cpp

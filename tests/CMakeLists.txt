@@ -18,6 +18,7 @@ sprayd_test(test_evaluation_model)
 sprayd_test(test_reduced_model)
 sprayd_test(test_stability)
 sprayd_test(test_paper_smc)
+sprayd_test(test_sprayd_controller)
 sprayd_test(test_metrics)
 
 # The command lines, as a user runs them.
@@ -50,7 +51,7 @@ set_tests_properties(cli.sim_hold PROPERTIES PASS_REGULAR_EXPRESSION "mean press
 add_test(NAME cli.sim_bad_step COMMAND ${SPRAYBENCH} sim --step 2-3)
 set_tests_properties(cli.sim_bad_step PROPERTIES PASS_REGULAR_EXPRESSION "A:B")
 add_test(NAME cli.sim_bad_controller COMMAND ${SPRAYBENCH} sim --controller nope --duration 0.01)
-set_tests_properties(cli.sim_bad_controller PROPERTIES PASS_REGULAR_EXPRESSION "known controllers: paper-smc")
+set_tests_properties(cli.sim_bad_controller PROPERTIES PASS_REGULAR_EXPRESSION "known controllers: sprayd, paper-smc")
 add_test(NAME cli.sim_config COMMAND ${SPRAYBENCH} sim --config ${PROJECT_SOURCE_DIR}/etc/sprayd.toml --duration 0.01 --csv)
 # Benchmarks run once, tiny, so they cannot rot.
 add_test(NAME bench.micro_once COMMAND ${SPRAYBENCH} micro --benchmark_min_time=0.001)

@@ -77,7 +77,7 @@ TEST(Config, ControllerChoiceIsChecked) {
     config::read_model_settings(root, s);
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0].key, "controller.name");
-    EXPECT_NE(problems[0].message.find("\"paper-smc\""), std::string::npos);
+    EXPECT_NE(problems[0].message.find("\"sprayd\", \"paper-smc\""), std::string::npos);
     EXPECT_EQ(problems[1].key, "controller.paper-smc.sign_zero");
     EXPECT_NE(problems[1].message.find("\"zero\", \"plus\", \"minus\""), std::string::npos);
 }
@@ -107,5 +107,11 @@ TEST(Config, ShippedConfigIsValidAndMatchesTheBuiltInDefaults) {
     EXPECT_DOUBLE_EQ(s.controllers.paper_smc.a, pd.a);
     EXPECT_DOUBLE_EQ(s.controllers.paper_smc.hhat_s, pd.hhat_s);
     EXPECT_DOUBLE_EQ(s.controllers.paper_smc.design.alpha, pd.design.alpha);
-    EXPECT_EQ(s.controller, "paper-smc");
+    const control::SpraydParams sd;
+    EXPECT_DOUBLE_EQ(s.controllers.sprayd.hydraulic_lag_s, sd.hydraulic_lag_s);
+    EXPECT_NEAR(s.controllers.sprayd.window_s, sd.window_s, 1e-6);
+    EXPECT_DOUBLE_EQ(s.controllers.sprayd.kp_v_per_deg, sd.kp_v_per_deg);
+    EXPECT_DOUBLE_EQ(s.controllers.sprayd.tolerance_pct, sd.tolerance_pct);
+    EXPECT_DOUBLE_EQ(s.controllers.sprayd.bias_rate_rest, sd.bias_rate_rest);
+    EXPECT_EQ(s.controller, "sprayd");
 }

@@ -25,7 +25,10 @@ void read_model_settings(TableReader& root, ModelSettings& s) {
         s.controller = name;
     auto smc = ctl.table("paper-smc");
     control::read_paper_smc_params(smc, s.controllers.paper_smc);
+    auto own = ctl.table("sprayd");
+    control::read_sprayd_params(own, s.controllers.sprayd);
     ctl.finish();
+    s.controllers.sprayd.design = s.controllers.paper_smc.design;  // one [design] for all
 }
 
 ModelSettings load_model_settings(const std::string& file) {

@@ -13,7 +13,7 @@ namespace sprayd::config {
 struct ModelSettings {
     model::PlantParams plant;
     control::ControllerSettings controllers;  // controllers.paper_smc.design is [design]
-    std::string controller = "paper-smc";
+    std::string controller = "sprayd";
 };
 
 /// Reads [plant], [design] and [controller] from `root` over `s`; problems go to the reader.

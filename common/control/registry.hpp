@@ -8,12 +8,14 @@
 
 #include "control/controller.hpp"
 #include "control/paper_smc.hpp"
+#include "control/sprayd_controller.hpp"
 
 namespace sprayd::control {
 
 /// Settings for every controller that can be built; each reads the part it needs.
 struct ControllerSettings {
     PaperSmcParams paper_smc;
+    SpraydParams sprayd;
 };
 
 /// The names make_controller() accepts, in the order they are listed to users.

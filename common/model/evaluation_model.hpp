@@ -28,6 +28,7 @@ class EvaluationModel final : public Plant {
     double valve_deg() const override;
     void set_nozzles_open(int n) override;
     int nozzles_open() const override { return nozzles_open_; }
+    int nozzles_total() const override { return p_.nozzle.count; }
     double time_s() const override { return t_; }
     void reset_steady(double valve_deg) override;
     double steady_angle_deg(double pressure_pa) const override;

@@ -16,6 +16,8 @@ class Plant {
     /// The open nozzle count: a live input.
     virtual void set_nozzles_open(int n) = 0;
     virtual int nozzles_open() const = 0;
+    /// All the nozzles of the boom (0 where the plant does not model nozzles).
+    virtual int nozzles_total() const = 0;
     virtual double time_s() const = 0;
     /// Puts the plant at rest in steady state with the valve at `valve_deg`.
     virtual void reset_steady(double valve_deg) = 0;

@@ -26,6 +26,7 @@ class ReducedModel final : public Plant {
     /// The reduced model has no nozzle input: Table II holds for the nozzles it was reduced at.
     void set_nozzles_open(int n) override { nozzles_ = n; }
     int nozzles_open() const override { return nozzles_; }
+    int nozzles_total() const override { return 0; }
     double time_s() const override { return t_; }
     void reset_steady(double valve_deg) override;
     double steady_angle_deg(double pressure_pa) const override;

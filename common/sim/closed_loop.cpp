@@ -19,6 +19,7 @@ void run(model::Plant& plant, control::Controller* controller, const Profile& pr
             in.pressure_pa = p;
             in.setpoint_pa = sp;
             in.nozzles_open = plant.nozzles_open();
+            in.nozzles_total = plant.nozzles_total();
             u = controller->update(in);
         } else {
             u = profile.voltage_v(t - t0);

@@ -1,0 +1,105 @@
+// sprayd's own controller on the evaluation model: the behaviour the daemon relies on.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "control/paper_smc.hpp"
+#include "control/sprayd_controller.hpp"
+#include "model/evaluation_model.hpp"
+#include "sim/closed_loop.hpp"
+#include "sim/metrics.hpp"
+
+using namespace sprayd;
+
+namespace {
+struct Result {
+    double settle_s;     // after the step; infinity if never
+    double error_pct;    // mean over the last second
+    int reversals_late;  // motor reversals in the last 2 s
+    double active_late;  // share of the last 2 s with the motor powered
+};
+
+Result step(control::Controller& c, double from_bar, double to_bar, int nozzles = 48,
+            double duration = 5.0) {
+    model::EvaluationModel plant{model::PlantParams{}};
+    plant.set_nozzles_open(nozzles);
+    plant.reset_steady(plant.steady_angle_deg(from_bar * 1e5));
+    c.reset(plant.measured_pressure_pa());
+    sim::Profile prof;
+    prof.duration_s = duration;
+    prof.setpoint_pa = [=](double t) { return (t < 1.0 ? from_bar : to_bar) * 1e5; };
+    sim::Trace tr;
+    int rev = 0, active = 0, n_late = 0;
+    double last_u = 0;
+    sim::run(plant, &c, prof, [&](const sim::Sample& s) {
+        tr.t_s.push_back(s.t_s);
+        tr.pressure_pa.push_back(s.pressure_pa);
+        if (s.t_s >= duration - 2.0) {
+            ++n_late;
+            if (s.voltage_v != 0.0) ++active;
+            if (s.voltage_v * last_u < 0.0) ++rev;
+        }
+        if (s.voltage_v != 0.0) last_u = s.voltage_v;
+    });
+    const auto ts = sim::settle_time(tr, 1.0, to_bar * 1e5);
+    const double last = sim::mean_pressure(tr, duration - 1.0, duration);
+    return {ts ? *ts - 1.0 : std::numeric_limits<double>::infinity(),
+            100.0 * (last / (to_bar * 1e5) - 1.0), rev, static_cast<double>(active) / n_late};
+}
+}  // namespace
+
+TEST(SpraydController, SettlesBothStepsFastWithoutSteadyStateError) {
+    for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{1.0, 5.0}}) {
+        control::SpraydController c{control::SpraydParams{}};
+        const Result r = step(c, a, b);
+        // The boom cannot answer before the mount's delay (0.15 / 0.23 s) plus the hydraulics.
+        EXPECT_LT(r.settle_s, 0.8) << a << " -> " << b;
+        EXPECT_NEAR(r.error_pct, 0.0, 0.6) << a << " -> " << b;
+        EXPECT_EQ(r.reversals_late, 0) << a << " -> " << b;  // quiet at the set-point
+        EXPECT_LT(r.active_late, 0.01) << a << " -> " << b;
+    }
+}
+
+TEST(SpraydController, UsesTheMapOfTheOpenNozzles) {
+    for (int n : {40, 24, 8}) {
+        control::SpraydController c{control::SpraydParams{}};
+        const Result r = step(c, 2.0, 3.0, n);
+        EXPECT_LT(r.settle_s, 0.8) << n << " nozzles";
+        EXPECT_NEAR(r.error_pct, 0.0, 0.6) << n << " nozzles";
+    }
+}
+
+TEST(SpraydController, RecoversFromASectionSwitch) {
+    // Half the boom switches off at t = 1 s with the set-point unchanged: the controller is told
+    // in the same period and moves the valve before the pressure has risen.
+    model::EvaluationModel plant{model::PlantParams{}};
+    plant.reset_steady(plant.steady_angle_deg(3e5));
+    control::SpraydController c{control::SpraydParams{}};
+    c.reset(plant.measured_pressure_pa());
+    sim::Trace tr;
+    for (int k = 0; k < 4000; ++k) {
+        if (k == 1000) plant.set_nozzles_open(24);
+        control::ControlInput in;
+        in.pressure_pa = plant.measured_pressure_pa();
+        in.setpoint_pa = 3e5;
+        in.nozzles_open = plant.nozzles_open();
+        in.nozzles_total = plant.nozzles_total();
+        tr.t_s.push_back(k * 0.001);
+        tr.pressure_pa.push_back(in.pressure_pa);
+        plant.step(c.update(in), 0.001);
+    }
+    const auto ts = sim::settle_time(tr, 1.0, 3e5);
+    ASSERT_TRUE(ts.has_value());
+    EXPECT_LT(*ts - 1.0, 0.8);
+    EXPECT_NEAR(sim::mean_pressure(tr, 3.0, 4.0) / 3e5, 1.0, 0.006);
+}
+
+TEST(SpraydController, FasterThanThePaperOnTheStep) {
+    control::SpraydController mine{control::SpraydParams{}};
+    control::PaperSmc paper{control::PaperSmcParams{}};
+    const Result a = step(mine, 2.0, 3.0, 48, 8.0);
+    const Result b = step(paper, 2.0, 3.0, 48, 8.0);
+    EXPECT_LT(a.settle_s, b.settle_s);
+    EXPECT_LT(std::abs(a.error_pct), std::abs(b.error_pct));
+}
