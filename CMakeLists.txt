@@ -44,6 +44,7 @@ find_package(CLI11 2 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(common)
+add_subdirectory(daemon)
 add_subdirectory(tui)
 add_subdirectory(bench)
 

@@ -11,8 +11,13 @@ add_library(sprayd_common STATIC
   control/sprayd_controller.cpp
   control/stability.cpp
   control/registry.cpp
+  control/supervisor.cpp
+  rate/rate.cpp
+  protocol/protocol.cpp
+  can/plant_frames.cpp
   sim/closed_loop.cpp
   sim/metrics.cpp
+  sim/scenario.cpp
 )
 target_include_directories(sprayd_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sprayd_common

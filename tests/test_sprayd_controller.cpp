@@ -103,3 +103,34 @@ TEST(SpraydController, FasterThanThePaperOnTheStep) {
     EXPECT_LT(a.settle_s, b.settle_s);
     EXPECT_LT(std::abs(a.error_pct), std::abs(b.error_pct));
 }
+
+TEST(SpraydController, StartsCalmlyWhileThePressureIsStillMoving) {
+    // The daemon's start: the boom was closed (the pump pushing everything through the return,
+    // about 3.9 bar), then every section opens in the period that regulation starts. The
+    // reading is a transient, not the valve's steady state: the controller must not chase it.
+    model::EvaluationModel plant{model::PlantParams{}};
+    const double deg = plant.steady_angle_deg(2e5);
+    plant.set_nozzles_open(0);
+    plant.reset_steady(deg);
+    for (int k = 0; k < 500; ++k)
+        plant.step(0.0, 0.001);
+    ASSERT_GT(plant.measured_pressure_pa(), 3.5e5);
+    plant.set_nozzles_open(48);
+    control::SpraydController c{control::SpraydParams{}};
+    c.reset(plant.measured_pressure_pa());
+    sim::Trace tr;
+    double max_dev = 0.0;
+    for (int k = 0; k < 3000; ++k) {
+        control::ControlInput in;
+        in.pressure_pa = plant.measured_pressure_pa();
+        in.setpoint_pa = 2e5;
+        in.nozzles_open = 48;
+        in.nozzles_total = 48;
+        tr.t_s.push_back(k * 0.001);
+        tr.pressure_pa.push_back(in.pressure_pa);
+        plant.step(c.update(in), 0.001);
+        max_dev = std::max(max_dev, std::abs(plant.valve_deg() - deg));
+    }
+    EXPECT_LT(max_dev, 0.1);  // the valve was already right
+    EXPECT_NEAR(sim::mean_pressure(tr, 2.0, 3.0) / 2e5, 1.0, 0.006);
+}

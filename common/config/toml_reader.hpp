@@ -50,6 +50,9 @@ class TableReader {
     /// The sub-table `key`; reports a problem if `key` exists but is not a table.
     TableReader table(std::string_view key);
 
+    /// Marks `key` as known without reading it (a caller reads it another way).
+    void seen(std::string_view key) { seen_.emplace_back(key); }
+
     /// Reports every key of this table that was never asked for.
     void finish();
 

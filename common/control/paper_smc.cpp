@@ -28,6 +28,14 @@ PaperSmc::PaperSmc(const PaperSmcParams& p, double dt_s) : p_(p), dt_s_(dt_s) {
     reset(2.0e5);
 }
 
+void PaperSmc::set_gains(double E, double a, double hhat_s) {
+    p_.E = E;
+    p_.a = a;
+    const double cap = static_cast<double>(history_.size() - 2) * dt_s_;
+    p_.hhat_s = std::clamp(hhat_s, 0.0, cap);
+    delay_steps_ = static_cast<std::size_t>(std::lround(p_.hhat_s / dt_s_));
+}
+
 double PaperSmc::sign(double v) const {
     if (v > 0.0) return 1.0;
     if (v < 0.0) return -1.0;

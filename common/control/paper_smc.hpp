@@ -43,6 +43,9 @@ class PaperSmc final : public Controller {
     ControllerTelemetry telemetry() const override;
 
     const PaperSmcParams& params() const { return p_; }
+    /// Changes E, a and h-hat between periods (h-hat up to the history's capacity). Real-time
+    /// safe; the caller has checked the bounds.
+    void set_gains(double E, double a, double hhat_s);
     /// x1(t-h) as inferred from the measured pressure through (20).
     double measured_angle_deg() const { return x_meas_; }
     double estimate_deg() const { return xhat_; }

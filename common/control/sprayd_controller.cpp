@@ -33,6 +33,7 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
     ring_meas_.assign(n, 0.0);
     ring_model_.assign(n, 0.0);
     lag_gain_ = p.hydraulic_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.hydraulic_lag_s) : 1.0;
+    quiet_needed_s_ = p.window_s + 2.0 * p.hydraulic_lag_s;
     reset(2.0e5);
 }
 
@@ -67,6 +68,7 @@ void SpraydController::start_at(double angle_deg) {
     ring_pos_ = 0;
     holdoff_s_ = 0.0;
     moving_ = false;
+    quiet_s_ = 0.0;
 }
 
 void SpraydController::reset(double pressure_pa) {
@@ -89,6 +91,7 @@ double SpraydController::update(const ControlInput& in) {
         // The first period after reset(): start the prediction on the measurement, read through
         // the map of the nozzles that are open now.
         start_at(model::angle_of_pressure(map, in.pressure_pa));
+        target_acted_ = model::angle_of_pressure(map, in.setpoint_pa);
         needs_init_ = false;
     }
     x_d_ = model::angle_of_pressure(map, in.setpoint_pa);  // (23), live map
@@ -98,14 +101,17 @@ double SpraydController::update(const ControlInput& in) {
     ring_pos_ = (ring_pos_ + 1) % ring_meas_.size();
 
     // Learn the bias from what the boom shows against what the prediction says it shows.
+    bool settled = false;
+    double innovation = 0.0;
     if (holdoff_s_ > 0.0) {
         holdoff_s_ -= dt_s_;
     } else {
         // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it
         // is still in the delay or the lag.
-        const bool settled = std::abs(xhat_ - x_seen) < p_.in_flight_deg;
+        settled = std::abs(xhat_ - x_seen) < p_.in_flight_deg;
         const double rate = settled ? p_.bias_rate_rest : p_.bias_rate_moving;
-        bias_ += std::min(1.0, dt_s_ * rate) * (x_meas - (x_seen + bias_));
+        innovation = x_meas - (x_seen + bias_);
+        bias_ += std::min(1.0, dt_s_ * rate) * innovation;
     }
 
     // Position the predicted valve with a dead-zone inverse; a quiet band at the target.
@@ -117,7 +123,19 @@ double SpraydController::update(const ControlInput& in) {
     const double pa_per_pct = 0.01 * std::max(in.setpoint_pa, 0.2e5);
     const double tol = dp_dx > 0.0 ? p_.tolerance_pct * pa_per_pct / dp_dx : 0.0;
     const double restart = dp_dx > 0.0 ? p_.restart_pct * pa_per_pct / dp_dx : 0.0;
-    if (std::abs(e) > restart) moving_ = true;
+    // The bias has learnt the boom once the innovation has stayed small for a while.
+    quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt_s_ : 0.0;
+    if (!moving_ && std::abs(e) > restart) {
+        // A new target (set-point, or the map of other nozzles) is acted on at once. An error
+        // that the bias has revealed is acted on only once the bias has finished learning it:
+        // half-learnt, it would send the valve on a staircase of small moves.
+        const bool new_target = std::abs(x_d_ - target_acted_) > restart;
+        if (new_target || quiet_s_ >= quiet_needed_s_) {
+            moving_ = true;
+            target_acted_ = x_d_;
+        }
+    }
+    if (moving_ && std::abs(x_d_ - target_acted_) > restart) target_acted_ = x_d_;
     if (std::abs(e) < tol) moving_ = false;
     double u = 0.0;
     if (moving_) {

@@ -74,6 +74,9 @@ class SpraydController final : public Controller {
     bool moving_ = false;
     int last_nozzles_ = -1;
     bool needs_init_ = true;
+    double target_acted_ = 0;  // the target angle the last move was started for
+    double quiet_s_ = 0;       // how long the bias has agreed with the boom
+    double quiet_needed_s_ = 0;
     double lag_gain_ = 1.0;
     double t_s_ = 0;
 };

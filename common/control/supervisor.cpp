@@ -1,0 +1,213 @@
+#include "control/supervisor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sprayd::control {
+
+std::string_view mode_name(Mode m) {
+    switch (m) {
+        case Mode::off:
+            return "off";
+        case Mode::manual:
+            return "manual";
+        case Mode::pressure:
+            return "pressure";
+        case Mode::rate:
+            return "rate";
+    }
+    return "off";
+}
+
+std::optional<Mode> parse_mode(std::string_view s) {
+    for (Mode m : {Mode::off, Mode::manual, Mode::pressure, Mode::rate})
+        if (mode_name(m) == s) return m;
+    return std::nullopt;
+}
+
+std::string_view alarm_code(Alarm a) {
+    switch (a) {
+        case Alarm::overpressure:
+            return "overpressure";
+        case Alarm::pressure_lost:
+            return "pressure_lost";
+        case Alarm::pressure_out_of_range:
+            return "pressure_out_of_range";
+        case Alarm::pressure_stuck:
+            return "pressure_stuck";
+        case Alarm::too_fast:
+            return "too_fast";
+        case Alarm::too_slow:
+            return "too_slow";
+        case Alarm::count:
+            break;
+    }
+    return "unknown";
+}
+
+std::string_view alarm_message(Alarm a) {
+    switch (a) {
+        case Alarm::overpressure:
+            return "Pressure above the limit: the valve is being driven open.";
+        case Alarm::pressure_lost:
+            return "No reading from the pressure transducer: regulation stopped, valve holds.";
+        case Alarm::pressure_out_of_range:
+            return "Pressure signal out of range (open circuit or short): regulation stopped, "
+                   "valve holds.";
+        case Alarm::pressure_stuck:
+            return "Pressure signal does not change while the valve moves: regulation stopped, "
+                   "valve holds.";
+        case Alarm::too_fast:
+            return "Too fast for this rate: the nozzles are at their highest pressure. Slow down "
+                   "or fit larger nozzles.";
+        case Alarm::too_slow:
+            return "Too slow for this rate: the nozzles are at their lowest pressure. Speed up "
+                   "or fit smaller nozzles.";
+        case Alarm::count:
+            break;
+    }
+    return "";
+}
+
+Supervisor::Supervisor(const SafetyParams& s, const RegulationParams& r,
+                       const rate::NozzleRating& n)
+    : safe_(s), reg_(r), nozzle_(n) {}
+
+void Supervisor::set_mode(Mode m) {
+    mode_ = m;
+    jog_until_s_ = -1.0;
+}
+
+void Supervisor::jog(int dir, double ms, double now_s) {
+    if (mode_ != Mode::manual) return;
+    jog_dir_ = dir > 0 ? 1 : -1;
+    jog_until_s_ = now_s + ms * 1e-3;
+}
+
+void Supervisor::set_controller(Controller* c) {
+    controller_ = c;
+    was_regulating_ = false;  // the next regulating period starts it afresh: bumpless
+}
+
+void Supervisor::raise(Alarm a, bool on, double t) {
+    const auto bit = 1u << static_cast<unsigned>(a);
+    if (on && !(alarms_ & bit)) since_[static_cast<std::size_t>(a)] = t;
+    alarms_ = on ? (alarms_ | bit) : (alarms_ & ~bit);
+}
+
+bool Supervisor::signal_ok(const SupervisorInput& in) {
+    const double t = in.t_s;
+    const double dt = started_ ? t - last_t_ : 0.0;
+    if (!started_) {
+        last_fresh_s_ = last_change_s_ = t;
+        last_raw_ = in.pressure_pa;
+        started_ = true;
+    }
+    if (in.pressure_fresh) last_fresh_s_ = t;
+    const bool lost = t - last_fresh_s_ > safe_.signal_timeout_s;
+    const double bar = in.pressure_pa * 1e-5;
+    const bool out_of_range =
+        in.pressure_fresh && (bar < safe_.signal_min_bar || bar > safe_.signal_max_bar);
+    if (in.pressure_fresh && in.pressure_pa != last_raw_) {
+        last_raw_ = in.pressure_pa;
+        last_change_s_ = t;
+        driven_s_since_change_ = 0.0;
+    } else if (std::abs(last_voltage_) >= 3.0) {
+        driven_s_since_change_ += dt;
+    }
+    const bool stuck =
+        safe_.stuck_s > 0.0 && t - last_change_s_ >= safe_.stuck_s && driven_s_since_change_ >= 0.1;
+    const bool bad_now = out_of_range || stuck;
+    // Debounce: out of range or stuck must last debounce_s; lost has its own timeout.
+    if (bad_now) {
+        if (bad_since_s_ < 0.0) bad_since_s_ = t;
+    } else {
+        bad_since_s_ = -1.0;
+    }
+    const bool bad = bad_since_s_ >= 0.0 && t - bad_since_s_ >= safe_.debounce_s;
+    raise(Alarm::pressure_lost, lost, t);
+    raise(Alarm::pressure_out_of_range, bad && out_of_range, t);
+    raise(Alarm::pressure_stuck, bad && stuck && !out_of_range, t);
+    if (!bad_now && !lost) {
+        raise(Alarm::pressure_out_of_range, false, t);
+        raise(Alarm::pressure_stuck, false, t);
+    }
+    // Keep a fault latched while its alarm is up and the reading has not recovered.
+    return !lost && !alarm(Alarm::pressure_out_of_range) && !alarm(Alarm::pressure_stuck) &&
+           !bad_now;
+}
+
+SupervisorOutput Supervisor::step(const SupervisorInput& in) {
+    SupervisorOutput out;
+    const double t = in.t_s;
+    const bool signal = signal_ok(in);
+    last_t_ = t;
+    out.sections = mode_ == Mode::off ? 0u : sections_;
+
+    // Overpressure: always on, whatever the mode, while the signal is believable.
+    const double bar = in.pressure_pa * 1e-5;
+    if (signal && bar > safe_.overpressure_bar) {
+        if (over_since_s_ < 0.0) over_since_s_ = t;
+    } else {
+        over_since_s_ = -1.0;
+    }
+    if (over_since_s_ >= 0.0 && t - over_since_s_ >= 0.005) raise(Alarm::overpressure, true, t);
+    if (alarm(Alarm::overpressure)) {
+        if (signal && bar < safe_.overpressure_clear_bar) {
+            if (under_since_s_ < 0.0) under_since_s_ = t;
+            if (t - under_since_s_ >= safe_.overpressure_clear_s)
+                raise(Alarm::overpressure, false, t);
+        } else {
+            under_since_s_ = -1.0;
+        }
+    }
+
+    // The active set-point.
+    bool want_regulation = false;
+    if (mode_ == Mode::pressure) {
+        out.setpoint_pa = setpoint_bar_ * 1e5;
+        want_regulation = true;
+        raise(Alarm::too_fast, false, t);
+        raise(Alarm::too_slow, false, t);
+    } else if (mode_ == Mode::rate) {
+        const double v = in.speed_valid ? in.speed_kmh : 0.0;
+        if (v >= reg_.regulation_off_below_kmh) {
+            const double p = rate::pressure_for_rate_bar(nozzle_, rate_lha_, v);
+            raise(Alarm::too_fast, p > reg_.max_bar, t);
+            raise(Alarm::too_slow, p < reg_.min_bar, t);
+            out.setpoint_pa = std::clamp(p, reg_.min_bar, reg_.max_bar) * 1e5;
+            want_regulation = true;
+        } else {
+            raise(Alarm::too_fast, false, t);
+            raise(Alarm::too_slow, false, t);
+        }
+    } else {
+        raise(Alarm::too_fast, false, t);
+        raise(Alarm::too_slow, false, t);
+    }
+
+    double u = 0.0;
+    if (alarm(Alarm::overpressure)) {
+        u = -safe_.open_voltage_v;  // drive open
+    } else if (!signal) {
+        u = 0.0;  // regulation stops, the valve holds
+    } else if (want_regulation && controller_ != nullptr) {
+        if (!was_regulating_) controller_->reset(in.pressure_pa);
+        ControlInput ci;
+        ci.dt_s = in.dt_s;
+        ci.pressure_pa = in.pressure_pa;
+        ci.setpoint_pa = out.setpoint_pa;
+        ci.nozzles_open = in.nozzles_for_sections;
+        ci.nozzles_total = in.nozzles_total;
+        u = controller_->update(ci);
+        out.regulating = true;
+    } else if (mode_ == Mode::manual && t < jog_until_s_) {
+        u = jog_dir_ * reg_.jog_voltage_v;
+    }
+    was_regulating_ = out.regulating;
+    last_voltage_ = u;
+    out.voltage_v = u;
+    return out;
+}
+
+}  // namespace sprayd::control

@@ -1,0 +1,128 @@
+// Modes and the safety functions that are always on (SPEC.md section 5), around a Controller.
+//
+// Pure logic stepped by the 1 kHz loop: no allocation, no I/O. The loop feeds it the reading
+// and the operator's commands; it decides the motor voltage and the sections that may open.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "control/controller.hpp"
+#include "rate/rate.hpp"
+
+namespace sprayd::control {
+
+enum class Mode : std::uint8_t { off, manual, pressure, rate };
+std::string_view mode_name(Mode m);
+std::optional<Mode> parse_mode(std::string_view s);
+
+enum class Alarm : std::uint8_t {
+    overpressure,           // above the limit: the valve is driven open
+    pressure_lost,          // no fresh reading from the transducer
+    pressure_out_of_range,  // open circuit or short: a reading no transducer gives
+    pressure_stuck,         // the reading does not change while the valve is driven
+    too_fast,               // rate mode: the nozzles cannot give the rate at this speed
+    too_slow,
+    count
+};
+inline constexpr std::size_t kAlarmCount = static_cast<std::size_t>(Alarm::count);
+std::string_view alarm_code(Alarm a);
+std::string_view alarm_message(Alarm a);
+
+struct SafetyParams {
+    double overpressure_bar = 6.5;        // under the 7 bar relief valve
+    double overpressure_clear_bar = 6.0;  // cleared below this ...
+    double overpressure_clear_s = 0.1;    // ... for this long
+    double open_voltage_v = 12.0;         // magnitude of the opening drive on overpressure
+    double signal_min_bar = -0.5;         // a reading below is an open circuit
+    double signal_max_bar = 12.0;         // a reading above is a short
+    double signal_timeout_s = 0.02;       // no fresh reading this long: lost
+    double stuck_s = 1.0;                 // unchanged this long while driven: stuck (0: off)
+    double debounce_s = 0.01;             // a fault must last this long to count
+};
+
+struct RegulationParams {
+    double min_bar = 1.0;  // the nozzle's pressure range (rate mode clamps to it)
+    double max_bar = 5.0;
+    double regulation_off_below_kmh = 1.0;  // rate mode: hold the valve below this speed
+    double jog_voltage_v = 12.0;
+    double nudge_pct = 10.0;
+};
+
+struct SupervisorInput {
+    double t_s = 0.0;
+    double dt_s = 0.001;  // this period (longer after missed periods)
+    double pressure_pa = 0.0;
+    bool pressure_fresh = true;  // a new reading arrived this period
+    double speed_kmh = 0.0;
+    bool speed_valid = false;
+    int nozzles_total = 0;
+    int nozzles_for_sections = 0;  // open nozzles if the applied sections are open
+};
+
+struct SupervisorOutput {
+    double voltage_v = 0.0;
+    std::uint32_t sections = 0;  // applied: the requested ones, none in off
+    bool regulating = false;     // the controller is in charge this period
+    double setpoint_pa = 0.0;    // the active set-point (pressure or from rate)
+};
+
+class Supervisor {
+  public:
+    Supervisor(const SafetyParams& s, const RegulationParams& r, const rate::NozzleRating& n);
+
+    // Commands, applied by the loop between periods. Range checks are the caller's.
+    void set_mode(Mode m);
+    void set_pressure_setpoint(double bar) { setpoint_bar_ = bar; }
+    void set_rate(double lha) { rate_lha_ = lha; }
+    void set_sections(std::uint32_t mask) { sections_ = mask; }
+    /// Manual mode: drive open (dir < 0) or closed (dir > 0) for `ms`.
+    void jog(int dir, double ms, double now_s);
+    void set_controller(Controller* c);
+
+    SupervisorOutput step(const SupervisorInput& in);
+
+    Mode mode() const { return mode_; }
+    double pressure_setpoint_bar() const { return setpoint_bar_; }
+    double rate_lha() const { return rate_lha_; }
+    std::uint32_t sections() const { return sections_; }
+    std::uint32_t alarms() const { return alarms_; }
+    bool alarm(Alarm a) const { return (alarms_ >> static_cast<unsigned>(a)) & 1u; }
+    /// When each active alarm was raised (loop time).
+    double alarm_since(Alarm a) const { return since_[static_cast<std::size_t>(a)]; }
+    const RegulationParams& regulation() const { return reg_; }
+
+  private:
+    void raise(Alarm a, bool on, double t);
+    bool signal_ok(const SupervisorInput& in);
+
+    SafetyParams safe_;
+    RegulationParams reg_;
+    rate::NozzleRating nozzle_;
+    Controller* controller_ = nullptr;
+    Mode mode_ = Mode::off;
+    double setpoint_bar_ = 2.0;
+    double rate_lha_ = 200.0;
+    std::uint32_t sections_ = 0;
+    std::uint32_t alarms_ = 0;
+    std::array<double, kAlarmCount> since_{};
+    bool was_regulating_ = false;
+    double jog_until_s_ = -1.0;
+    int jog_dir_ = 0;
+    double last_voltage_ = 0.0;
+
+    // Signal supervision.
+    double last_fresh_s_ = 0.0;
+    double bad_since_s_ = -1.0;
+    double last_raw_ = 0.0;
+    double last_change_s_ = 0.0;
+    double driven_s_since_change_ = 0.0;
+    double over_since_s_ = -1.0;
+    double under_since_s_ = -1.0;
+    double last_t_ = 0.0;
+    bool started_ = false;
+};
+
+}  // namespace sprayd::control

@@ -1,0 +1,54 @@
+#include "protocol/protocol.hpp"
+
+#include <array>
+
+namespace sprayd::protocol {
+
+std::string_view error_code(Error e) {
+    switch (e) {
+        case Error::bad_json:
+            return "bad_json";
+        case Error::unknown_command:
+            return "unknown_command";
+        case Error::missing_field:
+            return "missing_field";
+        case Error::bad_value:
+            return "bad_value";
+        case Error::out_of_range:
+            return "out_of_range";
+        case Error::not_authorized:
+            return "not_authorized";
+        case Error::unstable_gains:
+            return "unstable_gains";
+        case Error::wrong_mode:
+            return "wrong_mode";
+        case Error::line_too_long:
+            return "line_too_long";
+        case Error::busy:
+            return "busy";
+    }
+    return "unknown";
+}
+
+nlohmann::json error(const nlohmann::json& id, Error e, std::string_view message) {
+    nlohmann::json j = {{"class", "error"}, {"code", error_code(e)}, {"message", message}};
+    if (!id.is_null()) j["id"] = id;
+    return j;
+}
+
+bool is_read_only_command(std::string_view cls) {
+    // The explicit list, as chrony keeps one: a monitor may look, never change.
+    static constexpr std::array<std::string_view, 4> kReadOnly = {"status", "watch", "version",
+                                                                  "analyze"};
+    for (auto c : kReadOnly)
+        if (c == cls) return true;
+    return false;
+}
+
+std::string to_line(const nlohmann::json& j) {
+    std::string s = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    s.push_back('\n');
+    return s;
+}
+
+}  // namespace sprayd::protocol

@@ -1,0 +1,20 @@
+# The daemon: threads, sockets and systemd around the common library.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+add_library(sprayd_daemon STATIC
+  daemon_config.cpp
+  rt_loop.cpp
+  sim_plant_io.cpp
+  can_plant_io.cpp
+  server.cpp
+  auth.cpp
+  log.cpp
+)
+target_include_directories(sprayd_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sprayd_daemon PUBLIC sprayd_common Boost::boost Threads::Threads
+                                     PRIVATE sprayd_warnings)
+
+add_executable(sprayd main.cpp)
+target_link_libraries(sprayd PRIVATE sprayd_daemon CLI11::CLI11 PkgConfig::SYSTEMD sprayd_warnings)
+install(TARGETS sprayd RUNTIME DESTINATION sbin)

@@ -1,0 +1,104 @@
+#include "can_plant_io.hpp"
+
+#include <fcntl.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <system_error>
+
+namespace sprayd::daemon {
+
+int open_socketcan(const can::PlantFrameLayout& l) {
+    const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+    if (fd < 0) throw std::system_error(errno, std::generic_category(), "socket(PF_CAN)");
+    ifreq ifr{};
+    std::strncpy(ifr.ifr_name, l.interface.c_str(), IFNAMSIZ - 1);
+    if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
+        const int e = errno;
+        ::close(fd);
+        throw std::system_error(e, std::generic_category(), "CAN interface " + l.interface);
+    }
+    can_filter f{};
+    f.can_id = can::wire_id(l.pressure_id, l.pressure_extended);
+    f.can_mask = (l.pressure_extended ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
+    ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &f, sizeof f);
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = ifr.ifr_ifindex;
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) {
+        const int e = errno;
+        ::close(fd);
+        throw std::system_error(e, std::generic_category(), "bind to CAN interface " + l.interface);
+    }
+    return fd;
+}
+
+CanPlantIo::CanPlantIo(int fd, const can::PlantFrameLayout& layout, int sections,
+                       int nozzles_per_section)
+    : fd_(fd), layout_(layout), sections_(sections), per_section_(nozzles_per_section) {
+    ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK);
+}
+
+CanPlantIo::~CanPlantIo() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+int CanPlantIo::nozzles_for(std::uint32_t sections) const {
+    const std::uint32_t valid = sections_ >= 32 ? ~0u : ((1u << sections_) - 1u);
+    return std::popcount(sections & valid) * per_section_;
+}
+
+double CanPlantIo::true_valve_deg() const {
+    return std::numeric_limits<double>::quiet_NaN();
+}
+
+void CanPlantIo::read(double, PlantReading& r) {
+    r.pressure_fresh = false;
+    can_frame f{};
+    // Drain what arrived; the newest transducer frame wins. Never blocks.
+    for (;;) {
+        const ssize_t n = ::recv(fd_, &f, sizeof f, MSG_DONTWAIT);
+        if (n < 0) break;  // EAGAIN: nothing more (other errors: the signal goes stale)
+        if (static_cast<std::size_t>(n) != sizeof f) {
+            ++frames_ignored_;  // not a can_frame
+            continue;
+        }
+        if (auto p = can::decode_pressure(f, layout_)) {
+            last_pa_ = *p;
+            r.pressure_fresh = true;
+            ++frames_in_;
+        } else {
+            ++frames_ignored_;
+        }
+    }
+    r.pressure_pa = last_pa_;
+    r.speed_valid = false;
+    r.section_request = false;
+    r.stall_s = 0.0;
+}
+
+void CanPlantIo::write(double t_s, double, double voltage_v, std::uint32_t sections) {
+    const can_frame m = can::encode_motor(voltage_v, layout_);
+    if (::send(fd_, &m, sizeof m, MSG_DONTWAIT | MSG_NOSIGNAL) != sizeof m) ++send_failures_;
+    // Section valves: on every change, and every 100 ms so a restarted node learns them.
+    if (layout_.sections_id != 0 &&
+        (sections != sent_sections_ || t_s - sections_sent_at_ >= 0.1)) {
+        const can_frame s = can::encode_sections(sections, layout_);
+        if (::send(fd_, &s, sizeof s, MSG_DONTWAIT | MSG_NOSIGNAL) == sizeof s) {
+            sent_sections_ = sections;
+            sections_sent_at_ = t_s;
+        } else {
+            ++send_failures_;
+        }
+    }
+}
+
+}  // namespace sprayd::daemon

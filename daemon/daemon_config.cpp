@@ -1,0 +1,210 @@
+#include "daemon_config.hpp"
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "control/stability.hpp"
+
+namespace sprayd::daemon {
+
+namespace {
+
+void read_id(config::TableReader& t, std::string_view key, std::uint32_t& id, bool extended) {
+    double v = static_cast<double>(id);
+    t.number(key, v, 0.0, extended ? 536870911.0 : 2047.0);
+    id = static_cast<std::uint32_t>(v);
+}
+
+void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Problem>& problems) {
+    config::TableReader root(&doc, "", problems);
+    config::read_model_settings(root, c.model);
+
+    {
+        auto t = root.table("daemon");
+        t.text("socket", c.socket);
+        t.text("database", c.database);
+        t.text("control_group", c.control_group);
+        t.number("status_period_s", c.status_period_s, 0.1, 60.0, "s");
+        t.finish();
+    }
+    {
+        auto t = root.table("rt");
+        t.integer("priority", c.rt_priority, 1, 99);
+        t.boolean("lock_memory", c.lock_memory);
+        double period_us = c.period_s * 1e6;
+        t.number("period_us", period_us, 1000.0, 1000.0,
+                 "us (the control law is designed at 1 kHz)");
+        c.period_s = period_us * 1e-6;
+        t.finish();
+    }
+    {
+        auto t = root.table("plant_io");
+        t.choice("backend", c.backend, {"sim", "can"});
+        t.text("scenario", c.scenario);
+        t.finish();
+    }
+    {
+        auto t = root.table("can");
+        auto& k = c.can;
+        t.text("interface", k.interface);
+        t.boolean("pressure_extended", k.pressure_extended);
+        read_id(t, "pressure_id", k.pressure_id, k.pressure_extended);
+        t.integer("pressure_byte", k.pressure_byte, 0, 7);
+        t.integer("pressure_length", k.pressure_length, 1, 4);
+        if (k.pressure_length == 3) t.problem("pressure_length", "is 3; must be 1, 2 or 4 (bytes)");
+        if (k.pressure_byte + k.pressure_length > 8)
+            t.problem("pressure_byte", "is " + std::to_string(k.pressure_byte) +
+                                           "; with pressure_length " +
+                                           std::to_string(k.pressure_length) +
+                                           " the value must end within the 8 data bytes");
+        t.boolean("pressure_signed", k.pressure_signed);
+        t.boolean("pressure_big_endian", k.pressure_big_endian);
+        t.number("pressure_scale_bar", k.pressure_scale_bar, 1e-9, 10.0, "bar per bit");
+        t.number("pressure_offset_bar", k.pressure_offset_bar, -100.0, 100.0, "bar");
+        t.boolean("motor_extended", k.motor_extended);
+        read_id(t, "motor_id", k.motor_id, k.motor_extended);
+        t.number("motor_scale_v", k.motor_scale_v, 1e-6, 1.0, "V per bit");
+        t.boolean("sections_extended", k.sections_extended);
+        read_id(t, "sections_id", k.sections_id, k.sections_extended);
+        t.number("timeout_s", k.timeout_s, 0.002, 1.0, "s");
+        t.finish();
+    }
+    {
+        auto t = root.table("boom");
+        auto& b = c.boom;
+        t.integer("sections", b.sections, 1, 32);
+        t.integer("nozzles_per_section", b.nozzles_per_section, 1, 100);
+        t.number("nozzle_flow_lpm", b.nozzle.flow_lpm, 0.01, 100.0, "L/min");
+        t.number("nozzle_pressure_bar", b.nozzle.pressure_bar, 0.1, 20.0, "bar");
+        t.number("nozzle_exponent", b.nozzle.exponent, 0.2, 1.0);
+        t.number("nozzle_spacing_m", b.nozzle.spacing_m, 0.05, 5.0, "m");
+        t.finish();
+    }
+    {
+        auto t = root.table("safety");
+        auto& s = c.safety;
+        t.number("overpressure_bar", s.overpressure_bar, 0.5, 20.0, "bar");
+        t.number("overpressure_clear_bar", s.overpressure_clear_bar, 0.0, 20.0, "bar");
+        t.number("overpressure_clear_s", s.overpressure_clear_s, 0.0, 10.0, "s");
+        t.number("open_voltage_v", s.open_voltage_v, 1.0, 48.0, "V");
+        t.number("signal_min_bar", s.signal_min_bar, -10.0, 0.0, "bar");
+        t.number("signal_max_bar", s.signal_max_bar, 1.0, 100.0, "bar");
+        t.number("signal_timeout_s", s.signal_timeout_s, 0.002, 0.04,
+                 "s (alarms must come within 50 ms)");
+        t.number("stuck_s", s.stuck_s, 0.0, 60.0, "s");
+        t.number("debounce_s", s.debounce_s, 0.0, 0.04, "s (alarms must come within 50 ms)");
+        if (s.overpressure_clear_bar >= s.overpressure_bar)
+            t.problem("overpressure_clear_bar",
+                      "is " + config::format_number(s.overpressure_clear_bar) +
+                          "; must be below overpressure_bar (" +
+                          config::format_number(s.overpressure_bar) + ")");
+        const double relief = c.model.plant.check_valve.crack_bar;
+        if (c.backend == "sim" && s.overpressure_bar >= relief)
+            t.problem("overpressure_bar", "is " + config::format_number(s.overpressure_bar) +
+                                              "; must be under the relief valve (" +
+                                              config::format_number(relief) + " bar)");
+        t.finish();
+    }
+    {
+        auto t = root.table("regulation");
+        auto& r = c.regulation;
+        t.number("min_bar", r.min_bar, 0.1, 20.0, "bar");
+        t.number("max_bar", r.max_bar, 0.1, 20.0, "bar");
+        t.number("regulation_off_below_kmh", r.regulation_off_below_kmh, 0.0, 30.0, "km/h");
+        t.number("jog_voltage_v", r.jog_voltage_v, 1.0, 48.0, "V");
+        t.number("nudge_pct", r.nudge_pct, 1.0, 50.0, "%");
+        t.number("initial_setpoint_bar", c.initial_setpoint_bar, 0.0, 20.0, "bar");
+        t.number("initial_rate_lha", c.initial_rate_lha, 1.0, 2000.0, "L/ha");
+        if (r.max_bar <= r.min_bar)
+            t.problem("max_bar", "is " + config::format_number(r.max_bar) +
+                                     "; must be above min_bar (" +
+                                     config::format_number(r.min_bar) + ")");
+        if (r.max_bar >= c.safety.overpressure_bar)
+            t.problem("max_bar", "is " + config::format_number(r.max_bar) +
+                                     "; must be below safety.overpressure_bar (" +
+                                     config::format_number(c.safety.overpressure_bar) + ")");
+        t.finish();
+    }
+    {
+        auto t = root.table("gains");
+        t.number("h_max_s", c.gains.h_max_s, 0.001, 2.0, "s");
+        t.number("delta_max_v", c.gains.delta_max_v, 0.0, 14.0, "V");
+        const auto& d = c.model.controllers.paper_smc.design;
+        if (c.gains.delta_max_v > d.c1_v - d.c0_v)
+            t.problem("delta_max_v", "is " + config::format_number(c.gains.delta_max_v) +
+                                         "; must be at most design.c1_v - design.c0_v (" +
+                                         config::format_number(d.c1_v - d.c0_v) +
+                                         " V), (42) of the paper");
+        t.finish();
+    }
+    root.finish();
+
+    // Cross-table checks.
+    const int boom_nozzles = c.boom.sections * c.boom.nozzles_per_section;
+    if (c.backend == "sim" && boom_nozzles != c.model.plant.nozzle.count)
+        problems.push_back(
+            {"boom.nozzles_per_section", "gives " + std::to_string(boom_nozzles) + " nozzles (" +
+                                             std::to_string(c.boom.sections) + " sections x " +
+                                             std::to_string(c.boom.nozzles_per_section) +
+                                             "); the simulated plant has plant.nozzle.count = " +
+                                             std::to_string(c.model.plant.nozzle.count)});
+    if (c.model.controller == "paper-smc") {
+        const GainBound b = gain_bound(c);
+        const double E = c.model.controllers.paper_smc.E;
+        if (E >= b.e_max)
+            problems.push_back(
+                {"controller.paper-smc.E", "is " + config::format_number(E) + "; must be below " +
+                                               config::format_number(b.e_max) + ": " + b.why});
+    }
+}
+
+}  // namespace
+
+GainBound gain_bound(const DaemonConfig& c) {
+    const double h = c.gains.h_max_s;
+    GainBound b{control::e_max_theorem2(h), "Theorem 2, E < pi/(2 h_max) with gains.h_max_s = " +
+                                                config::format_number(h) + " s"};
+    if (c.gains.delta_max_v > 0.0) {
+        const auto& d = c.model.controllers.paper_smc.design;
+        if (auto t4 = control::e_max_theorem4(h, d.c0_v, d.c1_v, c.gains.delta_max_v);
+            t4 && *t4 < b.e_max) {
+            b = {*t4,
+                 "Theorem 4, E < pi (c1 - c0) / (2 h_max (c1 - c0 + delta_max)) with "
+                 "h_max = " +
+                     config::format_number(h) +
+                     " s, delta_max = " + config::format_number(c.gains.delta_max_v) + " V"};
+        }
+    }
+    return b;
+}
+
+DaemonConfig parse_daemon_config(std::string_view text, std::string_view source) {
+    const toml::table doc = config::parse_text(text, source);
+    std::vector<config::Problem> problems;
+    DaemonConfig c;
+    read_all(doc, c, problems);
+    config::throw_if_any(problems, source);
+    return c;
+}
+
+DaemonConfig load_daemon_config(const std::string& file) {
+    std::ifstream in(file);
+    if (!in)
+        throw config::ConfigError(file + ": cannot read the configuration file",
+                                  {{file, "cannot read"}});
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return parse_daemon_config(ss.str(), file);
+}
+
+void apply_environment_defaults(DaemonConfig& c) {
+    if (const char* rd = std::getenv("RUNTIME_DIRECTORY");
+        rd && *rd && c.socket == "/run/sprayd/sprayd.sock")
+        c.socket = std::string(rd) + "/sprayd.sock";
+    if (const char* sd = std::getenv("STATE_DIRECTORY");
+        sd && *sd && c.database == "/var/lib/sprayd/history.db")
+        c.database = std::string(sd) + "/history.db";
+}
+
+}  // namespace sprayd::daemon

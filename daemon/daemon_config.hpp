@@ -1,0 +1,63 @@
+// Everything sprayd.toml configures, read and checked in one place.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "can/plant_frames.hpp"
+#include "config/settings.hpp"
+#include "control/supervisor.hpp"
+#include "rate/rate.hpp"
+
+namespace sprayd::daemon {
+
+using CanIoConfig = can::PlantFrameLayout;
+
+struct BoomConfig {
+    int sections = 6;
+    int nozzles_per_section = 8;
+    rate::NozzleRating nozzle;  // flow at pressure, exponent, spacing
+};
+
+struct GainLimits {
+    double h_max_s = 0.23;     // the largest delay the gains must be stable for
+    double delta_max_v = 0.0;  // dead-zone uncertainty for Theorem 4 (0: Theorem 2 only)
+};
+
+struct DaemonConfig {
+    config::ModelSettings model;
+    std::string socket = "/run/sprayd/sprayd.sock";
+    std::string database = "/var/lib/sprayd/history.db";
+    std::string control_group = "sprayd";
+    int rt_priority = 80;
+    bool lock_memory = true;
+    double period_s = 0.001;
+    std::string backend = "sim";
+    std::string scenario;  // file, for the sim backend
+    double initial_setpoint_bar = 2.0;
+    double initial_rate_lha = 200.0;
+    CanIoConfig can;
+    BoomConfig boom;
+    control::SafetyParams safety;
+    control::RegulationParams regulation;
+    GainLimits gains;
+    double status_period_s = 1.0;  // STATUS= to systemd
+};
+
+/// The bound E must stay below for the configured delay (and dead-zone uncertainty), and a
+/// sentence saying which theorem gives it.
+struct GainBound {
+    double e_max;
+    std::string why;
+};
+GainBound gain_bound(const DaemonConfig& c);
+
+/// Reads every table of sprayd.toml over the defaults. Throws config::ConfigError listing every
+/// problem (unknown keys included).
+DaemonConfig load_daemon_config(const std::string& file);
+DaemonConfig parse_daemon_config(std::string_view text, std::string_view source);
+
+/// Applies systemd's RUNTIME_DIRECTORY / STATE_DIRECTORY to the default paths.
+void apply_environment_defaults(DaemonConfig& c);
+
+}  // namespace sprayd::daemon

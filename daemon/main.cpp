@@ -1,0 +1,225 @@
+// sprayd: the boom-pressure controller daemon. Runs in the foreground (systemd style), owns the
+// 1 kHz control loop, the plant I/O and the control socket.
+#include <systemd/sd-daemon.h>
+
+#include <CLI/CLI.hpp>
+#include <boost/asio.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>  // before Asio: boost 1.74's awaitable.hpp needs std::exchange
+
+#include "can_plant_io.hpp"
+#include "control/registry.hpp"
+#include "daemon_config.hpp"
+#include "log.hpp"
+#include "rt_loop.hpp"
+#include "server.hpp"
+#include "sim_plant_io.hpp"
+
+namespace asio = boost::asio;
+using namespace sprayd;
+using namespace sprayd::daemon;
+
+namespace {
+
+std::string default_config_path() {
+    if (const char* d = std::getenv("CONFIGURATION_DIRECTORY"); d && *d)
+        return std::string(d) + "/sprayd.toml";
+    return "/etc/sprayd/sprayd.toml";
+}
+
+int check_config(const std::string& file) {
+    try {
+        const DaemonConfig c = load_daemon_config(file);
+        const GainBound b = gain_bound(c);
+        std::printf("%s: ok\n", file.c_str());
+        std::printf("  plant I/O %s, controller %s, %d sections x %d nozzles\n", c.backend.c_str(),
+                    c.model.controller.c_str(), c.boom.sections, c.boom.nozzles_per_section);
+        std::printf("  paper-smc gains E = %g, a = %g, h-hat = %g s; bound E < %.4g (%s)\n",
+                    c.model.controllers.paper_smc.E, c.model.controllers.paper_smc.a,
+                    c.model.controllers.paper_smc.hhat_s, b.e_max, b.why.c_str());
+        std::printf("  socket %s, database %s, control group %s\n", c.socket.c_str(),
+                    c.database.c_str(), c.control_group.c_str());
+        return 0;
+    } catch (const config::ConfigError& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 1;
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{
+        "sprayd: boom-pressure controller for agricultural sprayers.\n"
+        "Runs in the foreground; logs to stderr (the journal under systemd)."};
+    std::string config_file, scenario, socket_path, db_path, check_file;
+    bool sim = false, no_rt = false;
+    app.add_option("--config", config_file,
+                   "Configuration file (default " + default_config_path() +
+                       ", built-in defaults if it does not exist)");
+    app.add_flag("--sim", sim, "Run on the simulated sprayer (the evaluation model in-process)");
+    app.add_option("--scenario", scenario, "Scenario for the simulated sprayer (docs/SCENARIOS.md)")
+        ->check(CLI::ExistingFile);
+    app.add_option("--socket", socket_path,
+                   "Control socket (default /run/sprayd/sprayd.sock, or "
+                   "$RUNTIME_DIRECTORY/sprayd.sock)");
+    app.add_option("--db", db_path,
+                   "History database (default /var/lib/sprayd/history.db, or "
+                   "$STATE_DIRECTORY/history.db)");
+    app.add_flag("--no-rt", no_rt, "Do not ask for SCHED_FIFO or mlockall (development)");
+    app.add_option("--check-config", check_file,
+                   "Check a configuration file, print a summary and exit")
+        ->check(CLI::ExistingFile);
+    app.set_version_flag("--version", "sprayd 0.1.0");
+    CLI11_PARSE(app, argc, argv);
+
+    if (!check_file.empty()) return check_config(check_file);
+
+    DaemonConfig cfg;
+    try {
+        if (!config_file.empty()) {
+            cfg = load_daemon_config(config_file);
+        } else if (std::filesystem::exists(default_config_path())) {
+            config_file = default_config_path();
+            cfg = load_daemon_config(config_file);
+        } else {
+            log::notice("no configuration file at " + default_config_path() +
+                        ": using the built-in defaults");
+        }
+    } catch (const config::ConfigError& e) {
+        log::error(e.what());
+        return 1;
+    }
+    apply_environment_defaults(cfg);
+    if (!socket_path.empty()) cfg.socket = socket_path;
+    if (!db_path.empty()) cfg.database = db_path;
+    if (sim) cfg.backend = "sim";
+    if (!scenario.empty()) cfg.scenario = scenario;
+
+    // Plant I/O.
+    std::unique_ptr<PlantIo> io;
+    try {
+        if (cfg.backend == "sim") {
+            sim::Scenario sc;
+            sc.plant = cfg.model.plant;
+            if (!cfg.scenario.empty()) sc = sim::load_scenario(cfg.scenario, cfg.model.plant);
+            io = std::make_unique<SimPlantIo>(sc, cfg.boom.sections, cfg.boom.nozzles_per_section,
+                                              cfg.initial_setpoint_bar);
+            log::info("plant: simulated sprayer" +
+                      (cfg.scenario.empty() ? std::string() : ", scenario " + cfg.scenario));
+        } else {
+            io = std::make_unique<CanPlantIo>(open_socketcan(cfg.can), cfg.can, cfg.boom.sections,
+                                              cfg.boom.nozzles_per_section);
+            log::info("plant: CAN on " + cfg.can.interface);
+        }
+    } catch (const config::ConfigError& e) {
+        log::error(e.what());
+        return 1;
+    } catch (const std::exception& e) {
+        log::error(std::string("cannot open the plant I/O: ") + e.what());
+        return 1;
+    }
+
+    // Controllers: every one built now, so a switch at run time allocates nothing.
+    std::vector<std::unique_ptr<control::Controller>> controllers;
+    std::vector<std::string> names;
+    std::size_t active = 0;
+    for (auto n : control::controller_names()) {
+        if (n == cfg.model.controller) active = names.size();
+        names.emplace_back(n);
+        controllers.push_back(control::make_controller(n, cfg.model.controllers, cfg.period_s));
+    }
+    control::Supervisor sup(cfg.safety, cfg.regulation, cfg.boom.nozzle);
+    sup.set_pressure_setpoint(cfg.initial_setpoint_bar);
+    sup.set_rate(cfg.initial_rate_lha);
+    sup.set_mode(control::Mode::off);  // start-up is always in off
+
+    RtOptions ro;
+    ro.period_s = cfg.period_s;
+    ro.realtime = !no_rt;
+    ro.priority = cfg.rt_priority;
+    ro.lock_memory = cfg.lock_memory;
+    RtLoop rt(ro, *io, sup, std::move(controllers), active);
+
+    asio::io_context ioc;
+    Server server(ioc, cfg, rt, names, active);
+    try {
+        server.start();
+    } catch (const std::exception& e) {
+        log::error(std::string("cannot serve the control socket: ") + e.what());
+        return 1;
+    }
+    rt.start();
+    log::info("serving " + cfg.socket + "; controller " + names[active] + "; mode off");
+
+    asio::steady_timer warn_timer(ioc, std::chrono::milliseconds(100));
+    warn_timer.async_wait([&](boost::system::error_code ec) {
+        if (!ec && !rt.startup_warnings().empty()) log::warning(rt.startup_warnings());
+    });
+
+    sd_notify(0, "READY=1");
+
+    // STATUS= for systemctl status, at the configured period.
+    asio::steady_timer status_timer(ioc);
+    std::function<void()> status_tick = [&] {
+        sd_notify(0, ("STATUS=" + server.systemd_status()).c_str());
+        status_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(cfg.status_period_s)));
+        status_timer.async_wait([&](boost::system::error_code ec) {
+            if (!ec) status_tick();
+        });
+    };
+    status_tick();
+
+    // WATCHDOG=1 only while the control loop is alive: its heartbeat must have moved.
+    asio::steady_timer wd_timer(ioc);
+    std::uint64_t usec = 0;
+    std::uint64_t last_beat = rt.heartbeat();
+    bool stalled_logged = false;
+    std::function<void()> wd_tick = [&] {
+        const std::uint64_t beat = rt.heartbeat();
+        if (beat != last_beat) {
+            sd_notify(0, "WATCHDOG=1");
+            stalled_logged = false;
+        } else if (!stalled_logged) {
+            log::error("control loop stalled: withholding the watchdog");
+            stalled_logged = true;
+        }
+        last_beat = beat;
+        wd_timer.expires_after(std::chrono::microseconds(usec / 2));
+        wd_timer.async_wait([&](boost::system::error_code ec) {
+            if (!ec) wd_tick();
+        });
+    };
+    if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) {
+        wd_timer.expires_after(std::chrono::microseconds(usec / 2));
+        wd_timer.async_wait([&](boost::system::error_code ec) {
+            if (!ec) wd_tick();
+        });
+    }
+
+    asio::signal_set signals(ioc, SIGINT, SIGTERM);
+    signals.async_wait([&](boost::system::error_code ec, int sig) {
+        if (ec) return;
+        log::info(std::string("stopping on ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT"));
+        sd_notify(0, "STOPPING=1");
+        rt.stop();  // the valve holds, sections close
+        server.stop();
+        status_timer.cancel();
+        wd_timer.cancel();
+        warn_timer.cancel();
+        ioc.stop();
+    });
+    ::signal(SIGPIPE, SIG_IGN);
+
+    ioc.run();
+    rt.stop();
+    server.stop();
+    log::info("stopped: valve holding, sections closed");
+    return 0;
+}

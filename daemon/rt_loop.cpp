@@ -1,0 +1,256 @@
+#include "rt_loop.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <cmath>
+#include <cstring>
+#include <ctime>
+
+#include "control/paper_smc.hpp"
+
+namespace sprayd::daemon {
+
+namespace {
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+
+std::int64_t to_ns(const timespec& t) {
+    return t.tv_sec * kNsPerS + t.tv_nsec;
+}
+timespec from_ns(std::int64_t ns) {
+    timespec t{};
+    t.tv_sec = static_cast<time_t>(ns / kNsPerS);
+    t.tv_nsec = static_cast<long>(ns % kNsPerS);
+    return t;
+}
+std::int64_t now_ns() {
+    timespec t{};
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return to_ns(t);
+}
+
+// Touch the stack the loop will use so that no page fault happens inside a period.
+[[gnu::noinline]] void prefault_stack() {
+    volatile unsigned char buf[256 * 1024];
+    for (std::size_t i = 0; i < sizeof buf; i += 4096)
+        buf[i] = 0;
+}
+}  // namespace
+
+void LatencyHistogram::record(std::int64_t us) {
+    if (us < 0) us = 0;
+    std::size_t bin;
+    if (us < kFine)
+        bin = static_cast<std::size_t>(us);
+    else if (us < kFine + kCoarse * 100)
+        bin = static_cast<std::size_t>(kFine + (us - kFine) / 100);
+    else
+        bin = kFine + kCoarse;
+    bins_[bin].fetch_add(1, std::memory_order_relaxed);
+    count_.fetch_add(1, std::memory_order_relaxed);
+    std::int64_t m = max_us_.load(std::memory_order_relaxed);
+    while (us > m && !max_us_.compare_exchange_weak(m, us, std::memory_order_relaxed)) {
+    }
+}
+
+LatencyHistogram::Summary LatencyHistogram::summary() const {
+    Summary s{0, 0, 0, 0, 0};
+    std::uint64_t total = 0;
+    for (const auto& b : bins_)
+        total += b.load(std::memory_order_relaxed);
+    s.count = total;
+    s.max = static_cast<double>(max_us_.load(std::memory_order_relaxed));
+    if (total == 0) return s;
+    auto value_of = [](std::size_t bin) {
+        if (bin < kFine) return static_cast<double>(bin);
+        return static_cast<double>(kFine) + static_cast<double>(bin - kFine) * 100.0;
+    };
+    const double want[3] = {0.5, 0.99, 0.999};
+    double* out[3] = {&s.p50, &s.p99, &s.p999};
+    for (int q = 0; q < 3; ++q) {
+        const auto target =
+            static_cast<std::uint64_t>(std::ceil(want[q] * static_cast<double>(total)));
+        std::uint64_t acc = 0;
+        for (std::size_t i = 0; i < bins_.size(); ++i) {
+            acc += bins_[i].load(std::memory_order_relaxed);
+            if (acc >= target) {
+                *out[q] = std::min(value_of(i), s.max);
+                break;
+            }
+        }
+    }
+    return s;
+}
+
+RtLoop::RtLoop(const RtOptions& o, PlantIo& io, control::Supervisor& sup,
+               std::vector<std::unique_ptr<control::Controller>> controllers, std::size_t active)
+    : opt_(o), io_(io), sup_(sup), controllers_(std::move(controllers)), active_(active) {
+    sup_.set_controller(controllers_.at(active_).get());
+}
+
+RtLoop::~RtLoop() {
+    stop();
+}
+
+std::string RtLoop::startup_warnings() const {
+    std::string w;
+    if (no_fifo_)
+        w += "SCHED_FIFO at priority " + std::to_string(opt_.priority) +
+             " not permitted: the loop runs at normal priority (give sprayd CAP_SYS_NICE or run "
+             "it from its systemd unit). ";
+    if (no_mlock_)
+        w += "mlockall not permitted: memory may be paged out (give sprayd CAP_IPC_LOCK or a "
+             "higher RLIMIT_MEMLOCK). ";
+    return w;
+}
+
+void RtLoop::start() {
+    if (running_) return;
+    running_ = true;
+    thread_ = std::thread([this] { run(); });
+}
+
+void RtLoop::stop() {
+    if (!running_.exchange(false)) return;
+    if (thread_.joinable()) thread_.join();
+    // Safe state: the motor stops (the ball holds by its own friction), sections close.
+    io_.write(last_t_, opt_.period_s, 0.0, 0u);
+}
+
+void RtLoop::run() {
+    if (opt_.realtime) {
+        if (opt_.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) no_mlock_ = true;
+        sched_param sp{};
+        sp.sched_priority = opt_.priority;
+        if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) no_fifo_ = true;
+    }
+    prefault_stack();
+    const auto period_ns = static_cast<std::int64_t>(std::llround(opt_.period_s * 1e9));
+    std::int64_t next = now_ns();
+    while (running_.load(std::memory_order_relaxed)) {
+        next += period_ns;
+        const timespec ts = from_ns(next);
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+        }
+        const std::int64_t late = now_ns() - next;
+        latency_.record(late / 1000);
+        std::uint64_t missed = 0;
+        if (late >= period_ns) {
+            // Whole periods were missed: count them, skip them, keep the phase.
+            missed = static_cast<std::uint64_t>(late / period_ns);
+            next += static_cast<std::int64_t>(missed) * period_ns;
+            overruns_.fetch_add(missed, std::memory_order_relaxed);
+        }
+        cycle_ += missed;
+        const double dt = opt_.period_s * static_cast<double>(missed + 1);
+        cycle(static_cast<double>(cycle_) * opt_.period_s, dt);
+        ++cycle_;
+    }
+}
+
+void RtLoop::step_once() {
+    cycle(static_cast<double>(cycle_) * opt_.period_s, opt_.period_s);
+    ++cycle_;
+}
+
+void RtLoop::apply(const RtCommand& c, double t_s) {
+    using K = RtCommand::Kind;
+    switch (c.kind) {
+        case K::set_mode:
+            sup_.set_mode(static_cast<control::Mode>(c.i));
+            break;
+        case K::set_pressure:
+            sup_.set_pressure_setpoint(c.a);
+            break;
+        case K::set_rate:
+            sup_.set_rate(c.a);
+            break;
+        case K::set_sections:
+            sup_.set_sections(c.i);
+            break;
+        case K::jog:
+            sup_.jog(c.i == 1 ? 1 : -1, c.a, t_s);
+            break;
+        case K::set_gains:
+            for (auto& ctl : controllers_)
+                if (auto* p = dynamic_cast<control::PaperSmc*>(ctl.get()))
+                    p->set_gains(c.a, c.b, c.c);
+            break;
+        case K::set_controller:
+            if (c.i < controllers_.size()) {
+                active_ = c.i;
+                sup_.set_controller(controllers_[active_].get());
+            }
+            break;
+    }
+}
+
+void RtLoop::cycle(double t_s, double dt_s) {
+    RtCommand cmd;
+    while (commands_.pop(cmd))
+        apply(cmd, t_s);
+
+    PlantReading r;
+    io_.read(t_s, r);
+    if (r.stall_s > 0.0) {
+        // Test hook: the loop hangs, as a stuck driver call would. The watchdog must notice.
+        const timespec ts = from_ns(static_cast<std::int64_t>(r.stall_s * 1e9));
+        nanosleep(&ts, nullptr);
+    }
+    if (r.section_request) {
+        sup_.set_sections(r.sections);
+        events_.push(
+            RtEvent{RtEvent::Kind::sections_by_scenario, control::Alarm::count, r.sections, t_s});
+    }
+    const std::uint32_t applied = sup_.mode() == control::Mode::off ? 0u : sup_.sections();
+    control::SupervisorInput in;
+    in.t_s = t_s;
+    in.dt_s = dt_s;
+    in.pressure_pa = r.pressure_pa;
+    in.pressure_fresh = r.pressure_fresh;
+    in.speed_kmh = r.speed_kmh;
+    in.speed_valid = r.speed_valid;
+    in.nozzles_total = io_.nozzles_total();
+    in.nozzles_for_sections = io_.nozzles_for(applied);
+    const control::SupervisorOutput out = sup_.step(in);
+    io_.write(t_s, dt_s, out.voltage_v, out.sections);
+    last_t_ = t_s;
+
+    const std::uint32_t alarms = sup_.alarms();
+    if (alarms != last_alarms_) {
+        for (std::size_t a = 0; a < control::kAlarmCount; ++a) {
+            const std::uint32_t bit = 1u << a;
+            if ((alarms ^ last_alarms_) & bit)
+                events_.push(RtEvent{
+                    (alarms & bit) ? RtEvent::Kind::alarm_raised : RtEvent::Kind::alarm_cleared,
+                    static_cast<control::Alarm>(a), 0, t_s});
+        }
+        last_alarms_ = alarms;
+    }
+
+    RtSample s;
+    s.cycle = cycle_;
+    s.t_s = t_s;
+    s.pressure_pa = r.pressure_pa;
+    s.setpoint_pa = out.setpoint_pa;
+    s.speed_kmh = r.speed_kmh;
+    s.speed_valid = r.speed_valid;
+    const auto* ctl = controllers_[active_].get();
+    s.valve_deg_est = ctl->telemetry().valve_deg_est;
+    s.valve_deg_true = io_.true_valve_deg();
+    s.voltage_v = out.voltage_v;
+    s.mode = sup_.mode();
+    s.sections_requested = sup_.sections();
+    s.sections_applied = out.sections;
+    s.nozzles_open = in.nozzles_for_sections;
+    s.alarms = alarms;
+    s.regulating = out.regulating;
+    s.setpoint_bar = sup_.pressure_setpoint_bar();
+    s.rate_lha = sup_.rate_lha();
+    s.controller = static_cast<std::uint8_t>(active_);
+    if (!samples_.push(s)) dropped_.fetch_add(1, std::memory_order_relaxed);
+    heartbeat_.fetch_add(1, std::memory_order_relaxed);
+}
+
+}  // namespace sprayd::daemon

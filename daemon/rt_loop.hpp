@@ -1,0 +1,156 @@
+// The 1 kHz loop: read -> update -> write, on its own real-time thread.
+//
+// The period is kept with clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC; a late wake-up
+// is measured into a histogram, and whole periods that were missed are counted and skipped
+// (never run back to back to catch up). Commands come in and samples and events go out
+// through wait-free single-producer/single-consumer queues: the loop never waits for a client,
+// the disk or the network, never allocates and never logs.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <boost/lockfree/spsc_queue.hpp>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "control/controller.hpp"
+#include "control/supervisor.hpp"
+#include "plant_io.hpp"
+
+namespace sprayd::daemon {
+
+struct RtCommand {
+    enum class Kind : std::uint8_t {
+        set_mode,        // i = Mode
+        set_pressure,    // a = bar
+        set_rate,        // a = L/ha
+        set_sections,    // i = mask
+        jog,             // i = direction (+1 close, -1 open), a = ms
+        set_gains,       // a = E, b = a, c = h-hat
+        set_controller,  // i = index
+    };
+    Kind kind = Kind::set_mode;
+    std::uint32_t i = 0;
+    double a = 0.0, b = 0.0, c = 0.0;
+};
+
+/// One period as the loop saw it.
+struct RtSample {
+    std::uint64_t cycle = 0;
+    double t_s = 0.0;
+    double pressure_pa = 0.0;
+    double setpoint_pa = 0.0;
+    double speed_kmh = 0.0;
+    bool speed_valid = false;
+    double valve_deg_est = 0.0;
+    double valve_deg_true = 0.0;  // NaN where the plant does not know it
+    double voltage_v = 0.0;
+    control::Mode mode = control::Mode::off;
+    std::uint32_t sections_requested = 0;
+    std::uint32_t sections_applied = 0;
+    int nozzles_open = 0;
+    std::uint32_t alarms = 0;
+    bool regulating = false;
+    double setpoint_bar = 0.0;  // the operator's pressure set-point
+    double rate_lha = 0.0;      // the operator's target rate
+    std::uint8_t controller = 0;
+};
+
+struct RtEvent {
+    enum class Kind : std::uint8_t { alarm_raised, alarm_cleared, sections_by_scenario };
+    Kind kind = Kind::alarm_raised;
+    control::Alarm alarm = control::Alarm::overpressure;
+    std::uint32_t value = 0;
+    double t_s = 0.0;
+};
+
+/// Wake-up latency in microseconds: 1 us bins to 2 ms, 100 us bins to 102 ms, one overflow bin.
+class LatencyHistogram {
+  public:
+    void record(std::int64_t us);
+    struct Summary {
+        double p50, p99, p999, max;
+        std::uint64_t count;
+    };
+    Summary summary() const;
+
+  private:
+    static constexpr int kFine = 2000;
+    static constexpr int kCoarse = 1000;
+    std::array<std::atomic<std::uint32_t>, kFine + kCoarse + 1> bins_{};
+    std::atomic<std::uint64_t> count_{0};
+    std::atomic<std::int64_t> max_us_{0};
+};
+
+struct RtOptions {
+    double period_s = 0.001;
+    bool realtime = true;  // SCHED_FIFO and mlockall where permitted
+    int priority = 80;
+    bool lock_memory = true;
+};
+
+class RtLoop {
+  public:
+    RtLoop(const RtOptions& o, PlantIo& io, control::Supervisor& sup,
+           std::vector<std::unique_ptr<control::Controller>> controllers, std::size_t active);
+    ~RtLoop();
+    RtLoop(const RtLoop&) = delete;
+    RtLoop& operator=(const RtLoop&) = delete;
+
+    void start();
+    /// Ends the loop and leaves the plant safe: motor off (the valve holds), sections closed.
+    void stop();
+
+    /// From the one producer thread (the server). False when the queue is full.
+    bool push_command(const RtCommand& c) { return commands_.push(c); }
+    template <class F>
+    std::size_t drain_samples(F&& f) {
+        return samples_.consume_all(f);
+    }
+    template <class F>
+    std::size_t drain_events(F&& f) {
+        return events_.consume_all(f);
+    }
+
+    std::uint64_t heartbeat() const { return heartbeat_.load(std::memory_order_relaxed); }
+    std::uint64_t overruns() const { return overruns_.load(std::memory_order_relaxed); }
+    std::uint64_t samples_dropped() const { return dropped_.load(std::memory_order_relaxed); }
+    const LatencyHistogram& latency() const { return latency_; }
+    double period_s() const { return opt_.period_s; }
+    /// Set once the thread has started: what real-time features it could not get.
+    std::string startup_warnings() const;
+    bool running() const { return running_.load(); }
+    const std::vector<std::unique_ptr<control::Controller>>& controllers() const {
+        return controllers_;
+    }
+
+    /// One period, for tests that step the loop by hand (no thread, no sleeping).
+    void step_once();
+
+  private:
+    void run();
+    void cycle(double t_s, double dt_s);
+    void apply(const RtCommand& c, double t_s);
+
+    RtOptions opt_;
+    PlantIo& io_;
+    control::Supervisor& sup_;
+    std::vector<std::unique_ptr<control::Controller>> controllers_;
+    std::size_t active_;
+    boost::lockfree::spsc_queue<RtCommand, boost::lockfree::capacity<256>> commands_;
+    boost::lockfree::spsc_queue<RtSample, boost::lockfree::capacity<8192>> samples_;
+    boost::lockfree::spsc_queue<RtEvent, boost::lockfree::capacity<1024>> events_;
+    LatencyHistogram latency_;
+    std::atomic<std::uint64_t> heartbeat_{0}, overruns_{0}, dropped_{0};
+    std::atomic<bool> running_{false};
+    std::atomic<bool> no_fifo_{false}, no_mlock_{false};
+    std::thread thread_;
+    std::uint64_t cycle_ = 0;
+    std::uint32_t last_alarms_ = 0;
+    double last_t_ = 0.0;
+};
+
+}  // namespace sprayd::daemon

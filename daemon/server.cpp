@@ -1,0 +1,712 @@
+#include "server.hpp"
+
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <deque>
+#include <filesystem>
+
+#include "control/stability.hpp"
+#include "log.hpp"
+#include "protocol/protocol.hpp"
+
+namespace sprayd::daemon {
+
+namespace asio = boost::asio;
+using local = asio::local::stream_protocol;
+using nlohmann::json;
+using protocol::Error;
+
+namespace {
+constexpr std::size_t kFrameQueueBytes = 32 * 1024;  // beyond this, watch frames are dropped
+constexpr std::size_t kHardQueueBytes = 256 * 1024;  // beyond this, the client is dropped
+constexpr double kDropClientAfterS = 5.0;            // dropping frames this long: drop client
+constexpr auto kTick = std::chrono::milliseconds(10);
+
+double round_to(double v, double step) {
+    return std::round(v / step) * step;
+}
+}  // namespace
+
+// One client connection.
+class Session : public std::enable_shared_from_this<Session> {
+  public:
+    Session(Server& srv, local::socket sock) : srv_(srv), sock_(std::move(sock)) {}
+
+    void start(gid_t control_gid) {
+        peer_ = identify_peer(sock_.native_handle(), control_gid);
+        send(protocol::to_line(srv_.banner(peer_)));
+        read();
+    }
+
+    void send(const std::string& line) {
+        if (closed_) return;
+        if (out_bytes_ + line.size() > kHardQueueBytes) {
+            // Not even replies are read: the connection goes, the daemon does not grow.
+            ++srv_.mutable_stats().clients_dropped_slow;
+            log::warning("dropping client " + peer_.user + " (pid " + std::to_string(peer_.pid) +
+                         "): it does not read its replies");
+            close();
+            return;
+        }
+        out_.push_back(line);
+        out_bytes_ += line.size();
+        if (!writing_) write();
+    }
+
+    // A telemetry frame: dropped when the client is behind, and the client dropped when it
+    // stays behind.
+    void send_frame(const std::string& line, std::chrono::steady_clock::time_point now) {
+        if (out_bytes_ > kFrameQueueBytes) {
+            ++srv_.mutable_stats().frames_dropped;
+            ++frames_dropped_;
+            if (!dropping_) {
+                dropping_ = true;
+                dropping_since_ = now;
+            } else if (std::chrono::duration<double>(now - dropping_since_).count() >
+                       kDropClientAfterS) {
+                ++srv_.mutable_stats().clients_dropped_slow;
+                log::warning("dropping client " + peer_.user + " (pid " +
+                             std::to_string(peer_.pid) +
+                             "): it has not read its watch stream for " +
+                             std::to_string(static_cast<int>(kDropClientAfterS)) + " s");
+                close();
+            }
+            return;
+        }
+        dropping_ = false;
+        send(line);
+    }
+
+    void close() {
+        if (closed_) return;
+        closed_ = true;
+        boost::system::error_code ec;
+        sock_.shutdown(local::socket::shutdown_both, ec);
+        sock_.close(ec);
+        srv_.close_session(this);
+    }
+
+    const Peer& peer() const { return peer_; }
+    int watch_hz = 0;
+    long watch_left = -1;  // frames still to send; -1: no limit
+    std::chrono::steady_clock::time_point next_frame{};
+    json watch_id;
+
+  private:
+    void read() {
+        auto self = shared_from_this();
+        sock_.async_read_some(
+            asio::buffer(rbuf_), [this, self](boost::system::error_code ec, std::size_t n) {
+                if (ec || closed_) {
+                    close();
+                    return;
+                }
+                for (std::size_t i = 0; i < n && !closed_; ++i) {
+                    const char c = rbuf_[i];
+                    if (c == '\n') {
+                        if (discarding_) {
+                            send(protocol::to_line(protocol::error(
+                                nullptr, Error::line_too_long,
+                                "request longer than " + std::to_string(protocol::kMaxLineBytes) +
+                                    " bytes; it was discarded")));
+                            discarding_ = false;
+                        } else {
+                            line(line_);
+                        }
+                        line_.clear();
+                    } else if (!discarding_) {
+                        if (line_.size() >= protocol::kMaxLineBytes) {
+                            discarding_ = true;
+                            line_.clear();
+                        } else {
+                            line_.push_back(c);
+                        }
+                    }
+                }
+                if (!closed_) read();
+            });
+    }
+
+    void line(const std::string& text) {
+        if (text.find_first_not_of(" \t\r") == std::string::npos) return;  // blank line
+        json req = json::parse(text, nullptr, false);
+        json reply;
+        if (req.is_discarded() || !req.is_object()) {
+            reply = protocol::error(nullptr, Error::bad_json,
+                                    "not a JSON object; every request is one object on one line, "
+                                    "e.g. {\"class\":\"status\",\"id\":1}");
+        } else {
+            reply = srv_.handle(*this, req);
+        }
+        if (!reply.is_null()) send(protocol::to_line(reply));
+    }
+
+    void write() {
+        if (out_.empty() || closed_) {
+            writing_ = false;
+            return;
+        }
+        writing_ = true;
+        auto self = shared_from_this();
+        asio::async_write(sock_, asio::buffer(out_.front()),
+                          [this, self](boost::system::error_code ec, std::size_t) {
+                              if (ec) {
+                                  close();
+                                  return;
+                              }
+                              out_bytes_ -= out_.front().size();
+                              out_.pop_front();
+                              write();
+                          });
+    }
+
+    Server& srv_;
+    local::socket sock_;
+    Peer peer_;
+    std::array<char, 4096> rbuf_{};
+    std::string line_;
+    bool discarding_ = false;
+    std::deque<std::string> out_;
+    std::size_t out_bytes_ = 0;
+    bool writing_ = false;
+    bool closed_ = false;
+    bool dropping_ = false;
+    std::chrono::steady_clock::time_point dropping_since_{};
+    std::uint64_t frames_dropped_ = 0;
+};
+
+Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
+               std::vector<std::string> controller_names, std::size_t active_controller)
+    : io_(io),
+      cfg_(cfg),
+      rt_(rt),
+      acceptor_(io),
+      timer_(io),
+      controller_names_(std::move(controller_names)),
+      active_controller_(active_controller),
+      control_gid_(lookup_group(cfg.control_group)),
+      wall_start_(std::chrono::system_clock::now()) {
+    const auto& p = cfg.model.controllers.paper_smc;
+    E_ = p.E;
+    a_ = p.a;
+    hhat_ = p.hhat_s;
+    ud_ = p.u_d();
+    latest_.setpoint_bar = cfg.initial_setpoint_bar;
+    latest_.rate_lha = cfg.initial_rate_lha;
+    latest_.controller = static_cast<std::uint8_t>(active_controller);
+}
+
+Server::~Server() {
+    stop();
+}
+
+void Server::start() {
+    namespace fs = std::filesystem;
+    const fs::path path(cfg_.socket);
+    if (path.has_parent_path() && !fs::exists(path.parent_path())) {
+        std::error_code ec;
+        fs::create_directories(path.parent_path(), ec);
+        if (ec)
+            throw std::runtime_error("cannot create " + path.parent_path().string() + ": " +
+                                     ec.message());
+        ::chmod(path.parent_path().c_str(), 0770);
+    }
+    if (cfg_.socket.size() >= sizeof(sockaddr_un::sun_path))
+        throw std::runtime_error("socket path " + cfg_.socket + " is longer than " +
+                                 std::to_string(sizeof(sockaddr_un::sun_path) - 1) + " bytes");
+    if (fs::exists(fs::symlink_status(path))) {
+        // Another sprayd answering there? Then do not steal its socket.
+        local::socket probe(io_);
+        boost::system::error_code ec;
+        probe.connect(local::endpoint(cfg_.socket), ec);
+        if (!ec) throw std::runtime_error("another sprayd is already serving " + cfg_.socket);
+        fs::remove(path);
+    }
+    acceptor_.open(local());
+    acceptor_.bind(local::endpoint(cfg_.socket));
+    acceptor_.listen(protocol::kMaxClients);
+    // The directory's permissions are the lock (0770, group sprayd); the socket itself is open.
+    ::chmod(cfg_.socket.c_str(), 0666);
+    if (control_gid_ == static_cast<gid_t>(-1))
+        log::notice("control group \"" + cfg_.control_group +
+                    "\" does not exist: only root may change settings");
+    accept();
+    next_tick_ = std::chrono::steady_clock::now();
+    tick();
+}
+
+void Server::stop() {
+    if (stopped_) return;
+    stopped_ = true;
+    boost::system::error_code ec;
+    timer_.cancel();
+    acceptor_.close(ec);
+    auto sessions = sessions_;  // close() edits the list
+    for (auto& s : sessions)
+        s->close();
+    sessions_.clear();
+    std::error_code fec;
+    std::filesystem::remove(cfg_.socket, fec);
+}
+
+void Server::accept() {
+    acceptor_.async_accept([this](boost::system::error_code ec, local::socket sock) {
+        if (ec) {
+            if (ec != asio::error::operation_aborted && !stopped_) accept();
+            return;
+        }
+        ++stats_.clients_total;
+        if (sessions_.size() >= static_cast<std::size_t>(protocol::kMaxClients)) {
+            ++stats_.clients_refused;
+            const std::string msg = protocol::to_line(
+                protocol::error(nullptr, Error::busy,
+                                "too many clients (" + std::to_string(protocol::kMaxClients) +
+                                    "); try again later"));
+            boost::system::error_code wec;
+            asio::write(sock, asio::buffer(msg), wec);
+            sock.close(wec);
+        } else {
+            auto s = std::make_shared<Session>(*this, std::move(sock));
+            sessions_.push_back(s);
+            s->start(control_gid_);
+        }
+        accept();
+    });
+}
+
+void Server::close_session(Session* s) {
+    sessions_.remove_if([s](const std::shared_ptr<Session>& p) { return p.get() == s; });
+}
+
+bool Server::push(const RtCommand& c) {
+    return rt_.push_command(c);
+}
+
+std::string Server::iso_time(double loop_t_s) const {
+    const auto tp = wall_start_ + std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                      std::chrono::duration<double>(loop_t_s));
+    const auto ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(tp.time_since_epoch()).count();
+    const std::time_t secs = static_cast<std::time_t>(ms / 1000);
+    std::tm tm{};
+    gmtime_r(&secs, &tm);
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                  tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                  static_cast<int>(ms % 1000));
+    return buf;
+}
+
+json Server::banner(const Peer& p) const {
+    return {{"class", "version"},
+            {"release", "0.1.0"},
+            {"proto_major", protocol::kProtoMajor},
+            {"proto_minor", protocol::kProtoMinor},
+            {"plant", cfg_.backend},
+            {"user", p.user},
+            {"writable", p.writer}};
+}
+
+json Server::alarms_json(std::uint32_t alarms) const {
+    json a = json::array();
+    for (std::size_t i = 0; i < control::kAlarmCount; ++i) {
+        if (!(alarms & (1u << i))) continue;
+        const auto al = static_cast<control::Alarm>(i);
+        a.push_back({{"code", control::alarm_code(al)},
+                     {"since", iso_time(alarm_since_[i])},
+                     {"message", control::alarm_message(al)}});
+    }
+    return a;
+}
+
+json Server::status_json() const {
+    const RtSample& s = latest_;
+    json sections = json::array();
+    for (int i = 0; i < cfg_.boom.sections; ++i)
+        sections.push_back(((s.sections_requested >> i) & 1u) != 0);
+    const auto lat = rt_.latency().summary();
+    const GainBound b = gain_bound(cfg_);
+    json j = {
+        {"class", "status"},
+        {"time", iso_time(s.t_s)},
+        {"uptime_s", round_to(s.t_s, 0.001)},
+        {"mode", control::mode_name(s.mode)},
+        {"regulating", s.regulating},
+        {"pressure_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
+        {"setpoint_bar",
+         round_to((s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar), 1e-4)},
+        {"pressure_setpoint_bar", s.setpoint_bar},
+        {"target_rate_lha", s.rate_lha},
+        {"speed_kmh", round_to(s.speed_kmh, 1e-3)},
+        {"speed_source", s.speed_valid ? "sim" : "none"},
+        {"controller", controller_names_.at(s.controller)},
+        {"controllers", controller_names_},
+        {"gains", {{"E", E_}, {"a", a_}, {"hhat", hhat_}, {"ud", ud_}}},
+        {"gain_bound", {{"E_max", round_to(b.e_max, 1e-4)}, {"why", b.why}}},
+        {"valve_deg_est", round_to(s.valve_deg_est, 1e-4)},
+        {"voltage_v", round_to(s.voltage_v, 1e-3)},
+        {"sections", sections},
+        {"nozzles_open", s.nozzles_open},
+        {"alarms", alarms_json(s.alarms)},
+        {"plant", cfg_.backend},
+        {"clients", sessions_.size()},
+        {"rt",
+         {{"period_us", static_cast<int>(std::lround(rt_.period_s() * 1e6))},
+          {"cycles", s.cycle},
+          {"overruns", rt_.overruns()},
+          {"latency_us",
+           {{"p50", lat.p50}, {"p99", lat.p99}, {"p999", lat.p999}, {"max", lat.max}}}}},
+    };
+    if (!std::isnan(s.valve_deg_true)) j["valve_deg_sim"] = round_to(s.valve_deg_true, 1e-4);
+    if (s.mode == control::Mode::rate) j["target_rate_lha"] = s.rate_lha;
+    return j;
+}
+
+json Server::sample_json() const {
+    const RtSample& s = latest_;
+    json alarms = json::array();
+    for (std::size_t i = 0; i < control::kAlarmCount; ++i)
+        if (s.alarms & (1u << i))
+            alarms.push_back(control::alarm_code(static_cast<control::Alarm>(i)));
+    return {
+        {"class", "sample"},
+        {"t", round_to(s.t_s, 0.001)},
+        {"mode", control::mode_name(s.mode)},
+        {"pressure_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
+        {"setpoint_bar",
+         round_to((s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar), 1e-4)},
+        {"speed_kmh", round_to(s.speed_kmh, 1e-3)},
+        {"valve_deg_est", round_to(s.valve_deg_est, 1e-4)},
+        {"voltage_v", round_to(s.voltage_v, 1e-3)},
+        {"sections", s.sections_requested},
+        {"alarms", alarms}};
+}
+
+std::string Server::systemd_status() const {
+    char buf[160];
+    const RtSample& s = latest_;
+    std::snprintf(buf, sizeof buf, "mode %s, %.2f bar (set-point %.2f bar)%s",
+                  std::string(control::mode_name(s.mode)).c_str(), s.pressure_pa * 1e-5,
+                  s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar,
+                  s.alarms ? ", ALARM" : "");
+    return buf;
+}
+
+void Server::tick() {
+    // Take what the loop produced: keep the newest period, pass the events on.
+    rt_.drain_samples([this](const RtSample& s) {
+        latest_ = s;
+        have_sample_ = true;
+    });
+    std::vector<json> events;
+    rt_.drain_events([&](const RtEvent& e) {
+        if (e.kind == RtEvent::Kind::sections_by_scenario) {
+            log::info("scenario switched sections to mask " + std::to_string(e.value));
+            return;
+        }
+        const auto idx = static_cast<std::size_t>(e.alarm);
+        const bool raised = e.kind == RtEvent::Kind::alarm_raised;
+        if (raised) alarm_since_[idx] = e.t_s;
+        const std::string code(control::alarm_code(e.alarm));
+        if (raised)
+            log::warning("alarm " + code + ": " + std::string(control::alarm_message(e.alarm)));
+        else
+            log::notice("alarm " + code + " cleared");
+        events.push_back({{"class", "alarm"},
+                          {"code", code},
+                          {"state", raised ? "raised" : "cleared"},
+                          {"time", iso_time(e.t_s)},
+                          {"message", control::alarm_message(e.alarm)}});
+    });
+    const auto now = std::chrono::steady_clock::now();
+    std::string frame;
+    auto sessions = sessions_;  // sending may close a session
+    for (auto& s : sessions) {
+        if (s->watch_hz <= 0) continue;
+        for (const auto& ev : events)
+            s->send(protocol::to_line(ev));
+        if (!have_sample_ || now < s->next_frame) continue;
+        if (frame.empty()) frame = protocol::to_line(sample_json());
+        s->next_frame += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(1.0 / s->watch_hz));
+        if (s->next_frame < now) s->next_frame = now;
+        s->send_frame(frame, now);
+        if (s->watch_left > 0 && --s->watch_left == 0) s->watch_hz = 0;
+    }
+    next_tick_ += kTick;
+    if (next_tick_ < now) next_tick_ = now + kTick;
+    timer_.expires_at(next_tick_);
+    timer_.async_wait([this](boost::system::error_code ec) {
+        if (!ec && !stopped_) tick();
+    });
+}
+
+namespace {
+// Field helpers: each returns false after filling `err` with the reply to send.
+bool need_number(const json& req, const char* key, double lo, double hi, const char* unit,
+                 double& out, json& err, const json& id, const std::string& hint = "") {
+    if (!req.contains(key)) {
+        err =
+            protocol::error(id, Error::missing_field,
+                            std::string("\"") + key + "\" is required (a number in " + unit + ")");
+        return false;
+    }
+    const json& v = req[key];
+    if (!v.is_number()) {
+        err = protocol::error(id, Error::bad_value,
+                              std::string("\"") + key + "\" must be a number in " + unit);
+        return false;
+    }
+    out = v.get<double>();
+    if (!std::isfinite(out) || out < lo || out > hi) {
+        err = protocol::error(id, Error::out_of_range,
+                              std::string(key) + " = " + config::format_number(out) + " " + unit +
+                                  " is outside the allowed range " + config::format_number(lo) +
+                                  " to " + config::format_number(hi) + " " + unit + hint);
+        return false;
+    }
+    return true;
+}
+
+bool need_string(const json& req, const char* key, std::string& out, json& err, const json& id,
+                 const std::string& allowed) {
+    if (!req.contains(key)) {
+        err = protocol::error(id, Error::missing_field,
+                              std::string("\"") + key + "\" is required: one of " + allowed);
+        return false;
+    }
+    if (!req[key].is_string()) {
+        err = protocol::error(id, Error::bad_value,
+                              std::string("\"") + key + "\" must be one of " + allowed);
+        return false;
+    }
+    out = req[key].get<std::string>();
+    return true;
+}
+}  // namespace
+
+json Server::handle(Session& s, const json& req) {
+    const json id = req.contains("id") ? req["id"] : json(nullptr);
+    if (!req.contains("class")) {
+        return protocol::error(id, Error::missing_field,
+                               "\"class\" is required: the request's name, e.g. \"status\"");
+    }
+    if (!req["class"].is_string())
+        return protocol::error(id, Error::bad_value, "\"class\" must be a string");
+    const std::string cls = req["class"].get<std::string>();
+    static const char* kKnown =
+        "status, version, watch, set_mode, set_pressure, set_rate, set_section, jog, nudge, "
+        "set_gains, set_controller";
+    const bool known = cls == "status" || cls == "version" || cls == "watch" || cls == "set_mode" ||
+                       cls == "set_pressure" || cls == "set_rate" || cls == "set_section" ||
+                       cls == "jog" || cls == "nudge" || cls == "set_gains" ||
+                       cls == "set_controller";
+    if (!known)
+        return protocol::error(id, Error::unknown_command,
+                               "unknown request \"" + cls + "\"; known: " + kKnown);
+    auto with_id = [&](json j) {
+        if (!id.is_null()) j["id"] = id;
+        return j;
+    };
+    if (!protocol::is_read_only_command(cls) && !s.peer().writer)
+        return protocol::error(id, Error::not_authorized,
+                               "user " + s.peer().user + " may only read; \"" + cls +
+                                   "\" needs root or membership of group " + cfg_.control_group);
+    json err;
+    const RtSample& cur = latest_;
+
+    if (cls == "status") return with_id(status_json());
+    if (cls == "version") return with_id(banner(s.peer()));
+    if (cls == "watch") {
+        double hz = 10.0;
+        if (req.contains("hz") && !need_number(req, "hz", 0.0, 1e6, "Hz", hz, err, id)) return err;
+        double count = -1.0;
+        if (req.contains("count") &&
+            !need_number(req, "count", 1.0, 1e12, "frames", count, err, id))
+            return err;
+        const int capped = static_cast<int>(std::min<double>(std::ceil(hz), protocol::kMaxWatchHz));
+        s.watch_hz = capped;
+        s.watch_left = count > 0 ? static_cast<long>(count) : -1;
+        s.next_frame = std::chrono::steady_clock::now();
+        json r = {{"class", "watch"}, {"enabled", capped > 0}, {"hz", capped}};
+        if (hz > protocol::kMaxWatchHz)
+            r["note"] = "capped at " + std::to_string(protocol::kMaxWatchHz) + " Hz";
+        return with_id(r);
+    }
+    if (cls == "set_mode") {
+        std::string m;
+        if (!need_string(req, "mode", m, err, id, "off, manual, pressure, rate")) return err;
+        const auto mode = control::parse_mode(m);
+        if (!mode)
+            return protocol::error(id, Error::bad_value,
+                                   "mode \"" + m + "\" is not one of off, manual, pressure, rate");
+        if (!push({RtCommand::Kind::set_mode, static_cast<std::uint32_t>(*mode), 0, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        log::info("mode " + m + " by " + s.peer().user);
+        return with_id({{"class", cls}, {"ok", true}, {"mode", m}});
+    }
+    if (cls == "set_pressure") {
+        double bar = 0;
+        const auto& r = cfg_.regulation;
+        if (!need_number(req, "bar", r.min_bar, r.max_bar, "bar", bar, err, id,
+                         " (the nozzles' range: regulation.min_bar to regulation.max_bar)"))
+            return err;
+        if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        log::info("pressure set-point " + config::format_number(bar) + " bar by " + s.peer().user);
+        return with_id({{"class", cls}, {"ok", true}, {"setpoint_bar", bar}});
+    }
+    if (cls == "set_rate") {
+        double lha = 0;
+        if (!need_number(req, "lha", 1.0, 2000.0, "L/ha", lha, err, id)) return err;
+        if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        log::info("target rate " + config::format_number(lha) + " L/ha by " + s.peer().user);
+        return with_id({{"class", cls}, {"ok", true}, {"target_rate_lha", lha}});
+    }
+    if (cls == "set_section") {
+        std::uint32_t mask = cur.sections_requested;
+        const std::uint32_t all =
+            cfg_.boom.sections >= 32 ? ~0u : ((1u << cfg_.boom.sections) - 1u);
+        if (!req.contains("on"))
+            return protocol::error(id, Error::missing_field, "\"on\" is required (true or false)");
+        if (!req["on"].is_boolean())
+            return protocol::error(id, Error::bad_value, "\"on\" must be true or false");
+        const bool on = req["on"].get<bool>();
+        if (req.contains("section") && req["section"].is_string() && req["section"] == "all") {
+            mask = on ? all : 0u;
+        } else {
+            double n = 0;
+            if (!need_number(req, "section", 1, cfg_.boom.sections, "(section number)", n, err, id))
+                return err;
+            if (n != std::floor(n))
+                return protocol::error(id, Error::bad_value,
+                                       "\"section\" must be a whole number or \"all\"");
+            const std::uint32_t bit = 1u << (static_cast<int>(n) - 1);
+            mask = on ? (mask | bit) : (mask & ~bit);
+        }
+        if (!push({RtCommand::Kind::set_sections, mask, 0, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        latest_.sections_requested = mask;  // so that a following request builds on it
+        json sec = json::array();
+        for (int i = 0; i < cfg_.boom.sections; ++i)
+            sec.push_back(((mask >> i) & 1u) != 0);
+        log::info("sections " + sec.dump() + " by " + s.peer().user);
+        return with_id({{"class", cls}, {"ok", true}, {"sections", sec}});
+    }
+    if (cls == "jog") {
+        std::string dir;
+        if (!need_string(req, "direction", dir, err, id, "open, close")) return err;
+        if (dir != "open" && dir != "close")
+            return protocol::error(id, Error::bad_value,
+                                   "direction \"" + dir + "\" is not open or close");
+        double ms = 0;
+        if (!need_number(req, "ms", 1.0, 5000.0, "ms", ms, err, id)) return err;
+        if (cur.mode != control::Mode::manual)
+            return protocol::error(
+                id, Error::wrong_mode,
+                "jog needs manual mode; the mode is " + std::string(control::mode_name(cur.mode)));
+        if (!push({RtCommand::Kind::jog, dir == "close" ? 1u : 0u, ms, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        return with_id({{"class", cls}, {"ok", true}, {"direction", dir}, {"ms", ms}});
+    }
+    if (cls == "nudge") {
+        std::string dir;
+        if (!need_string(req, "direction", dir, err, id, "up, down")) return err;
+        if (dir != "up" && dir != "down")
+            return protocol::error(id, Error::bad_value,
+                                   "direction \"" + dir + "\" is not up or down");
+        const double k = 1.0 + (dir == "up" ? 1.0 : -1.0) * cfg_.regulation.nudge_pct / 100.0;
+        if (cur.mode == control::Mode::rate) {
+            const double lha = std::clamp(round_to(cur.rate_lha * k, 0.1), 1.0, 2000.0);
+            if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
+                return protocol::error(id, Error::busy, "the control loop is busy; try again");
+            latest_.rate_lha = lha;
+            return with_id({{"class", cls}, {"ok", true}, {"target_rate_lha", lha}});
+        }
+        if (cur.mode == control::Mode::pressure) {
+            const auto& r = cfg_.regulation;
+            const double bar =
+                std::clamp(round_to(cur.setpoint_bar * k, 0.001), r.min_bar, r.max_bar);
+            if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
+                return protocol::error(id, Error::busy, "the control loop is busy; try again");
+            latest_.setpoint_bar = bar;
+            return with_id({{"class", cls}, {"ok", true}, {"setpoint_bar", bar}});
+        }
+        return protocol::error(id, Error::wrong_mode,
+                               "nudge needs pressure or rate mode; the mode is " +
+                                   std::string(control::mode_name(cur.mode)));
+    }
+    if (cls == "set_gains") {
+        double E = E_, a = a_, hhat = hhat_;
+        if (req.contains("E") && !need_number(req, "E", 0.0, 1000.0, "1/s", E, err, id)) return err;
+        if (req.contains("a") && !need_number(req, "a", 0.0, 1000.0, "1/s", a, err, id)) return err;
+        if (req.contains("hhat") && !need_number(req, "hhat", 0.0, 1.0, "s", hhat, err, id))
+            return err;
+        if (!req.contains("E") && !req.contains("a") && !req.contains("hhat"))
+            return protocol::error(id, Error::missing_field,
+                                   "give at least one of \"E\", \"a\", \"hhat\"");
+        bool force = false;
+        if (req.contains("force")) {
+            if (!req["force"].is_boolean())
+                return protocol::error(id, Error::bad_value, "\"force\" must be true or false");
+            force = req["force"].get<bool>();
+        }
+        const GainBound b = gain_bound(cfg_);
+        const bool unstable = E >= b.e_max;
+        if (unstable && !force)
+            return protocol::error(id, Error::unstable_gains,
+                                   "E = " + config::format_number(E) + " is not below " +
+                                       config::format_number(b.e_max) + " (" + b.why +
+                                       "); send \"force\":true to apply it anyway");
+        if (!push({RtCommand::Kind::set_gains, 0, E, a, hhat}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        E_ = E;
+        a_ = a;
+        hhat_ = hhat;
+        std::string what = "gains E=" + config::format_number(E) +
+                           " a=" + config::format_number(a) +
+                           " hhat=" + config::format_number(hhat) + " by " + s.peer().user;
+        if (unstable)
+            log::warning(what + ", FORCED beyond the stability bound " +
+                         config::format_number(b.e_max) + " (" + b.why + ")");
+        else
+            log::info(what);
+        return with_id({{"class", cls},
+                        {"ok", true},
+                        {"forced", unstable},
+                        {"gains", {{"E", E}, {"a", a}, {"hhat", hhat}, {"ud", ud_}}}});
+    }
+    if (cls == "set_controller") {
+        std::string name;
+        std::string list;
+        for (const auto& n : controller_names_)
+            list += (list.empty() ? "" : ", ") + n;
+        if (!need_string(req, "name", name, err, id, list)) return err;
+        std::size_t idx = controller_names_.size();
+        for (std::size_t i = 0; i < controller_names_.size(); ++i)
+            if (controller_names_[i] == name) idx = i;
+        if (idx == controller_names_.size())
+            return protocol::error(id, Error::bad_value,
+                                   "controller \"" + name + "\" is not one of " + list);
+        if (name == "paper-smc" && E_ >= gain_bound(cfg_).e_max)
+            return protocol::error(id, Error::unstable_gains,
+                                   "paper-smc's E = " + config::format_number(E_) +
+                                       " is not below " +
+                                       config::format_number(gain_bound(cfg_).e_max) + " (" +
+                                       gain_bound(cfg_).why + ")");
+        if (!push({RtCommand::Kind::set_controller, static_cast<std::uint32_t>(idx), 0, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        log::info("controller " + name + " by " + s.peer().user);
+        return with_id({{"class", cls}, {"ok", true}, {"controller", name}});
+    }
+    return protocol::error(id, Error::unknown_command, "unknown request \"" + cls + "\"");
+}
+
+}  // namespace sprayd::daemon

@@ -1,0 +1,83 @@
+// The control socket: a Unix stream socket speaking JSON lines (docs/PROTOCOL.md), on one
+// Boost.Asio thread. Requests are checked here (authorization, ranges, stability bounds) and
+// only then handed to the real-time loop; telemetry goes out at each client's chosen rate.
+// Slow clients are dealt with in one place: a client that does not read loses watch frames,
+// and then its connection; the daemon never blocks on it and never grows for it.
+#pragma once
+
+#include <boost/asio.hpp>
+#include <chrono>
+#include <cstdint>
+#include <list>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>  // before Asio: boost 1.74's awaitable.hpp needs std::exchange
+
+#include "auth.hpp"
+#include "daemon_config.hpp"
+#include "rt_loop.hpp"
+
+namespace sprayd::daemon {
+
+class Session;
+
+struct ServerStats {
+    std::uint64_t clients_total = 0;
+    std::uint64_t clients_refused = 0;
+    std::uint64_t frames_dropped = 0;
+    std::uint64_t clients_dropped_slow = 0;
+};
+
+class Server {
+  public:
+    Server(boost::asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
+           std::vector<std::string> controller_names, std::size_t active_controller);
+    ~Server();
+
+    /// Binds the socket (removing a stale one) and starts accepting. Throws std::runtime_error.
+    void start();
+    /// Stops accepting, closes every client and removes the socket file.
+    void stop();
+
+    /// The newest period the loop reported (updated every 10 ms).
+    const RtSample& latest() const { return latest_; }
+    nlohmann::json status_json() const;
+    const ServerStats& stats() const { return stats_; }
+    std::size_t clients() const { return sessions_.size(); }
+    std::string systemd_status() const;
+
+    // For sessions.
+    nlohmann::json handle(Session& s, const nlohmann::json& req);
+    void close_session(Session* s);
+    nlohmann::json banner(const Peer& p) const;
+    ServerStats& mutable_stats() { return stats_; }
+
+  private:
+    void accept();
+    void tick();
+    nlohmann::json sample_json() const;
+    nlohmann::json alarms_json(std::uint32_t alarms) const;
+    std::string iso_time(double loop_t_s) const;
+    bool push(const RtCommand& c);
+
+    boost::asio::io_context& io_;
+    const DaemonConfig& cfg_;
+    RtLoop& rt_;
+    boost::asio::local::stream_protocol::acceptor acceptor_;
+    boost::asio::steady_timer timer_;
+    std::list<std::shared_ptr<Session>> sessions_;
+    std::vector<std::string> controller_names_;
+    std::size_t active_controller_;
+    gid_t control_gid_;
+    RtSample latest_{};
+    bool have_sample_ = false;
+    std::array<double, control::kAlarmCount> alarm_since_{};
+    double E_, a_, hhat_, ud_;
+    std::chrono::system_clock::time_point wall_start_;
+    std::chrono::steady_clock::time_point next_tick_;
+    ServerStats stats_;
+    bool stopped_ = false;
+};
+
+}  // namespace sprayd::daemon
