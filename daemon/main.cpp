@@ -3,14 +3,13 @@
 #include <systemd/sd-daemon.h>
 
 #include <CLI/CLI.hpp>
-#include <boost/asio.hpp>
+#include "asio.hpp"
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <utility>  // before Asio: boost 1.74's awaitable.hpp needs std::exchange
 
 #include "can_plant_io.hpp"
 #include "control/registry.hpp"

@@ -5,14 +5,13 @@
 // and then its connection; the daemon never blocks on it and never grows for it.
 #pragma once
 
-#include <boost/asio.hpp>
+#include "asio.hpp"
 #include <chrono>
 #include <cstdint>
 #include <list>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <utility>  // before Asio: boost 1.74's awaitable.hpp needs std::exchange
 
 #include "auth.hpp"
 #include "daemon_config.hpp"
