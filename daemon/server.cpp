@@ -338,7 +338,8 @@ json Server::status_json() const {
         {"uptime_s", round_to(s.t_s, 0.001)},
         {"mode", control::mode_name(s.mode)},
         {"regulating", s.regulating},
-        {"pressure_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
+        {"pressure_bar", round_to(mean_pressure_pa() * 1e-5, 1e-4)},
+        {"pressure_raw_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
         {"setpoint_bar",
          round_to((s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar), 1e-4)},
         {"pressure_setpoint_bar", s.setpoint_bar},
@@ -368,6 +369,13 @@ json Server::status_json() const {
     return j;
 }
 
+double Server::mean_pressure_pa() const {
+    if (recent_n_ == 0) return latest_.pressure_pa;
+    double sum = 0.0;
+    for (std::size_t i = 0; i < recent_n_; ++i) sum += recent_pa_[i];
+    return sum / static_cast<double>(recent_n_);
+}
+
 json Server::sample_json() const {
     const RtSample& s = latest_;
     json alarms = json::array();
@@ -392,7 +400,7 @@ std::string Server::systemd_status() const {
     char buf[160];
     const RtSample& s = latest_;
     std::snprintf(buf, sizeof buf, "mode %s, %.2f bar (set-point %.2f bar)%s",
-                  std::string(control::mode_name(s.mode)).c_str(), s.pressure_pa * 1e-5,
+                  std::string(control::mode_name(s.mode)).c_str(), mean_pressure_pa() * 1e-5,
                   s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar,
                   s.alarms ? ", ALARM" : "");
     return buf;
@@ -403,6 +411,9 @@ void Server::tick() {
     rt_.drain_samples([this](const RtSample& s) {
         latest_ = s;
         have_sample_ = true;
+        recent_pa_[recent_pos_] = s.pressure_pa;
+        recent_pos_ = (recent_pos_ + 1) % recent_pa_.size();
+        recent_n_ = std::min(recent_n_ + 1, recent_pa_.size());
     });
     std::vector<json> events;
     rt_.drain_events([&](const RtEvent& e) {

@@ -70,6 +70,9 @@ class Server {
     std::size_t active_controller_;
     gid_t control_gid_;
     RtSample latest_{};
+    std::array<double, 50> recent_pa_{};  // the last 50 periods: a 50 ms mean for displays
+    std::size_t recent_n_ = 0, recent_pos_ = 0;
+    double mean_pressure_pa() const;
     bool have_sample_ = false;
     std::array<double, control::kAlarmCount> alarm_since_{};
     double E_, a_, hhat_, ud_;

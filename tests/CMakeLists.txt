@@ -20,6 +20,7 @@ sprayd_test(test_stability)
 sprayd_test(test_paper_smc)
 sprayd_test(test_sprayd_controller)
 sprayd_test(test_metrics)
+sprayd_test(test_supervisor)
 
 # The command lines, as a user runs them.
 set(SPRAYCTL $<TARGET_FILE:sprayctl>)
@@ -56,3 +57,13 @@ add_test(NAME cli.sim_config COMMAND ${SPRAYBENCH} sim --config ${PROJECT_SOURCE
 # Benchmarks run once, tiny, so they cannot rot.
 add_test(NAME bench.micro_once COMMAND ${SPRAYBENCH} micro --benchmark_min_time=0.001)
 set_tests_properties(bench.micro_once PROPERTIES PASS_REGULAR_EXPRESSION "BM_EvaluationModelSecond.*BM_PaperSmcUpdate")
+
+# Components of the daemon.
+function(sprayd_daemon_test name)
+  sprayd_test(${name})
+  target_link_libraries(${name} PRIVATE sprayd_daemon)
+endfunction()
+sprayd_daemon_test(test_rt_loop)
+# It replaces the global operator new/delete to count allocations.
+target_compile_options(test_rt_loop PRIVATE -Wno-mismatched-new-delete)
+sprayd_daemon_test(test_can_plant_io)

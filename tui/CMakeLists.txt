@@ -1,4 +1,8 @@
-# The clients: sprayctl (scripts) and, later, spraytop (the dashboard).
-add_executable(sprayctl sprayctl.cpp analyze_command.cpp)
-target_link_libraries(sprayctl PRIVATE sprayd_common CLI11::CLI11 sprayd_warnings)
+# The clients: sprayctl (scripts) and the client library they share.
+add_library(sprayd_client STATIC client.cpp)
+target_include_directories(sprayd_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sprayd_client PUBLIC sprayd_common PRIVATE sprayd_warnings)
+
+add_executable(sprayctl sprayctl.cpp analyze_command.cpp control_commands.cpp)
+target_link_libraries(sprayctl PRIVATE sprayd_client CLI11::CLI11 sprayd_warnings)
 install(TARGETS sprayctl RUNTIME DESTINATION bin)

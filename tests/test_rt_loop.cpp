@@ -1,0 +1,137 @@
+// The real-time loop: no allocation on its path, its period kept, commands applied.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <new>
+#include <thread>
+
+#include "control/registry.hpp"
+#include "rt_loop.hpp"
+#include "sim_plant_io.hpp"
+
+using namespace sprayd;
+using namespace sprayd::daemon;
+
+// Every allocation of this test binary is counted while `g_counting` is set.
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocs{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+    if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(n ? n : 1)) return p;
+    throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+struct Rig {
+    Rig() : io(scenario(), 6, 8, 2.0), sup(control::SafetyParams{}, control::RegulationParams{}, rate::NozzleRating{}) {
+        control::ControllerSettings s;
+        std::vector<std::unique_ptr<control::Controller>> cs;
+        for (auto n : control::controller_names()) cs.push_back(control::make_controller(n, s, 0.001));
+        RtOptions o;
+        o.realtime = false;
+        rt = std::make_unique<RtLoop>(o, io, sup, std::move(cs), 0);
+    }
+    static sim::Scenario scenario() {
+        sim::Scenario sc;
+        sc.speed = {{0.0, 8.0}};
+        return sc;
+    }
+    SimPlantIo io;
+    control::Supervisor sup;
+    std::unique_ptr<RtLoop> rt;
+};
+}  // namespace
+
+TEST(RtLoop, NoAllocationOnTheRealTimePath) {
+    Rig r;
+    using K = RtCommand::Kind;
+    ASSERT_TRUE(r.rt->push_command({K::set_sections, 0x3F, 0, 0, 0}));
+    ASSERT_TRUE(r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0}));
+    for (int k = 0; k < 200; ++k) r.rt->step_once();  // warm up
+    // The counter sees allocations (so that this test can fail).
+    g_counting = true;
+    int* volatile probe = new int(1);  // volatile: the pair may not be elided
+    delete probe;
+    g_counting = false;
+    ASSERT_EQ(g_allocs.load(), 1);
+    g_allocs = 0;
+    g_counting = true;
+    // Every kind of command, every mode, a controller switch and section switches.
+    r.rt->push_command({K::set_pressure, 0, 3.0, 0, 0});
+    for (int k = 0; k < 2000; ++k) r.rt->step_once();
+    r.rt->push_command({K::set_sections, 0x0F, 0, 0, 0});
+    r.rt->push_command({K::set_controller, 1, 0, 0, 0});
+    r.rt->push_command({K::set_gains, 0, 5.0, 8.0, 0.05});
+    for (int k = 0; k < 2000; ++k) r.rt->step_once();
+    r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::rate), 0, 0, 0});
+    r.rt->push_command({K::set_rate, 0, 150.0, 0, 0});
+    for (int k = 0; k < 2000; ++k) r.rt->step_once();
+    r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::manual), 0, 0, 0});
+    r.rt->push_command({K::jog, 1, 50.0, 0, 0});
+    for (int k = 0; k < 500; ++k) r.rt->step_once();
+    g_counting = false;
+    EXPECT_EQ(g_allocs.load(), 0);
+    // The samples went out (drained here, outside the counted window).
+    std::size_t n = r.rt->drain_samples([](const RtSample&) {});
+    EXPECT_GT(n, 0u);
+}
+
+TEST(RtLoop, ThreadKeepsItsPeriodWithoutAllocating) {
+    Rig r;
+    r.rt->start();
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the thread is up
+    const auto beat0 = r.rt->heartbeat();
+    const auto over0 = r.rt->overruns();
+    g_allocs = 0;
+    g_counting = true;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < 10; ++k) {
+        r.rt->push_command({RtCommand::Kind::set_pressure, 0, 2.0 + 0.1 * k, 0, 0});
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    g_counting = false;
+    const auto periods = (r.rt->heartbeat() - beat0) + (r.rt->overruns() - over0);
+    r.rt->stop();
+    r.rt->drain_samples([](const RtSample&) {});
+    EXPECT_EQ(g_allocs.load(), 0);
+    // Executed plus skipped periods account for the wall time, one per millisecond.
+    EXPECT_NEAR(static_cast<double>(periods), wall * 1000.0, wall * 1000.0 * 0.02 + 5);
+    const auto lat = r.rt->latency().summary();
+    EXPECT_GT(lat.count, 900u);
+}
+
+TEST(RtLoop, StopLeavesThePlantSafe) {
+    Rig r;
+    r.rt->push_command({RtCommand::Kind::set_sections, 0x3F, 0, 0, 0});
+    r.rt->push_command({RtCommand::Kind::set_mode, static_cast<std::uint32_t>(control::Mode::manual), 0, 0, 0});
+    r.rt->push_command({RtCommand::Kind::jog, 1, 1000.0, 0, 0});
+    r.rt->start();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    r.rt->stop();  // mid-jog
+    EXPECT_EQ(r.io.model().nozzles_open(), 0);  // sections closed
+    const double x = r.io.model().valve_deg();
+    EXPECT_TRUE(r.io.model().stuck() || std::abs(r.io.model().speed_deg_s()) < 20.0);
+    (void)x;
+}
+
+TEST(LatencyHistogram, Percentiles) {
+    LatencyHistogram h;
+    for (int i = 0; i < 1000; ++i) h.record(i < 990 ? 50 : 5000);
+    const auto s = h.summary();
+    EXPECT_EQ(s.count, 1000u);
+    EXPECT_DOUBLE_EQ(s.p50, 50.0);
+    EXPECT_DOUBLE_EQ(s.p99, 50.0);
+    EXPECT_NEAR(s.p999, 5000.0, 100.0);
+    EXPECT_DOUBLE_EQ(s.max, 5000.0);
+}

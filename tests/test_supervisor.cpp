@@ -1,0 +1,172 @@
+// Modes and the always-on safety functions, without threads or I/O.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "control/supervisor.hpp"
+
+using namespace sprayd::control;
+
+namespace {
+// A controller that records what it was asked and returns a fixed voltage.
+struct FakeController final : Controller {
+    std::string_view name() const override { return "fake"; }
+    void reset(double p) override {
+        ++resets;
+        last_reset_pa = p;
+    }
+    double update(const ControlInput& in) override {
+        last = in;
+        ++updates;
+        return 5.0;
+    }
+    ControllerTelemetry telemetry() const override { return {}; }
+    int resets = 0, updates = 0;
+    double last_reset_pa = 0;
+    ControlInput last;
+};
+
+struct Rig {
+    Rig() : sup(SafetyParams{}, RegulationParams{}, sprayd::rate::NozzleRating{}) {
+        sup.set_controller(&ctl);
+    }
+    SupervisorOutput step(double bar, bool fresh = true, double kmh = 0, bool speed = false) {
+        SupervisorInput in;
+        in.t_s = t;
+        in.pressure_pa = bar * 1e5;
+        in.pressure_fresh = fresh;
+        in.speed_kmh = kmh;
+        in.speed_valid = speed;
+        in.nozzles_total = 48;
+        in.nozzles_for_sections = 48;
+        t += 0.001;
+        return sup.step(in);
+    }
+    FakeController ctl;
+    Supervisor sup;
+    double t = 0;
+};
+}  // namespace
+
+TEST(Supervisor, StartsOffWithSectionsClosedAndTheValveHolding) {
+    Rig r;
+    r.sup.set_sections(0x3F);
+    const auto out = r.step(2.0);
+    EXPECT_EQ(r.sup.mode(), Mode::off);
+    EXPECT_EQ(out.sections, 0u);
+    EXPECT_EQ(out.voltage_v, 0.0);
+    EXPECT_FALSE(out.regulating);
+    EXPECT_EQ(r.ctl.updates, 0);
+}
+
+TEST(Supervisor, PressureModeRunsTheControllerFromABumplessStart) {
+    Rig r;
+    r.sup.set_sections(0x3F);
+    r.sup.set_pressure_setpoint(3.0);
+    r.sup.set_mode(Mode::pressure);
+    const auto out = r.step(2.0);
+    EXPECT_TRUE(out.regulating);
+    EXPECT_EQ(out.sections, 0x3Fu);
+    EXPECT_EQ(out.voltage_v, 5.0);
+    EXPECT_EQ(r.ctl.resets, 1);
+    EXPECT_DOUBLE_EQ(r.ctl.last_reset_pa, 2.0e5);
+    EXPECT_DOUBLE_EQ(r.ctl.last.setpoint_pa, 3.0e5);
+    r.step(2.0);
+    EXPECT_EQ(r.ctl.resets, 1);  // only on the way in
+}
+
+TEST(Supervisor, RateModeFollowsTheFormulaAndClampsWithAlarms) {
+    Rig r;
+    r.sup.set_rate(200.0);
+    r.sup.set_mode(Mode::rate);
+    // 200 L/ha at 8 km/h with 0.5 m spacing and 1.58 L/min at 3 bar: 2.136 bar.
+    auto out = r.step(2.0, true, 8.0, true);
+    EXPECT_NEAR(out.setpoint_pa / 1e5, 3.0 * std::pow(200.0 * 8 * 0.5 / 600 / 1.58, 2), 1e-9);
+    EXPECT_NEAR(out.setpoint_pa / 1e5, 2.136, 1e-3);
+    out = r.step(2.0, true, 20.0, true);  // 13.3 bar needed
+    EXPECT_TRUE(r.sup.alarm(Alarm::too_fast));
+    EXPECT_DOUBLE_EQ(out.setpoint_pa / 1e5, 5.0);
+    out = r.step(2.0, true, 4.0, true);  // 0.53 bar
+    EXPECT_FALSE(r.sup.alarm(Alarm::too_fast));
+    EXPECT_TRUE(r.sup.alarm(Alarm::too_slow));
+    out = r.step(2.0, true, 0.5, true);  // below "regulation off below": the valve holds
+    EXPECT_FALSE(out.regulating);
+    EXPECT_EQ(out.voltage_v, 0.0);
+}
+
+TEST(Supervisor, OverpressureDrivesTheValveOpenInAnyMode) {
+    for (Mode m : {Mode::off, Mode::manual, Mode::pressure}) {
+        Rig r;
+        r.sup.set_mode(m);
+        SupervisorOutput out;
+        for (int k = 0; k < 10; ++k) out = r.step(6.8);
+        EXPECT_TRUE(r.sup.alarm(Alarm::overpressure));
+        EXPECT_EQ(out.voltage_v, -12.0) << mode_name(m);  // negative: opening
+        for (int k = 0; k < 50; ++k) out = r.step(6.2);   // below the limit, above the clear level
+        EXPECT_TRUE(r.sup.alarm(Alarm::overpressure));
+        for (int k = 0; k < 150; ++k) out = r.step(5.5);
+        EXPECT_FALSE(r.sup.alarm(Alarm::overpressure));
+    }
+}
+
+TEST(Supervisor, LostSignalStopsRegulationWithin50ms) {
+    Rig r;
+    r.sup.set_mode(Mode::pressure);
+    for (int k = 0; k < 100; ++k) r.step(2.0);
+    int ms = 0;
+    SupervisorOutput out;
+    while (!r.sup.alarm(Alarm::pressure_lost) && ms < 1000) {
+        out = r.step(2.0, false);
+        ++ms;
+    }
+    EXPECT_LE(ms, 50);
+    EXPECT_EQ(out.voltage_v, 0.0);
+    EXPECT_FALSE(out.regulating);
+    for (int k = 0; k < 5; ++k) out = r.step(2.0);
+    EXPECT_FALSE(r.sup.alarm(Alarm::pressure_lost));
+    EXPECT_TRUE(out.regulating);
+    EXPECT_EQ(r.ctl.resets, 2);  // restarted bumplessly after the fault
+}
+
+TEST(Supervisor, OutOfRangeSignalRaisesWithin50ms) {
+    for (double bad : {-1.25, 15.0}) {
+        Rig r;
+        r.sup.set_mode(Mode::pressure);
+        for (int k = 0; k < 100; ++k) r.step(2.0);
+        int ms = 0;
+        SupervisorOutput out;
+        while (!r.sup.alarm(Alarm::pressure_out_of_range) && ms < 1000) {
+            out = r.step(bad);
+            ++ms;
+        }
+        EXPECT_LE(ms, 50) << bad;
+        EXPECT_EQ(out.voltage_v, 0.0);
+        EXPECT_FALSE(r.sup.alarm(Alarm::overpressure)) << "a short is not an overpressure";
+        for (int k = 0; k < 20; ++k) out = r.step(2.0 + k * 1e-4);
+        EXPECT_FALSE(r.sup.alarm(Alarm::pressure_out_of_range));
+    }
+}
+
+TEST(Supervisor, StuckSignalWhileDrivenRaises) {
+    Rig r;  // the fake controller always drives at 5 V
+    r.sup.set_mode(Mode::pressure);
+    int ms = 0;
+    while (!r.sup.alarm(Alarm::pressure_stuck) && ms < 3000) {
+        r.step(2.5);  // exactly the same reading every period
+        ++ms;
+    }
+    EXPECT_GE(ms, 1000);
+    EXPECT_LE(ms, 1000 + 50);
+}
+
+TEST(Supervisor, JogOnlyInManualAndOnlyForItsTime) {
+    Rig r;
+    r.sup.jog(1, 100, r.t);
+    EXPECT_EQ(r.step(2.0).voltage_v, 0.0);  // off: ignored
+    r.sup.set_mode(Mode::manual);
+    r.sup.jog(-1, 20, r.t);
+    int on = 0;
+    for (int k = 0; k < 100; ++k)
+        if (r.step(2.0).voltage_v == -12.0) ++on;
+    EXPECT_EQ(on, 20);
+}

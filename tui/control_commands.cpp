@@ -1,0 +1,207 @@
+#include "control_commands.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "client.hpp"
+
+namespace sprayd::tui {
+
+using nlohmann::json;
+
+namespace {
+
+struct Usage : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+double parse_number(const std::string& s, const std::string& what) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+        v = std::stod(s, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (used != s.size() || !std::isfinite(v)) throw Usage(what + ": \"" + s + "\" is not a number");
+    return v;
+}
+
+void print_status(const json& st) {
+    auto num = [&](const char* k, int prec) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.*f", prec, st.value(k, 0.0));
+        return std::string(b);
+    };
+    std::printf("mode        %s%s\n", st.value("mode", "?").c_str(),
+                st.value("regulating", false) ? " (regulating)" : "");
+    std::printf("pressure    %s bar   set-point %s bar\n", num("pressure_bar", 2).c_str(),
+                num("setpoint_bar", 2).c_str());
+    std::printf("speed       %s km/h (%s)   target rate %s L/ha\n", num("speed_kmh", 1).c_str(),
+                st.value("speed_source", "none").c_str(), num("target_rate_lha", 0).c_str());
+    std::printf("valve       %s deg (estimate)   motor %s V\n", num("valve_deg_est", 2).c_str(),
+                num("voltage_v", 2).c_str());
+    std::string sec;
+    int i = 1;
+    for (const auto& s : st.value("sections", json::array())) {
+        sec += s.get<bool>() ? "[" + std::to_string(i) + "]" : " " + std::to_string(i) + " ";
+        ++i;
+    }
+    std::printf("sections    %s  (%d nozzles open)\n", sec.c_str(), st.value("nozzles_open", 0));
+    const json g = st.value("gains", json::object());
+    const json b = st.value("gain_bound", json::object());
+    std::printf("controller  %s   paper-smc gains E=%g a=%g hhat=%g (E must stay below %.4g: %s)\n",
+                st.value("controller", "?").c_str(), g.value("E", 0.0), g.value("a", 0.0),
+                g.value("hhat", 0.0), b.value("E_max", 0.0), b.value("why", "").c_str());
+    const json alarms = st.value("alarms", json::array());
+    if (alarms.empty()) std::printf("alarms      none\n");
+    for (const auto& a : alarms)
+        std::printf("ALARM       %s since %s: %s\n", a.value("code", "").c_str(),
+                    a.value("since", "").c_str(), a.value("message", "").c_str());
+    const json rt = st.value("rt", json::object());
+    const json lat = rt.value("latency_us", json::object());
+    std::printf("rt          %d us period, %llu overruns; wake-up latency p50 %g us, p99 %g us, "
+                "p99.9 %g us, max %g us\n",
+                rt.value("period_us", 0), static_cast<unsigned long long>(rt.value("overruns", 0ull)),
+                lat.value("p50", 0.0), lat.value("p99", 0.0), lat.value("p999", 0.0),
+                lat.value("max", 0.0));
+}
+
+// Sends one request; prints the daemon's refusal on stderr. Returns the exit code.
+int send(Client& c, const json& req, bool print_json) {
+    const json r = c.request(req);
+    if (r.value("class", "") == "error") {
+        std::fprintf(stderr, "sprayctl: %s: %s\n", r.value("code", "error").c_str(),
+                     r.value("message", "").c_str());
+        return 1;
+    }
+    if (print_json) std::printf("%s\n", r.dump().c_str());
+    return 0;
+}
+
+}  // namespace
+
+void add_control_commands(CLI::App& app, ControlOptions& opt) {
+    app.add_option("--socket", opt.socket, "sprayd's control socket (default $SPRAYD_SOCKET, then /run/sprayd/sprayd.sock)");
+    app.add_flag("--json", opt.json, "Print the daemon's replies as JSON (one object per line)");
+    auto words = [&](CLI::App* sub, const char* help) {
+        sub->add_option("args", opt.args, help)->required();
+    };
+    app.add_subcommand("status", "Show what sprayd is doing");
+    auto* w = app.add_subcommand("watch", "Stream telemetry (Ctrl-C to stop)");
+    w->add_option("--hz", opt.hz, "Frames per second (the daemon caps it at 100)")->check(CLI::Range(0.1, 1000.0));
+    w->add_option("--count", opt.count, "Stop after N frames")->check(CLI::PositiveNumber);
+    words(app.add_subcommand("set", "set pressure BAR | set rate LHA"), "pressure BAR or rate LHA");
+    words(app.add_subcommand("mode", "mode off|manual|pressure|rate"), "the mode");
+    auto* g = app.add_subcommand("gains", "gains E=.. a=.. hhat=.. [--force]: the paper controller's gains");
+    words(g, "E=VALUE a=VALUE hhat=VALUE (any of them)");
+    g->add_flag("--force", opt.force, "Apply gains beyond the stability bound (recorded)");
+    words(app.add_subcommand("section", "section N|all on|off"), "section number (or all) and on|off");
+    words(app.add_subcommand("jog", "jog open|close MS (manual mode)"), "open|close and milliseconds");
+    words(app.add_subcommand("nudge", "nudge up|down: the set-point or rate by the configured step"), "up or down");
+    words(app.add_subcommand("controller", "controller NAME: switch the running controller"), "controller name");
+    for (auto* sub : app.get_subcommands({})) sub->fallthrough();
+}
+
+int run_control(CLI::App& app, const ControlOptions& opt) {
+    const std::string path = opt.socket.empty() ? default_socket() : opt.socket;
+    CLI::App* sub = nullptr;
+    for (auto* s : app.get_subcommands()) sub = s;
+    if (sub == nullptr) return 2;
+    const std::string cmd = sub->get_name();
+    const auto& a = opt.args;
+    try {
+        // Check the words before connecting: a usage error needs no daemon.
+        json req;
+        if (cmd == "set") {
+            if (a.size() != 2) throw Usage("usage: sprayctl set pressure BAR | set rate LHA");
+            if (a[0] == "pressure") req = {{"class", "set_pressure"}, {"bar", parse_number(a[1], "pressure")}};
+            else if (a[0] == "rate") req = {{"class", "set_rate"}, {"lha", parse_number(a[1], "rate")}};
+            else throw Usage("set: \"" + a[0] + "\" is not pressure or rate");
+        } else if (cmd == "mode") {
+            if (a.size() != 1) throw Usage("usage: sprayctl mode off|manual|pressure|rate");
+            if (a[0] != "off" && a[0] != "manual" && a[0] != "pressure" && a[0] != "rate")
+                throw Usage("mode: \"" + a[0] + "\" is not off, manual, pressure or rate");
+            req = {{"class", "set_mode"}, {"mode", a[0]}};
+        } else if (cmd == "gains") {
+            req = {{"class", "set_gains"}};
+            for (const auto& w : a) {
+                const auto eq = w.find('=');
+                if (eq == std::string::npos) throw Usage("gains: \"" + w + "\" is not NAME=VALUE (E=.., a=.., hhat=..)");
+                const std::string k = w.substr(0, eq);
+                if (k != "E" && k != "a" && k != "hhat") throw Usage("gains: \"" + k + "\" is not E, a or hhat");
+                req[k] = parse_number(w.substr(eq + 1), k);
+            }
+            if (opt.force) req["force"] = true;
+        } else if (cmd == "section") {
+            if (a.size() != 2 || (a[1] != "on" && a[1] != "off")) throw Usage("usage: sprayctl section N|all on|off");
+            req = {{"class", "set_section"}, {"on", a[1] == "on"}};
+            if (a[0] == "all") req["section"] = "all";
+            else req["section"] = parse_number(a[0], "section");
+        } else if (cmd == "jog") {
+            if (a.size() != 2 || (a[0] != "open" && a[0] != "close")) throw Usage("usage: sprayctl jog open|close MS");
+            req = {{"class", "jog"}, {"direction", a[0]}, {"ms", parse_number(a[1], "milliseconds")}};
+        } else if (cmd == "nudge") {
+            if (a.size() != 1 || (a[0] != "up" && a[0] != "down")) throw Usage("usage: sprayctl nudge up|down");
+            req = {{"class", "nudge"}, {"direction", a[0]}};
+        } else if (cmd == "controller") {
+            if (a.size() != 1) throw Usage("usage: sprayctl controller NAME");
+            req = {{"class", "set_controller"}, {"name", a[0]}};
+        }
+
+        Client c(path);
+        if (cmd == "status") {
+            const json st = c.request({{"class", "status"}});
+            if (st.value("class", "") == "error") return send(c, {{"class", "status"}}, false);
+            if (opt.json) std::printf("%s\n", st.dump().c_str());
+            else print_status(st);
+            return 0;
+        }
+        if (cmd == "watch") {
+            json w = {{"class", "watch"}, {"hz", opt.hz}};
+            if (opt.count > 0) w["count"] = opt.count;
+            const json r = c.request(w);
+            if (r.value("class", "") == "error") return send(c, w, false);
+            long seen = 0;
+            if (!opt.json)
+                std::printf("%9s %8s %8s %9s %7s %7s %-9s %s\n", "t_s", "bar", "set_bar", "valve_deg",
+                            "motor_v", "km/h", "mode", "alarms");
+            while (opt.count <= 0 || seen < opt.count) {
+                auto m = c.next_message(5.0);
+                if (!m) {
+                    std::fprintf(stderr, "sprayctl: no telemetry from sprayd for 5 s\n");
+                    return 1;
+                }
+                const std::string cls = m->value("class", "");
+                if (opt.json) {
+                    std::printf("%s\n", m->dump().c_str());
+                } else if (cls == "sample") {
+                    std::string al;
+                    for (const auto& x : m->value("alarms", json::array())) al += x.get<std::string>() + " ";
+                    std::printf("%9.3f %8.3f %8.3f %9.3f %7.2f %7.1f %-9s %s\n", m->value("t", 0.0),
+                                m->value("pressure_bar", 0.0), m->value("setpoint_bar", 0.0),
+                                m->value("valve_deg_est", 0.0), m->value("voltage_v", 0.0),
+                                m->value("speed_kmh", 0.0), m->value("mode", "").c_str(), al.c_str());
+                } else if (cls == "alarm") {
+                    std::printf("ALARM %s %s: %s\n", m->value("code", "").c_str(), m->value("state", "").c_str(),
+                                m->value("message", "").c_str());
+                }
+                std::fflush(stdout);
+                if (cls == "sample") ++seen;
+            }
+            return 0;
+        }
+        return send(c, req, opt.json);
+    } catch (const Usage& e) {
+        std::fprintf(stderr, "sprayctl %s: %s\n", cmd.c_str(), e.what());
+        return 2;
+    } catch (const ConnectError& e) {
+        std::fprintf(stderr, "sprayctl: %s\n", e.what());
+        return 2;
+    }
+}
+
+}  // namespace sprayd::tui
