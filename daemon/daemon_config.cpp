@@ -26,6 +26,7 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.text("database", c.database);
         t.text("control_group", c.control_group);
         t.number("status_period_s", c.status_period_s, 0.1, 60.0, "s");
+        t.number("slow_client_timeout_s", c.slow_client_timeout_s, 0.1, 600.0, "s");
         t.finish();
     }
     {

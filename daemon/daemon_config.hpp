@@ -41,7 +41,8 @@ struct DaemonConfig {
     control::SafetyParams safety;
     control::RegulationParams regulation;
     GainLimits gains;
-    double status_period_s = 1.0;  // STATUS= to systemd
+    double status_period_s = 1.0;        // STATUS= to systemd
+    double slow_client_timeout_s = 5.0;  // a client that reads no telemetry this long is dropped
 };
 
 /// The bound E must stay below for the configured delay (and dead-zone uncertainty), and a

@@ -3,7 +3,6 @@
 #include <systemd/sd-daemon.h>
 
 #include <CLI/CLI.hpp>
-#include "asio.hpp"
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "asio.hpp"
 #include "can_plant_io.hpp"
 #include "control/registry.hpp"
 #include "daemon_config.hpp"

@@ -25,7 +25,6 @@ using protocol::Error;
 namespace {
 constexpr std::size_t kFrameQueueBytes = 32 * 1024;  // beyond this, watch frames are dropped
 constexpr std::size_t kHardQueueBytes = 256 * 1024;  // beyond this, the client is dropped
-constexpr double kDropClientAfterS = 5.0;            // dropping frames this long: drop client
 constexpr auto kTick = std::chrono::milliseconds(10);
 
 double round_to(double v, double step) {
@@ -69,12 +68,12 @@ class Session : public std::enable_shared_from_this<Session> {
                 dropping_ = true;
                 dropping_since_ = now;
             } else if (std::chrono::duration<double>(now - dropping_since_).count() >
-                       kDropClientAfterS) {
+                       srv_.config().slow_client_timeout_s) {
                 ++srv_.mutable_stats().clients_dropped_slow;
                 log::warning("dropping client " + peer_.user + " (pid " +
                              std::to_string(peer_.pid) +
                              "): it has not read its watch stream for " +
-                             std::to_string(static_cast<int>(kDropClientAfterS)) + " s");
+                             config::format_number(srv_.config().slow_client_timeout_s) + " s");
                 close();
             }
             return;
@@ -272,6 +271,9 @@ void Server::accept() {
             asio::write(sock, asio::buffer(msg), wec);
             sock.close(wec);
         } else {
+            // A bounded kernel buffer per client: a client that stops reading is noticed soon.
+            const int sndbuf = 32 * 1024;
+            ::setsockopt(sock.native_handle(), SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
             auto s = std::make_shared<Session>(*this, std::move(sock));
             sessions_.push_back(s);
             s->start(control_gid_);
@@ -372,7 +374,8 @@ json Server::status_json() const {
 double Server::mean_pressure_pa() const {
     if (recent_n_ == 0) return latest_.pressure_pa;
     double sum = 0.0;
-    for (std::size_t i = 0; i < recent_n_; ++i) sum += recent_pa_[i];
+    for (std::size_t i = 0; i < recent_n_; ++i)
+        sum += recent_pa_[i];
     return sum / static_cast<double>(recent_n_);
 }
 

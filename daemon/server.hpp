@@ -5,7 +5,6 @@
 // and then its connection; the daemon never blocks on it and never grows for it.
 #pragma once
 
-#include "asio.hpp"
 #include <chrono>
 #include <cstdint>
 #include <list>
@@ -13,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "asio.hpp"
 #include "auth.hpp"
 #include "daemon_config.hpp"
 #include "rt_loop.hpp"
@@ -51,6 +51,7 @@ class Server {
     void close_session(Session* s);
     nlohmann::json banner(const Peer& p) const;
     ServerStats& mutable_stats() { return stats_; }
+    const DaemonConfig& config() const { return cfg_; }
 
   private:
     void accept();

@@ -67,3 +67,12 @@ sprayd_daemon_test(test_rt_loop)
 # It replaces the global operator new/delete to count allocations.
 target_compile_options(test_rt_loop PRIVATE -Wno-mismatched-new-delete)
 sprayd_daemon_test(test_can_plant_io)
+
+# End to end: the real daemon on the simulated sprayer.
+sprayd_daemon_test(test_e2e)
+target_link_libraries(test_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_e2e sprayd sprayctl)
+sprayd_daemon_test(test_notify)
+target_compile_definitions(test_notify PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_notify sprayd)

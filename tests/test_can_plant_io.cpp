@@ -1,11 +1,10 @@
 // The CAN plant I/O closed-loop: a peer runs the evaluation model behind the frames, over a
 // SOCK_SEQPACKET pair carrying struct can_frame (the same read/write path as SocketCAN).
 #include <gtest/gtest.h>
-
-#include <cmath>
-
 #include <sys/socket.h>
 #include <unistd.h>
+
+#include <cmath>
 
 #include "can/plant_frames.hpp"
 #include "can_plant_io.hpp"
@@ -35,7 +34,9 @@ struct Peer {
         model.step(voltage, 0.001);
         if (send_pressure) send(can::encode_pressure(model.measured_pressure_pa(), layout));
     }
-    void send(const can_frame& f) const { ASSERT_EQ(::send(fd, &f, sizeof f, 0), static_cast<ssize_t>(sizeof f)); }
+    void send(const can_frame& f) const {
+        ASSERT_EQ(::send(fd, &f, sizeof f, 0), static_cast<ssize_t>(sizeof f));
+    }
     int fd;
     model::EvaluationModel model;
     can::PlantFrameLayout layout;
@@ -143,7 +144,8 @@ TEST(CanPlantIo, IgnoresGarbageOtherIdsAndStandardFrames) {
 
 TEST(CanPlantIo, SilentTransducerRaisesPressureLostWithin50ms) {
     Rig r;
-    r.rt->push_command({RtCommand::Kind::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0});
+    r.rt->push_command(
+        {RtCommand::Kind::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0});
     r.run(200);
     int ms = 0;
     while (!r.sup.alarm(control::Alarm::pressure_lost) && ms < 500) {

@@ -21,22 +21,36 @@ std::atomic<long> g_allocs{0};
 }  // namespace
 
 void* operator new(std::size_t n) {
-    if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
+    if (g_counting.load(std::memory_order_relaxed))
+        g_allocs.fetch_add(1, std::memory_order_relaxed);
     if (void* p = std::malloc(n ? n : 1)) return p;
     throw std::bad_alloc();
 }
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void* operator new[](std::size_t n) {
+    return operator new(n);
+}
+void operator delete(void* p) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+    std::free(p);
+}
 
 namespace {
 struct Rig {
-    Rig() : io(scenario(), 6, 8, 2.0), sup(control::SafetyParams{}, control::RegulationParams{}, rate::NozzleRating{}) {
+    Rig()
+        : io(scenario(), 6, 8, 2.0),
+          sup(control::SafetyParams{}, control::RegulationParams{}, rate::NozzleRating{}) {
         control::ControllerSettings s;
         std::vector<std::unique_ptr<control::Controller>> cs;
-        for (auto n : control::controller_names()) cs.push_back(control::make_controller(n, s, 0.001));
+        for (auto n : control::controller_names())
+            cs.push_back(control::make_controller(n, s, 0.001));
         RtOptions o;
         o.realtime = false;
         rt = std::make_unique<RtLoop>(o, io, sup, std::move(cs), 0);
@@ -56,8 +70,10 @@ TEST(RtLoop, NoAllocationOnTheRealTimePath) {
     Rig r;
     using K = RtCommand::Kind;
     ASSERT_TRUE(r.rt->push_command({K::set_sections, 0x3F, 0, 0, 0}));
-    ASSERT_TRUE(r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0}));
-    for (int k = 0; k < 200; ++k) r.rt->step_once();  // warm up
+    ASSERT_TRUE(r.rt->push_command(
+        {K::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0}));
+    for (int k = 0; k < 200; ++k)
+        r.rt->step_once();  // warm up
     // The counter sees allocations (so that this test can fail).
     g_counting = true;
     int* volatile probe = new int(1);  // volatile: the pair may not be elided
@@ -68,17 +84,21 @@ TEST(RtLoop, NoAllocationOnTheRealTimePath) {
     g_counting = true;
     // Every kind of command, every mode, a controller switch and section switches.
     r.rt->push_command({K::set_pressure, 0, 3.0, 0, 0});
-    for (int k = 0; k < 2000; ++k) r.rt->step_once();
+    for (int k = 0; k < 2000; ++k)
+        r.rt->step_once();
     r.rt->push_command({K::set_sections, 0x0F, 0, 0, 0});
     r.rt->push_command({K::set_controller, 1, 0, 0, 0});
     r.rt->push_command({K::set_gains, 0, 5.0, 8.0, 0.05});
-    for (int k = 0; k < 2000; ++k) r.rt->step_once();
+    for (int k = 0; k < 2000; ++k)
+        r.rt->step_once();
     r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::rate), 0, 0, 0});
     r.rt->push_command({K::set_rate, 0, 150.0, 0, 0});
-    for (int k = 0; k < 2000; ++k) r.rt->step_once();
+    for (int k = 0; k < 2000; ++k)
+        r.rt->step_once();
     r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::manual), 0, 0, 0});
     r.rt->push_command({K::jog, 1, 50.0, 0, 0});
-    for (int k = 0; k < 500; ++k) r.rt->step_once();
+    for (int k = 0; k < 500; ++k)
+        r.rt->step_once();
     g_counting = false;
     EXPECT_EQ(g_allocs.load(), 0);
     // The samples went out (drained here, outside the counted window).
@@ -99,7 +119,8 @@ TEST(RtLoop, ThreadKeepsItsPeriodWithoutAllocating) {
         r.rt->push_command({RtCommand::Kind::set_pressure, 0, 2.0 + 0.1 * k, 0, 0});
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     g_counting = false;
     const auto periods = (r.rt->heartbeat() - beat0) + (r.rt->overruns() - over0);
     r.rt->stop();
@@ -114,11 +135,12 @@ TEST(RtLoop, ThreadKeepsItsPeriodWithoutAllocating) {
 TEST(RtLoop, StopLeavesThePlantSafe) {
     Rig r;
     r.rt->push_command({RtCommand::Kind::set_sections, 0x3F, 0, 0, 0});
-    r.rt->push_command({RtCommand::Kind::set_mode, static_cast<std::uint32_t>(control::Mode::manual), 0, 0, 0});
+    r.rt->push_command(
+        {RtCommand::Kind::set_mode, static_cast<std::uint32_t>(control::Mode::manual), 0, 0, 0});
     r.rt->push_command({RtCommand::Kind::jog, 1, 1000.0, 0, 0});
     r.rt->start();
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    r.rt->stop();  // mid-jog
+    r.rt->stop();                               // mid-jog
     EXPECT_EQ(r.io.model().nozzles_open(), 0);  // sections closed
     const double x = r.io.model().valve_deg();
     EXPECT_TRUE(r.io.model().stuck() || std::abs(r.io.model().speed_deg_s()) < 20.0);
@@ -127,7 +149,8 @@ TEST(RtLoop, StopLeavesThePlantSafe) {
 
 TEST(LatencyHistogram, Percentiles) {
     LatencyHistogram h;
-    for (int i = 0; i < 1000; ++i) h.record(i < 990 ? 50 : 5000);
+    for (int i = 0; i < 1000; ++i)
+        h.record(i < 990 ? 50 : 5000);
     const auto s = h.summary();
     EXPECT_EQ(s.count, 1000u);
     EXPECT_DOUBLE_EQ(s.p50, 50.0);

@@ -99,12 +99,15 @@ TEST(Supervisor, OverpressureDrivesTheValveOpenInAnyMode) {
         Rig r;
         r.sup.set_mode(m);
         SupervisorOutput out;
-        for (int k = 0; k < 10; ++k) out = r.step(6.8);
+        for (int k = 0; k < 10; ++k)
+            out = r.step(6.8);
         EXPECT_TRUE(r.sup.alarm(Alarm::overpressure));
         EXPECT_EQ(out.voltage_v, -12.0) << mode_name(m);  // negative: opening
-        for (int k = 0; k < 50; ++k) out = r.step(6.2);   // below the limit, above the clear level
+        for (int k = 0; k < 50; ++k)
+            out = r.step(6.2);  // below the limit, above the clear level
         EXPECT_TRUE(r.sup.alarm(Alarm::overpressure));
-        for (int k = 0; k < 150; ++k) out = r.step(5.5);
+        for (int k = 0; k < 150; ++k)
+            out = r.step(5.5);
         EXPECT_FALSE(r.sup.alarm(Alarm::overpressure));
     }
 }
@@ -112,7 +115,8 @@ TEST(Supervisor, OverpressureDrivesTheValveOpenInAnyMode) {
 TEST(Supervisor, LostSignalStopsRegulationWithin50ms) {
     Rig r;
     r.sup.set_mode(Mode::pressure);
-    for (int k = 0; k < 100; ++k) r.step(2.0);
+    for (int k = 0; k < 100; ++k)
+        r.step(2.0);
     int ms = 0;
     SupervisorOutput out;
     while (!r.sup.alarm(Alarm::pressure_lost) && ms < 1000) {
@@ -122,7 +126,8 @@ TEST(Supervisor, LostSignalStopsRegulationWithin50ms) {
     EXPECT_LE(ms, 50);
     EXPECT_EQ(out.voltage_v, 0.0);
     EXPECT_FALSE(out.regulating);
-    for (int k = 0; k < 5; ++k) out = r.step(2.0);
+    for (int k = 0; k < 5; ++k)
+        out = r.step(2.0);
     EXPECT_FALSE(r.sup.alarm(Alarm::pressure_lost));
     EXPECT_TRUE(out.regulating);
     EXPECT_EQ(r.ctl.resets, 2);  // restarted bumplessly after the fault
@@ -132,7 +137,8 @@ TEST(Supervisor, OutOfRangeSignalRaisesWithin50ms) {
     for (double bad : {-1.25, 15.0}) {
         Rig r;
         r.sup.set_mode(Mode::pressure);
-        for (int k = 0; k < 100; ++k) r.step(2.0);
+        for (int k = 0; k < 100; ++k)
+            r.step(2.0);
         int ms = 0;
         SupervisorOutput out;
         while (!r.sup.alarm(Alarm::pressure_out_of_range) && ms < 1000) {
@@ -142,7 +148,8 @@ TEST(Supervisor, OutOfRangeSignalRaisesWithin50ms) {
         EXPECT_LE(ms, 50) << bad;
         EXPECT_EQ(out.voltage_v, 0.0);
         EXPECT_FALSE(r.sup.alarm(Alarm::overpressure)) << "a short is not an overpressure";
-        for (int k = 0; k < 20; ++k) out = r.step(2.0 + k * 1e-4);
+        for (int k = 0; k < 20; ++k)
+            out = r.step(2.0 + k * 1e-4);
         EXPECT_FALSE(r.sup.alarm(Alarm::pressure_out_of_range));
     }
 }

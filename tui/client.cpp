@@ -1,14 +1,14 @@
 #include "client.hpp"
 
-#include <cerrno>
-#include <chrono>
-#include <cstdlib>
-#include <cstring>
-
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
 
 #include "protocol/protocol.hpp"
 
@@ -34,7 +34,8 @@ Client::Client(const std::string& path, double timeout_s) : timeout_s_(timeout_s
         fd_ = -1;
         std::string hint;
         if (e == ENOENT || e == ECONNREFUSED)
-            hint = " (is sprayd running? `systemctl status sprayd`, or set --socket / $SPRAYD_SOCKET)";
+            hint =
+                " (is sprayd running? `systemctl status sprayd`, or set --socket / $SPRAYD_SOCKET)";
         else if (e == EACCES)
             hint = " (the socket directory admits root and group sprayd)";
         throw ConnectError("cannot connect to " + path + ": " + std::strerror(e) + hint);
@@ -57,7 +58,8 @@ void Client::send_line(const std::string& s) {
         const ssize_t n = ::send(fd_, s.data() + off, s.size() - off, MSG_NOSIGNAL);
         if (n < 0) {
             if (errno == EINTR) continue;
-            throw ConnectError(std::string("lost the connection to sprayd: ") + std::strerror(errno));
+            throw ConnectError(std::string("lost the connection to sprayd: ") +
+                               std::strerror(errno));
         }
         off += static_cast<std::size_t>(n);
     }
@@ -73,7 +75,8 @@ std::optional<std::string> Client::read_line(double timeout_s) {
             buf_.erase(0, nl + 1);
             return line;
         }
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - clock::now()).count();
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - clock::now()).count();
         if (left <= 0) return std::nullopt;
         pollfd p{fd_, POLLIN, 0};
         const int r = ::poll(&p, 1, static_cast<int>(left));
@@ -84,7 +87,8 @@ std::optional<std::string> Client::read_line(double timeout_s) {
         if (n == 0) throw ConnectError("sprayd closed the connection");
         if (n < 0) {
             if (errno == EINTR || errno == EAGAIN) continue;
-            throw ConnectError(std::string("lost the connection to sprayd: ") + std::strerror(errno));
+            throw ConnectError(std::string("lost the connection to sprayd: ") +
+                               std::strerror(errno));
         }
         buf_.append(tmp, static_cast<std::size_t>(n));
     }
@@ -96,7 +100,9 @@ json Client::request(json req) {
     send_line(protocol::to_line(req));
     for (;;) {
         auto line = read_line(timeout_s_);
-        if (!line) throw ConnectError("sprayd did not answer within " + std::to_string(static_cast<int>(timeout_s_)) + " s");
+        if (!line)
+            throw ConnectError("sprayd did not answer within " +
+                               std::to_string(static_cast<int>(timeout_s_)) + " s");
         json j = json::parse(*line, nullptr, false);
         if (j.is_discarded()) continue;
         if (j.contains("id") && j["id"] == id) return j;

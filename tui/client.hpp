@@ -1,11 +1,10 @@
 // A blocking client of sprayd's control socket (JSON lines), for sprayctl and spraytop.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace sprayd::tui {
 
@@ -17,7 +16,7 @@ class ConnectError : public std::runtime_error {
 };
 
 class Client {
-public:
+  public:
     /// Connects and reads the banner. Throws ConnectError with a message that says what to do.
     explicit Client(const std::string& socket_path, double timeout_s = 5.0);
     ~Client();
@@ -37,7 +36,7 @@ public:
 
     int fd() const { return fd_; }
 
-private:
+  private:
     std::optional<std::string> read_line(double timeout_s);
     void send_line(const std::string& s);
 

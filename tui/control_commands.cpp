@@ -2,9 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "client.hpp"
 
@@ -26,7 +25,8 @@ double parse_number(const std::string& s, const std::string& what) {
     } catch (const std::exception&) {
         used = 0;
     }
-    if (used != s.size() || !std::isfinite(v)) throw Usage(what + ": \"" + s + "\" is not a number");
+    if (used != s.size() || !std::isfinite(v))
+        throw Usage(what + ": \"" + s + "\" is not a number");
     return v;
 }
 
@@ -63,11 +63,12 @@ void print_status(const json& st) {
                     a.value("since", "").c_str(), a.value("message", "").c_str());
     const json rt = st.value("rt", json::object());
     const json lat = rt.value("latency_us", json::object());
-    std::printf("rt          %d us period, %llu overruns; wake-up latency p50 %g us, p99 %g us, "
-                "p99.9 %g us, max %g us\n",
-                rt.value("period_us", 0), static_cast<unsigned long long>(rt.value("overruns", 0ull)),
-                lat.value("p50", 0.0), lat.value("p99", 0.0), lat.value("p999", 0.0),
-                lat.value("max", 0.0));
+    std::printf(
+        "rt          %d us period, %llu overruns; wake-up latency p50 %g us, p99 %g us, "
+        "p99.9 %g us, max %g us\n",
+        rt.value("period_us", 0), static_cast<unsigned long long>(rt.value("overruns", 0ull)),
+        lat.value("p50", 0.0), lat.value("p99", 0.0), lat.value("p999", 0.0),
+        lat.value("max", 0.0));
 }
 
 // Sends one request; prints the daemon's refusal on stderr. Returns the exit code.
@@ -85,31 +86,42 @@ int send(Client& c, const json& req, bool print_json) {
 }  // namespace
 
 void add_control_commands(CLI::App& app, ControlOptions& opt) {
-    app.add_option("--socket", opt.socket, "sprayd's control socket (default $SPRAYD_SOCKET, then /run/sprayd/sprayd.sock)");
+    app.add_option(
+        "--socket", opt.socket,
+        "sprayd's control socket (default $SPRAYD_SOCKET, then /run/sprayd/sprayd.sock)");
     app.add_flag("--json", opt.json, "Print the daemon's replies as JSON (one object per line)");
     auto words = [&](CLI::App* sub, const char* help) {
         sub->add_option("args", opt.args, help)->required();
     };
     app.add_subcommand("status", "Show what sprayd is doing");
     auto* w = app.add_subcommand("watch", "Stream telemetry (Ctrl-C to stop)");
-    w->add_option("--hz", opt.hz, "Frames per second (the daemon caps it at 100)")->check(CLI::Range(0.1, 1000.0));
+    w->add_option("--hz", opt.hz, "Frames per second (the daemon caps it at 100)")
+        ->check(CLI::Range(0.1, 1000.0));
     w->add_option("--count", opt.count, "Stop after N frames")->check(CLI::PositiveNumber);
     words(app.add_subcommand("set", "set pressure BAR | set rate LHA"), "pressure BAR or rate LHA");
     words(app.add_subcommand("mode", "mode off|manual|pressure|rate"), "the mode");
-    auto* g = app.add_subcommand("gains", "gains E=.. a=.. hhat=.. [--force]: the paper controller's gains");
+    auto* g = app.add_subcommand("gains",
+                                 "gains E=.. a=.. hhat=.. [--force]: the paper controller's gains");
     words(g, "E=VALUE a=VALUE hhat=VALUE (any of them)");
     g->add_flag("--force", opt.force, "Apply gains beyond the stability bound (recorded)");
-    words(app.add_subcommand("section", "section N|all on|off"), "section number (or all) and on|off");
-    words(app.add_subcommand("jog", "jog open|close MS (manual mode)"), "open|close and milliseconds");
-    words(app.add_subcommand("nudge", "nudge up|down: the set-point or rate by the configured step"), "up or down");
-    words(app.add_subcommand("controller", "controller NAME: switch the running controller"), "controller name");
-    for (auto* sub : app.get_subcommands({})) sub->fallthrough();
+    words(app.add_subcommand("section", "section N|all on|off"),
+          "section number (or all) and on|off");
+    words(app.add_subcommand("jog", "jog open|close MS (manual mode)"),
+          "open|close and milliseconds");
+    words(
+        app.add_subcommand("nudge", "nudge up|down: the set-point or rate by the configured step"),
+        "up or down");
+    words(app.add_subcommand("controller", "controller NAME: switch the running controller"),
+          "controller name");
+    for (auto* sub : app.get_subcommands({}))
+        sub->fallthrough();
 }
 
 int run_control(CLI::App& app, const ControlOptions& opt) {
     const std::string path = opt.socket.empty() ? default_socket() : opt.socket;
     CLI::App* sub = nullptr;
-    for (auto* s : app.get_subcommands()) sub = s;
+    for (auto* s : app.get_subcommands())
+        sub = s;
     if (sub == nullptr) return 2;
     const std::string cmd = sub->get_name();
     const auto& a = opt.args;
@@ -118,9 +130,12 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         json req;
         if (cmd == "set") {
             if (a.size() != 2) throw Usage("usage: sprayctl set pressure BAR | set rate LHA");
-            if (a[0] == "pressure") req = {{"class", "set_pressure"}, {"bar", parse_number(a[1], "pressure")}};
-            else if (a[0] == "rate") req = {{"class", "set_rate"}, {"lha", parse_number(a[1], "rate")}};
-            else throw Usage("set: \"" + a[0] + "\" is not pressure or rate");
+            if (a[0] == "pressure")
+                req = {{"class", "set_pressure"}, {"bar", parse_number(a[1], "pressure")}};
+            else if (a[0] == "rate")
+                req = {{"class", "set_rate"}, {"lha", parse_number(a[1], "rate")}};
+            else
+                throw Usage("set: \"" + a[0] + "\" is not pressure or rate");
         } else if (cmd == "mode") {
             if (a.size() != 1) throw Usage("usage: sprayctl mode off|manual|pressure|rate");
             if (a[0] != "off" && a[0] != "manual" && a[0] != "pressure" && a[0] != "rate")
@@ -130,22 +145,30 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
             req = {{"class", "set_gains"}};
             for (const auto& w : a) {
                 const auto eq = w.find('=');
-                if (eq == std::string::npos) throw Usage("gains: \"" + w + "\" is not NAME=VALUE (E=.., a=.., hhat=..)");
+                if (eq == std::string::npos)
+                    throw Usage("gains: \"" + w + "\" is not NAME=VALUE (E=.., a=.., hhat=..)");
                 const std::string k = w.substr(0, eq);
-                if (k != "E" && k != "a" && k != "hhat") throw Usage("gains: \"" + k + "\" is not E, a or hhat");
+                if (k != "E" && k != "a" && k != "hhat")
+                    throw Usage("gains: \"" + k + "\" is not E, a or hhat");
                 req[k] = parse_number(w.substr(eq + 1), k);
             }
             if (opt.force) req["force"] = true;
         } else if (cmd == "section") {
-            if (a.size() != 2 || (a[1] != "on" && a[1] != "off")) throw Usage("usage: sprayctl section N|all on|off");
+            if (a.size() != 2 || (a[1] != "on" && a[1] != "off"))
+                throw Usage("usage: sprayctl section N|all on|off");
             req = {{"class", "set_section"}, {"on", a[1] == "on"}};
-            if (a[0] == "all") req["section"] = "all";
-            else req["section"] = parse_number(a[0], "section");
+            if (a[0] == "all")
+                req["section"] = "all";
+            else
+                req["section"] = parse_number(a[0], "section");
         } else if (cmd == "jog") {
-            if (a.size() != 2 || (a[0] != "open" && a[0] != "close")) throw Usage("usage: sprayctl jog open|close MS");
-            req = {{"class", "jog"}, {"direction", a[0]}, {"ms", parse_number(a[1], "milliseconds")}};
+            if (a.size() != 2 || (a[0] != "open" && a[0] != "close"))
+                throw Usage("usage: sprayctl jog open|close MS");
+            req = {
+                {"class", "jog"}, {"direction", a[0]}, {"ms", parse_number(a[1], "milliseconds")}};
         } else if (cmd == "nudge") {
-            if (a.size() != 1 || (a[0] != "up" && a[0] != "down")) throw Usage("usage: sprayctl nudge up|down");
+            if (a.size() != 1 || (a[0] != "up" && a[0] != "down"))
+                throw Usage("usage: sprayctl nudge up|down");
             req = {{"class", "nudge"}, {"direction", a[0]}};
         } else if (cmd == "controller") {
             if (a.size() != 1) throw Usage("usage: sprayctl controller NAME");
@@ -156,8 +179,10 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         if (cmd == "status") {
             const json st = c.request({{"class", "status"}});
             if (st.value("class", "") == "error") return send(c, {{"class", "status"}}, false);
-            if (opt.json) std::printf("%s\n", st.dump().c_str());
-            else print_status(st);
+            if (opt.json)
+                std::printf("%s\n", st.dump().c_str());
+            else
+                print_status(st);
             return 0;
         }
         if (cmd == "watch") {
@@ -167,8 +192,8 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
             if (r.value("class", "") == "error") return send(c, w, false);
             long seen = 0;
             if (!opt.json)
-                std::printf("%9s %8s %8s %9s %7s %7s %-9s %s\n", "t_s", "bar", "set_bar", "valve_deg",
-                            "motor_v", "km/h", "mode", "alarms");
+                std::printf("%9s %8s %8s %9s %7s %7s %-9s %s\n", "t_s", "bar", "set_bar",
+                            "valve_deg", "motor_v", "km/h", "mode", "alarms");
             while (opt.count <= 0 || seen < opt.count) {
                 auto m = c.next_message(5.0);
                 if (!m) {
@@ -180,14 +205,16 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
                     std::printf("%s\n", m->dump().c_str());
                 } else if (cls == "sample") {
                     std::string al;
-                    for (const auto& x : m->value("alarms", json::array())) al += x.get<std::string>() + " ";
+                    for (const auto& x : m->value("alarms", json::array()))
+                        al += x.get<std::string>() + " ";
                     std::printf("%9.3f %8.3f %8.3f %9.3f %7.2f %7.1f %-9s %s\n", m->value("t", 0.0),
                                 m->value("pressure_bar", 0.0), m->value("setpoint_bar", 0.0),
                                 m->value("valve_deg_est", 0.0), m->value("voltage_v", 0.0),
-                                m->value("speed_kmh", 0.0), m->value("mode", "").c_str(), al.c_str());
+                                m->value("speed_kmh", 0.0), m->value("mode", "").c_str(),
+                                al.c_str());
                 } else if (cls == "alarm") {
-                    std::printf("ALARM %s %s: %s\n", m->value("code", "").c_str(), m->value("state", "").c_str(),
-                                m->value("message", "").c_str());
+                    std::printf("ALARM %s %s: %s\n", m->value("code", "").c_str(),
+                                m->value("state", "").c_str(), m->value("message", "").c_str());
                 }
                 std::fflush(stdout);
                 if (cls == "sample") ++seen;

@@ -1,10 +1,9 @@
 // sprayctl's commands that talk to the daemon.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 namespace sprayd::tui {
 

@@ -1,16 +1,16 @@
 // sprayctl: the scripting interface to sprayd, and its offline tools.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
-
-#include <CLI/CLI.hpp>
 
 #include "analyze_command.hpp"
 #include "control_commands.hpp"
 
 int main(int argc, char** argv) {
-    CLI::App app{"sprayctl: control and inspect sprayd from scripts; offline analysis tools.\n"
-                 "Exit status: 0 done, 1 refused by the daemon (its message on stderr), 2 usage "
-                 "error or no connection."};
+    CLI::App app{
+        "sprayctl: control and inspect sprayd from scripts; offline analysis tools.\n"
+        "Exit status: 0 done, 1 refused by the daemon (its message on stderr), 2 usage "
+        "error or no connection."};
     app.require_subcommand(1);
     sprayd::tui::AnalyzeOptions analyze;
     sprayd::tui::add_analyze_command(app, analyze);

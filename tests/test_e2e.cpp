@@ -1,0 +1,247 @@
+// End to end: the real sprayd on the simulated sprayer, a real socket, talked to as a user would.
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "client.hpp"
+#include "daemon_process.hpp"
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using sprayd::test::DaemonProcess;
+using sprayd::tui::Client;
+
+namespace {
+// A raw connection for what a well-behaved client would never send.
+struct Raw {
+    explicit Raw(const std::string& path) {
+        fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+        sockaddr_un a{};
+        a.sun_family = AF_UNIX;
+        std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+        ok = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    }
+    ~Raw() { ::close(fd); }
+    void send(const std::string& s) const { (void)::send(fd, s.data(), s.size(), MSG_NOSIGNAL); }
+    std::string line(int timeout_ms = 3000) {
+        for (;;) {
+            if (auto nl = buf.find('\n'); nl != std::string::npos) {
+                std::string l = buf.substr(0, nl);
+                buf.erase(0, nl + 1);
+                return l;
+            }
+            pollfd p{fd, POLLIN, 0};
+            if (::poll(&p, 1, timeout_ms) <= 0) return "";
+            char tmp[4096];
+            const ssize_t n = ::recv(fd, tmp, sizeof tmp, 0);
+            if (n <= 0) return "";
+            buf.append(tmp, static_cast<std::size_t>(n));
+        }
+    }
+    json reply(const std::string& req) {
+        send(req);
+        return json::parse(line(), nullptr, false);
+    }
+    int fd;
+    bool ok = false;
+    std::string buf;
+};
+
+double status_pressure(Client& c) {
+    return c.request({{"class", "status"}})["pressure_bar"].get<double>();
+}
+}  // namespace
+
+TEST(E2E, BannerOnConnect) {
+    DaemonProcess d;
+    Raw r(d.socket());
+    ASSERT_TRUE(r.ok);
+    const json b = json::parse(r.line());
+    EXPECT_EQ(b["class"], "version");
+    EXPECT_EQ(b["proto_major"], 1);
+    EXPECT_EQ(b["plant"], "sim");
+    EXPECT_TRUE(b.contains("writable"));
+}
+
+TEST(E2E, StartsInOffAndReachesThreeBarInPressureMode) {
+    DaemonProcess d;
+    Client c(d.socket());
+    const json st = c.request({{"class", "status"}});
+    EXPECT_EQ(st["mode"], "off");
+    for (bool s : st["sections"])
+        EXPECT_FALSE(s);
+    ASSERT_EQ(c.request({{"class", "set_section"}, {"section", "all"}, {"on", true}})["ok"], true);
+    ASSERT_EQ(c.request({{"class", "set_mode"}, {"mode", "pressure"}})["ok"], true);
+    ASSERT_EQ(c.request({{"class", "set_pressure"}, {"bar", 3.0}})["ok"], true);
+    const auto t0 = std::chrono::steady_clock::now();
+    int inside = 0;
+    double p = 0;
+    while (std::chrono::steady_clock::now() - t0 < 8s && inside < 10) {
+        std::this_thread::sleep_for(100ms);
+        p = status_pressure(c);
+        inside = std::abs(p - 3.0) <= 0.06 ? inside + 1 : 0;  // 2 %, held for 1 s
+    }
+    EXPECT_GE(inside, 10) << "pressure " << p;
+    const double took =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_LT(took, 4.0);
+}
+
+TEST(E2E, EveryErrorCode) {
+    DaemonProcess d;
+    Raw r(d.socket());
+    r.line();  // banner
+    auto code = [&](const std::string& req) {
+        return r.reply(req).value("code", std::string("-"));
+    };
+    EXPECT_EQ(code("this is not json\n"), "bad_json");
+    EXPECT_EQ(code("[1,2]\n"), "bad_json");
+    EXPECT_EQ(code("{\"class\":\"fly\",\"id\":1}\n"), "unknown_command");
+    EXPECT_EQ(code("{\"id\":2}\n"), "missing_field");
+    EXPECT_EQ(code("{\"class\":\"set_pressure\",\"id\":3}\n"), "missing_field");
+    EXPECT_EQ(code("{\"class\":\"set_pressure\",\"id\":4,\"bar\":\"three\"}\n"), "bad_value");
+    EXPECT_EQ(code("{\"class\":\"set_mode\",\"id\":5,\"mode\":\"turbo\"}\n"), "bad_value");
+    const json oor = r.reply("{\"class\":\"set_pressure\",\"id\":6,\"bar\":9}\n");
+    EXPECT_EQ(oor["code"], "out_of_range");
+    EXPECT_EQ(oor["id"], 6);
+    EXPECT_NE(oor["message"].get<std::string>().find("1 to 5 bar"), std::string::npos);
+    const json ug = r.reply("{\"class\":\"set_gains\",\"id\":7,\"E\":7}\n");
+    EXPECT_EQ(ug["code"], "unstable_gains");
+    EXPECT_NE(ug["message"].get<std::string>().find("Theorem 2"), std::string::npos);
+    EXPECT_NE(ug["message"].get<std::string>().find("6.8"), std::string::npos);
+    EXPECT_EQ(code("{\"class\":\"jog\",\"id\":8,\"direction\":\"open\",\"ms\":100}\n"),
+              "wrong_mode");
+    EXPECT_EQ(code(std::string(5000, 'x') + "\n"), "line_too_long");
+    // The connection survives all of that.
+    EXPECT_EQ(r.reply("{\"class\":\"status\",\"id\":9}\n")["class"], "status");
+    // A forced override is accepted and says so.
+    const json forced = r.reply("{\"class\":\"set_gains\",\"id\":10,\"E\":7,\"force\":true}\n");
+    EXPECT_EQ(forced["forced"], true);
+    EXPECT_NE(d.log().find("FORCED"), std::string::npos);
+}
+
+TEST(E2E, ReadOnlyPeerReadsButIsRefusedEveryWrite) {
+    if (::geteuid() != 0) GTEST_SKIP() << "needs root to become another user";
+    DaemonProcess d;
+    const std::string ctl = SPRAYD_BIN_DIR "/sprayctl";
+    auto as_nobody = [&](std::vector<std::string> args, std::string* err) {
+        std::vector<std::string> argv = {
+            "setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",
+            ctl,       "--socket",      d.socket()};
+        argv.insert(argv.end(), args.begin(), args.end());
+        return sprayd::test::run_command(argv, nullptr, err, d.dir());
+    };
+    std::string err;
+    EXPECT_EQ(as_nobody({"status"}, &err), 0) << err;
+    for (const auto& w : std::vector<std::vector<std::string>>{{"mode", "pressure"},
+                                                               {"set", "pressure", "3"},
+                                                               {"set", "rate", "150"},
+                                                               {"gains", "E=2"},
+                                                               {"section", "1", "on"},
+                                                               {"jog", "open", "50"},
+                                                               {"nudge", "up"},
+                                                               {"controller", "paper-smc"}}) {
+        EXPECT_EQ(as_nobody(w, &err), 1) << w[0];
+        EXPECT_NE(err.find("not_authorized"), std::string::npos) << w[0] << ": " << err;
+    }
+}
+
+TEST(E2E, SixtyFourClientsWatchingWhileTheLoopKeepsItsPeriod) {
+    DaemonProcess d;
+    Client ctl(d.socket());
+    const json st0 = ctl.request({{"class", "status"}});
+    std::vector<std::unique_ptr<Client>> watchers;
+    for (int i = 0; i < 63; ++i) {
+        watchers.push_back(std::make_unique<Client>(d.socket()));
+        ASSERT_EQ(watchers.back()->request({{"class", "watch"}, {"hz", 50}})["hz"], 50);
+    }
+    // The 65th is turned away, politely.
+    Raw extra(d.socket());
+    EXPECT_EQ(json::parse(extra.line())["code"], "busy");
+    std::vector<int> frames(watchers.size(), 0);
+    std::atomic<bool> done{false};
+    std::vector<std::thread> readers;
+    for (std::size_t i = 0; i < watchers.size(); ++i)
+        readers.emplace_back([&, i] {
+            while (!done)
+                if (auto m = watchers[i]->next_message(0.2); m && (*m)["class"] == "sample")
+                    ++frames[i];
+        });
+    std::this_thread::sleep_for(2s);
+    done = true;
+    for (auto& t : readers)
+        t.join();
+    const json st1 = ctl.request({{"class", "status"}});
+    for (std::size_t i = 0; i < frames.size(); ++i)
+        EXPECT_GE(frames[i], 80) << "watcher " << i;
+    const double cycles = st1["rt"]["cycles"].get<double>() - st0["rt"]["cycles"].get<double>();
+    const double missed = st1["rt"]["overruns"].get<double>() - st0["rt"]["overruns"].get<double>();
+    EXPECT_LT(missed, 0.05 * cycles) << "missed " << missed << " of " << cycles;
+    EXPECT_EQ(st1["clients"], 64);
+}
+
+TEST(E2E, ClientThatNeverReadsIsDroppedOthersKeepStreaming) {
+    DaemonProcess d("[daemon]\nslow_client_timeout_s = 1.0\n");
+    Raw slow(d.socket());
+    slow.line();
+    slow.send("{\"class\":\"watch\",\"hz\":100}\n");  // and never read again
+    Client good(d.socket());
+    good.request({{"class", "watch"}, {"hz", 20}});
+    Client ctl(d.socket());
+    const auto t0 = std::chrono::steady_clock::now();
+    int frames = 0;
+    bool dropped = false;
+    while (std::chrono::steady_clock::now() - t0 < 20s && !dropped) {
+        if (auto m = good.next_message(0.5); m && (*m)["class"] == "sample") ++frames;
+        dropped = ctl.request({{"class", "status"}})["clients"] == 2;
+    }
+    EXPECT_TRUE(dropped);
+    const double took =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_GT(frames, static_cast<int>(took * 20 * 0.7));  // the good one never stalled
+    EXPECT_NE(d.log().find("dropping client"), std::string::npos);
+}
+
+TEST(E2E, SigtermShutsDownCleanly) {
+    DaemonProcess d;
+    {
+        Client c(d.socket());
+        c.request({{"class", "set_section"}, {"section", "all"}, {"on", true}});
+        c.request({{"class", "set_mode"}, {"mode", "manual"}});
+        c.request({{"class", "jog"}, {"direction", "close"}, {"ms", 3000}});
+    }
+    std::this_thread::sleep_for(200ms);
+    EXPECT_EQ(d.stop(SIGTERM), 0);
+    EXPECT_FALSE(std::filesystem::exists(d.socket()));
+    EXPECT_NE(d.log().find("stopped: valve holding, sections closed"), std::string::npos)
+        << d.log();
+}
+
+TEST(E2E, BadConfigIsRefusedWithTheKeyNamed) {
+    const std::string dir = sprayd::test::make_temp_dir();
+    std::ofstream(dir + "/bad.toml")
+        << "[safety]\noverpressure_bar = 9\n[regulation]\nmax_bar = 5\n";
+    std::string out, err;
+    EXPECT_EQ(sprayd::test::run_command(
+                  {SPRAYD_BIN_DIR "/sprayd", "--check-config", dir + "/bad.toml"}, &out, &err, dir),
+              1);
+    EXPECT_NE(err.find("safety.overpressure_bar is 9; must be under the relief valve (7 bar)"),
+              std::string::npos)
+        << err;
+    EXPECT_EQ(sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--check-config",
+                                         SPRAYD_SOURCE_DIR "/etc/sprayd.toml"},
+                                        &out, &err, dir),
+              0)
+        << err;
+    EXPECT_NE(out.find(": ok"), std::string::npos);
+    std::filesystem::remove_all(dir);
+}
