@@ -42,6 +42,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(Threads REQUIRED)
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX /usr CACHE PATH "Install prefix" FORCE)
+endif()
+include(GNUInstallDirs)
 
 add_subdirectory(common)
 add_subdirectory(daemon)
@@ -52,3 +56,34 @@ if(SPRAYD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# ---- Installation in FHS places, and a .deb --------------------------------------------------
+# sprayd is a system service: it installs under /usr, its configuration in /etc/sprayd, as a
+# distribution package would (give -DCMAKE_INSTALL_PREFIX=... for somewhere else).
+set(SPRAYD_SBINDIR ${CMAKE_INSTALL_FULL_SBINDIR})
+set(SPRAYD_DOCDIR ${CMAKE_INSTALL_FULL_DOCDIR})
+configure_file(systemd/sprayd.service.in ${CMAKE_BINARY_DIR}/systemd/sprayd.service @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/systemd/sprayd.service DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+install(FILES systemd/sprayd.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d RENAME sprayd.conf)
+install(FILES systemd/sprayd.tmpfiles DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/tmpfiles.d RENAME sprayd.conf)
+install(FILES etc/sprayd.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/sprayd)
+install(DIRECTORY etc/scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/sprayd)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME sprayd)
+set(CPACK_PACKAGE_VENDOR "sprayd")
+set(CPACK_PACKAGE_CONTACT "sprayd maintainers <root@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Boom-pressure controller for agricultural sprayers")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+    ${CMAKE_SOURCE_DIR}/packaging/conffiles
+    ${CMAKE_SOURCE_DIR}/packaging/postinst
+    ${CMAKE_SOURCE_DIR}/packaging/prerm
+    ${CMAKE_SOURCE_DIR}/packaging/postrm)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+include(CPack)

@@ -2,4 +2,4 @@ find_package(benchmark REQUIRED)
 add_executable(spraybench spraybench.cpp sim_command.cpp micro.cpp)
 target_link_libraries(spraybench PRIVATE sprayd_common CLI11::CLI11 benchmark::benchmark
                                          sprayd_warnings)
-install(TARGETS spraybench RUNTIME DESTINATION bin)
+install(TARGETS spraybench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

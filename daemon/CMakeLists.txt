@@ -17,4 +17,4 @@ target_link_libraries(sprayd_daemon PUBLIC sprayd_common Boost::boost Threads::T
 
 add_executable(sprayd main.cpp)
 target_link_libraries(sprayd PRIVATE sprayd_daemon CLI11::CLI11 PkgConfig::SYSTEMD sprayd_warnings)
-install(TARGETS sprayd RUNTIME DESTINATION sbin)
+install(TARGETS sprayd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})

@@ -76,3 +76,9 @@ add_dependencies(test_e2e sprayd sprayctl)
 sprayd_daemon_test(test_notify)
 target_compile_definitions(test_notify PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_notify sprayd)
+
+# systemd and packaging.
+add_test(NAME systemd.verify_unit
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/systemd_verify.sh ${CMAKE_BINARY_DIR}/systemd/sprayd.service $<TARGET_FILE:sprayd>)
+add_test(NAME install.fhs_and_deb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install.fhs_and_deb PROPERTIES TIMEOUT 300)

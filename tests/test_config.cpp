@@ -1,6 +1,8 @@
 // The TOML reader: every problem is named with its key, its value and what is allowed.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "config/settings.hpp"
 #include "config/toml_reader.hpp"
 
@@ -103,7 +105,9 @@ TEST(Config, ShippedConfigIsValidAndMatchesTheBuiltInDefaults) {
     EXPECT_EQ(s.plant.nozzle.count, d.nozzle.count);
     EXPECT_DOUBLE_EQ(s.plant.sensor.noise_bar, d.sensor.noise_bar);
     const control::PaperSmcParams pd;
-    EXPECT_DOUBLE_EQ(s.controllers.paper_smc.E, pd.E);
+    // E is the one deliberate difference: the paper's 7 is unstable for the 0.23 s delay.
+    EXPECT_DOUBLE_EQ(pd.E, 7.0);
+    EXPECT_NEAR(s.controllers.paper_smc.E, 1.0 / (std::exp(1.0) * 0.23), 0.01);
     EXPECT_DOUBLE_EQ(s.controllers.paper_smc.a, pd.a);
     EXPECT_DOUBLE_EQ(s.controllers.paper_smc.hhat_s, pd.hhat_s);
     EXPECT_DOUBLE_EQ(s.controllers.paper_smc.design.alpha, pd.design.alpha);

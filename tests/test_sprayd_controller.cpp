@@ -134,3 +134,33 @@ TEST(SpraydController, StartsCalmlyWhileThePressureIsStillMoving) {
     EXPECT_LT(max_dev, 0.1);  // the valve was already right
     EXPECT_NEAR(sim::mean_pressure(tr, 2.0, 3.0) / 2e5, 1.0, 0.006);
 }
+
+TEST(SpraydController, StartsCalmlyOnATransientWhileTheSetPointRamps) {
+    // As in rate mode when the tractor pulls away: the boom opens as regulation starts and the
+    // set-point climbs with the speed. The valve must not be sent chasing the transient.
+    model::EvaluationModel plant{model::PlantParams{}};
+    const double deg = plant.steady_angle_deg(2e5);
+    plant.set_nozzles_open(0);
+    plant.reset_steady(deg);
+    for (int k = 0; k < 500; ++k)
+        plant.step(0.0, 0.001);
+    plant.set_nozzles_open(48);
+    control::SpraydController c{control::SpraydParams{}};
+    c.reset(plant.measured_pressure_pa());
+    sim::Trace tr;
+    double lowest_after = 1e9;
+    for (int k = 0; k < 4000; ++k) {
+        const double t = k * 0.001;
+        control::ControlInput in;
+        in.pressure_pa = plant.measured_pressure_pa();
+        in.setpoint_pa = (1.4 + 0.6 * std::min(1.0, t)) * 1e5;
+        in.nozzles_open = 48;
+        in.nozzles_total = 48;
+        tr.t_s.push_back(t);
+        tr.pressure_pa.push_back(in.pressure_pa);
+        plant.step(c.update(in), 0.001);
+        if (t > 0.5) lowest_after = std::min(lowest_after, plant.sensor_pressure_true_pa());
+    }
+    EXPECT_GT(lowest_after, 1.2e5);
+    EXPECT_NEAR(sim::mean_pressure(tr, 3.0, 4.0) / 2e5, 1.0, 0.006);
+}

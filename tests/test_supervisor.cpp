@@ -177,3 +177,17 @@ TEST(Supervisor, JogOnlyInManualAndOnlyForItsTime) {
         if (r.step(2.0).voltage_v == -12.0) ++on;
     EXPECT_EQ(on, 20);
 }
+
+TEST(Supervisor, NoRateAlarmsWithTheBoomClosed) {
+    Rig r;
+    r.sup.set_mode(Mode::rate);
+    SupervisorInput in;
+    in.pressure_pa = 3e5;
+    in.speed_kmh = 3.0;  // too slow for 200 L/ha ...
+    in.speed_valid = true;
+    in.nozzles_total = 48;
+    in.nozzles_for_sections = 0;  // ... but nothing is being sprayed
+    const auto out = r.sup.step(in);
+    EXPECT_FALSE(r.sup.alarm(Alarm::too_slow));
+    EXPECT_FALSE(out.regulating);
+}

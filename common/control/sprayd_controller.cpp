@@ -69,6 +69,7 @@ void SpraydController::start_at(double angle_deg) {
     holdoff_s_ = 0.0;
     moving_ = false;
     quiet_s_ = 0.0;
+    trusted_ = false;
 }
 
 void SpraydController::reset(double pressure_pa) {
@@ -125,6 +126,16 @@ double SpraydController::update(const ControlInput& in) {
     const double restart = dp_dx > 0.0 ? p_.restart_pct * pa_per_pct / dp_dx : 0.0;
     // The bias has learnt the boom once the innovation has stayed small for a while.
     quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt_s_ : 0.0;
+    if (quiet_s_ >= quiet_needed_s_) trusted_ = true;
+    if (!trusted_) {
+        // Just started (perhaps on a transient: sections opening as regulation begins): hold
+        // the valve until the bias has learnt where the boom says it is.
+        target_acted_ = x_d_;
+        t_s_ += dt_s_;
+        delay_.push(t_s_, xhat_, 0);
+        seen_ += lag_gain_ * (delay_.output() - seen_);
+        return 0.0;
+    }
     if (!moving_ && std::abs(e) > restart) {
         // A new target (set-point, or the map of other nozzles) is acted on at once. An error
         // that the bias has revealed is acted on only once the bias has finished learning it:

@@ -77,6 +77,7 @@ class SpraydController final : public Controller {
     double target_acted_ = 0;  // the target angle the last move was started for
     double quiet_s_ = 0;       // how long the bias has agreed with the boom
     double quiet_needed_s_ = 0;
+    bool trusted_ = false;  // the bias has agreed with the boom once since the start
     double lag_gain_ = 1.0;
     double t_s_ = 0;
 };

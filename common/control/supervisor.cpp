@@ -171,7 +171,9 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
         raise(Alarm::too_slow, false, t);
     } else if (mode_ == Mode::rate) {
         const double v = in.speed_valid ? in.speed_kmh : 0.0;
-        if (v >= reg_.regulation_off_below_kmh) {
+        // Nothing is sprayed with the boom closed: no rate to keep, no rate alarms.
+        const bool spraying = in.nozzles_total <= 0 || in.nozzles_for_sections > 0;
+        if (v >= reg_.regulation_off_below_kmh && spraying) {
             const double p = rate::pressure_for_rate_bar(nozzle_, rate_lha_, v);
             raise(Alarm::too_fast, p > reg_.max_bar, t);
             raise(Alarm::too_slow, p < reg_.min_bar, t);
