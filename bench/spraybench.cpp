@@ -7,6 +7,7 @@
 
 #include "config/toml_reader.hpp"
 #include "micro.hpp"
+#include "rt_command.hpp"
 #include "sim_command.hpp"
 
 int main(int argc, char** argv) {
@@ -23,6 +24,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     sprayd::bench::SimOptions sim;
     sprayd::bench::add_sim_command(app, sim);
+    sprayd::bench::RtOptions rt;
+    sprayd::bench::add_rt_command(app, rt);
     app.add_subcommand("micro",
                        "Google Benchmark micro figures: simulator real-time factor, controller "
                        "step cost (options after it go to Google Benchmark, e.g. "
@@ -30,6 +33,7 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
         if (app.got_subcommand("sim")) return sprayd::bench::run_sim(sim);
+        if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     } catch (const sprayd::config::ConfigError& e) {

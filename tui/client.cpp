@@ -77,7 +77,7 @@ std::optional<std::string> Client::read_line(double timeout_s) {
         }
         const auto left =
             std::chrono::duration_cast<std::chrono::milliseconds>(deadline - clock::now()).count();
-        if (left <= 0) return std::nullopt;
+        if (left < 0) return std::nullopt;  // 0: look once without waiting
         pollfd p{fd_, POLLIN, 0};
         const int r = ::poll(&p, 1, static_cast<int>(left));
         if (r < 0 && errno == EINTR) continue;
