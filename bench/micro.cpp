@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "control/paper_smc.hpp"
+#include "control/sprayd_controller.hpp"
 #include "model/evaluation_model.hpp"
 #include "model/reduced_model.hpp"
 
@@ -60,6 +61,24 @@ void BM_PaperSmcUpdate(benchmark::State& state) {
     }
 }
 BENCHMARK(BM_PaperSmcUpdate)->Arg(0)->Arg(150)->Unit(benchmark::kNanosecond);
+
+// One update() of sprayd's own controller, following a moving measurement.
+void BM_SpraydUpdate(benchmark::State& state) {
+    control::SpraydController c(control::SpraydParams{}, 0.001);
+    c.reset(2.0e5);
+    control::ControlInput in;
+    in.setpoint_pa = 3.0e5;
+    in.nozzles_open = 48;
+    in.nozzles_total = 48;
+    double pressure = 2.0e5;
+    for (auto _ : state) {
+        in.pressure_pa = pressure;
+        benchmark::DoNotOptimize(c.update(in));
+        pressure += 1.0;
+        if (pressure > 3.2e5) pressure = 2.0e5;
+    }
+}
+BENCHMARK(BM_SpraydUpdate)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 

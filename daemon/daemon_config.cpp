@@ -68,7 +68,13 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.number("motor_scale_v", k.motor_scale_v, 1e-6, 1.0, "V per bit");
         t.boolean("sections_extended", k.sections_extended);
         read_id(t, "sections_id", k.sections_id, k.sections_extended);
-        t.number("timeout_s", k.timeout_s, 0.002, 1.0, "s");
+        // The driver must be able to carry the largest voltage sprayd commands.
+        if (32767.0 * k.motor_scale_v < c.model.plant.motor.supply_v)
+            t.problem("motor_scale_v",
+                      "is " + config::format_number(k.motor_scale_v) +
+                          " V per bit; an int16 then reaches only " +
+                          config::format_number(32767.0 * k.motor_scale_v) + " V, below the " +
+                          config::format_number(c.model.plant.motor.supply_v) + " V supply");
         t.finish();
     }
     {
@@ -95,6 +101,12 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
                  "s (alarms must come within 50 ms)");
         t.number("stuck_s", s.stuck_s, 0.0, 60.0, "s");
         t.number("debounce_s", s.debounce_s, 0.0, 0.04, "s (alarms must come within 50 ms)");
+        if (s.signal_timeout_s + s.debounce_s > 0.04)
+            t.problem("signal_timeout_s",
+                      "plus debounce_s is " +
+                          config::format_number(s.signal_timeout_s + s.debounce_s) +
+                          " s; must be at most 0.04 s so that alarms reach "
+                          "clients within 50 ms");
         if (s.overpressure_clear_bar >= s.overpressure_bar)
             t.problem("overpressure_clear_bar",
                       "is " + config::format_number(s.overpressure_clear_bar) +
@@ -117,6 +129,12 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.number("nudge_pct", r.nudge_pct, 1.0, 50.0, "%");
         t.number("initial_setpoint_bar", c.initial_setpoint_bar, 0.0, 20.0, "bar");
         t.number("initial_rate_lha", c.initial_rate_lha, 1.0, 2000.0, "L/ha");
+        if (c.initial_setpoint_bar < r.min_bar || c.initial_setpoint_bar > r.max_bar)
+            t.problem("initial_setpoint_bar", "is " +
+                                                  config::format_number(c.initial_setpoint_bar) +
+                                                  "; must be within min_bar .. max_bar (" +
+                                                  config::format_number(r.min_bar) + " .. " +
+                                                  config::format_number(r.max_bar) + " bar)");
         if (r.max_bar <= r.min_bar)
             t.problem("max_bar", "is " + config::format_number(r.max_bar) +
                                      "; must be above min_bar (" +

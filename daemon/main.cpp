@@ -79,6 +79,12 @@ int main(int argc, char** argv) {
 
     if (!check_file.empty()) return check_config(check_file);
 
+    // Signals first: a SIGTERM at any moment from here on ends the daemon cleanly (the set
+    // holds a signal that arrives before its handler is attached).
+    ::signal(SIGPIPE, SIG_IGN);
+    asio::io_context ioc;
+    asio::signal_set signals(ioc, SIGINT, SIGTERM);
+
     DaemonConfig cfg;
     try {
         if (!config_file.empty()) {
@@ -145,7 +151,6 @@ int main(int argc, char** argv) {
     ro.lock_memory = cfg.lock_memory;
     RtLoop rt(ro, *io, sup, std::move(controllers), active);
 
-    asio::io_context ioc;
     Server server(ioc, cfg, rt, names, active);
     try {
         server.start();
@@ -160,8 +165,6 @@ int main(int argc, char** argv) {
     warn_timer.async_wait([&](boost::system::error_code ec) {
         if (!ec && !rt.startup_warnings().empty()) log::warning(rt.startup_warnings());
     });
-
-    sd_notify(0, "READY=1");
 
     // STATUS= for systemctl status, at the configured period.
     asio::steady_timer status_timer(ioc);
@@ -202,7 +205,6 @@ int main(int argc, char** argv) {
         });
     }
 
-    asio::signal_set signals(ioc, SIGINT, SIGTERM);
     signals.async_wait([&](boost::system::error_code ec, int sig) {
         if (ec) return;
         log::info(std::string("stopping on ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT"));
@@ -214,8 +216,7 @@ int main(int argc, char** argv) {
         warn_timer.cancel();
         ioc.stop();
     });
-    ::signal(SIGPIPE, SIG_IGN);
-
+    sd_notify(0, "READY=1");  // serving, the loop running, every handler in place
     ioc.run();
     rt.stop();
     server.stop();

@@ -5,6 +5,7 @@
 #include <sys/mman.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <ctime>
 
@@ -119,6 +120,13 @@ void RtLoop::stop() {
 }
 
 void RtLoop::run() {
+    // Signals are the server thread's business; the loop is never interrupted by them.
+    sigset_t block;
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    sigaddset(&block, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &block, nullptr);
     if (opt_.realtime) {
         if (opt_.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) no_mlock_ = true;
         sched_param sp{};

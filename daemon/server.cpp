@@ -27,8 +27,9 @@ constexpr std::size_t kFrameQueueBytes = 32 * 1024;  // beyond this, watch frame
 constexpr std::size_t kHardQueueBytes = 256 * 1024;  // beyond this, the client is dropped
 constexpr auto kTick = std::chrono::milliseconds(10);
 
+// Rounds for display; dividing by the inverse step keeps 3.3 as 3.3 in the JSON.
 double round_to(double v, double step) {
-    return std::round(v / step) * step;
+    return std::round(v / step) / std::round(1.0 / step);
 }
 }  // namespace
 
@@ -92,7 +93,7 @@ class Session : public std::enable_shared_from_this<Session> {
     }
 
     const Peer& peer() const { return peer_; }
-    int watch_hz = 0;
+    double watch_hz = 0.0;
     long watch_left = -1;  // frames still to send; -1: no limit
     std::chrono::steady_clock::time_point next_frame{};
     json watch_id;
@@ -198,6 +199,8 @@ Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
     ud_ = p.u_d();
     latest_.setpoint_bar = cfg.initial_setpoint_bar;
     latest_.rate_lha = cfg.initial_rate_lha;
+    intent_.setpoint_bar = cfg.initial_setpoint_bar;
+    intent_.rate_lha = cfg.initial_rate_lha;
     latest_.controller = static_cast<std::uint8_t>(active_controller);
 }
 
@@ -215,11 +218,18 @@ void Server::start() {
             throw std::runtime_error("cannot create " + path.parent_path().string() + ": " +
                                      ec.message());
         ::chmod(path.parent_path().c_str(), 0770);
+        // Group sprayd may enter, as the unit's RuntimeDirectory would have it.
+        if (control_gid_ != static_cast<gid_t>(-1))
+            if (::chown(path.parent_path().c_str(), static_cast<uid_t>(-1), control_gid_) != 0)
+                log::warning("cannot give " + path.parent_path().string() + " to group " +
+                             cfg_.control_group);
     }
     if (cfg_.socket.size() >= sizeof(sockaddr_un::sun_path))
         throw std::runtime_error("socket path " + cfg_.socket + " is longer than " +
                                  std::to_string(sizeof(sockaddr_un::sun_path) - 1) + " bytes");
     if (fs::exists(fs::symlink_status(path))) {
+        if (fs::symlink_status(path).type() != fs::file_type::socket)
+            throw std::runtime_error(cfg_.socket + " exists and is not a socket; not touching it");
         // Another sprayd answering there? Then do not steal its socket.
         local::socket probe(io_);
         boost::system::error_code ec;
@@ -229,6 +239,7 @@ void Server::start() {
     }
     acceptor_.open(local());
     acceptor_.bind(local::endpoint(cfg_.socket));
+    bound_ = true;
     acceptor_.listen(protocol::kMaxClients);
     // The directory's permissions are the lock (0770, group sprayd); the socket itself is open.
     ::chmod(cfg_.socket.c_str(), 0666);
@@ -251,7 +262,7 @@ void Server::stop() {
         s->close();
     sessions_.clear();
     std::error_code fec;
-    std::filesystem::remove(cfg_.socket, fec);
+    if (bound_) std::filesystem::remove(cfg_.socket, fec);  // only the socket this one made
 }
 
 void Server::accept() {
@@ -389,7 +400,8 @@ json Server::sample_json() const {
         {"class", "sample"},
         {"t", round_to(s.t_s, 0.001)},
         {"mode", control::mode_name(s.mode)},
-        {"pressure_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
+        {"pressure_bar", round_to(mean_pressure_pa() * 1e-5, 1e-4)},
+        {"pressure_raw_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
         {"setpoint_bar",
          round_to((s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar), 1e-4)},
         {"speed_kmh", round_to(s.speed_kmh, 1e-3)},
@@ -421,6 +433,7 @@ void Server::tick() {
     std::vector<json> events;
     rt_.drain_events([&](const RtEvent& e) {
         if (e.kind == RtEvent::Kind::sections_by_scenario) {
+            intent_.sections = e.value;
             log::info("scenario switched sections to mask " + std::to_string(e.value));
             return;
         }
@@ -533,7 +546,7 @@ json Server::handle(Session& s, const json& req) {
                                "user " + s.peer().user + " may only read; \"" + cls +
                                    "\" needs root or membership of group " + cfg_.control_group);
     json err;
-    const RtSample& cur = latest_;
+    Intent& cur = intent_;  // what the operator has asked for, not a 10 ms old sample
 
     if (cls == "status") return with_id(status_json());
     if (cls == "version") return with_id(banner(s.peer()));
@@ -544,7 +557,7 @@ json Server::handle(Session& s, const json& req) {
         if (req.contains("count") &&
             !need_number(req, "count", 1.0, 1e12, "frames", count, err, id))
             return err;
-        const int capped = static_cast<int>(std::min<double>(std::ceil(hz), protocol::kMaxWatchHz));
+        const double capped = std::min<double>(hz, protocol::kMaxWatchHz);
         s.watch_hz = capped;
         s.watch_left = count > 0 ? static_cast<long>(count) : -1;
         s.next_frame = std::chrono::steady_clock::now();
@@ -562,6 +575,7 @@ json Server::handle(Session& s, const json& req) {
                                    "mode \"" + m + "\" is not one of off, manual, pressure, rate");
         if (!push({RtCommand::Kind::set_mode, static_cast<std::uint32_t>(*mode), 0, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        intent_.mode = *mode;  // a following request sees the mode it asked for
         log::info("mode " + m + " by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"mode", m}});
     }
@@ -573,6 +587,7 @@ json Server::handle(Session& s, const json& req) {
             return err;
         if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        intent_.setpoint_bar = bar;
         log::info("pressure set-point " + config::format_number(bar) + " bar by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"setpoint_bar", bar}});
     }
@@ -581,11 +596,12 @@ json Server::handle(Session& s, const json& req) {
         if (!need_number(req, "lha", 1.0, 2000.0, "L/ha", lha, err, id)) return err;
         if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        intent_.rate_lha = lha;
         log::info("target rate " + config::format_number(lha) + " L/ha by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"target_rate_lha", lha}});
     }
     if (cls == "set_section") {
-        std::uint32_t mask = cur.sections_requested;
+        std::uint32_t mask = cur.sections;
         const std::uint32_t all =
             cfg_.boom.sections >= 32 ? ~0u : ((1u << cfg_.boom.sections) - 1u);
         if (!req.contains("on"))
@@ -607,7 +623,7 @@ json Server::handle(Session& s, const json& req) {
         }
         if (!push({RtCommand::Kind::set_sections, mask, 0, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
-        latest_.sections_requested = mask;  // so that a following request builds on it
+        intent_.sections = mask;  // a following request builds on it
         json sec = json::array();
         for (int i = 0; i < cfg_.boom.sections; ++i)
             sec.push_back(((mask >> i) & 1u) != 0);
@@ -628,6 +644,7 @@ json Server::handle(Session& s, const json& req) {
                 "jog needs manual mode; the mode is " + std::string(control::mode_name(cur.mode)));
         if (!push({RtCommand::Kind::jog, dir == "close" ? 1u : 0u, ms, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        log::info("jog " + dir + " " + config::format_number(ms) + " ms by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"direction", dir}, {"ms", ms}});
     }
     if (cls == "nudge") {
@@ -641,7 +658,9 @@ json Server::handle(Session& s, const json& req) {
             const double lha = std::clamp(round_to(cur.rate_lha * k, 0.1), 1.0, 2000.0);
             if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
                 return protocol::error(id, Error::busy, "the control loop is busy; try again");
-            latest_.rate_lha = lha;
+            intent_.rate_lha = lha;
+            log::info("nudge " + dir + ": target rate " + config::format_number(lha) + " L/ha by " +
+                      s.peer().user);
             return with_id({{"class", cls}, {"ok", true}, {"target_rate_lha", lha}});
         }
         if (cur.mode == control::Mode::pressure) {
@@ -650,7 +669,9 @@ json Server::handle(Session& s, const json& req) {
                 std::clamp(round_to(cur.setpoint_bar * k, 0.001), r.min_bar, r.max_bar);
             if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
                 return protocol::error(id, Error::busy, "the control loop is busy; try again");
-            latest_.setpoint_bar = bar;
+            intent_.setpoint_bar = bar;
+            log::info("nudge " + dir + ": pressure set-point " + config::format_number(bar) +
+                      " bar by " + s.peer().user);
             return with_id({{"class", cls}, {"ok", true}, {"setpoint_bar", bar}});
         }
         return protocol::error(id, Error::wrong_mode,
@@ -709,12 +730,18 @@ json Server::handle(Session& s, const json& req) {
         if (idx == controller_names_.size())
             return protocol::error(id, Error::bad_value,
                                    "controller \"" + name + "\" is not one of " + list);
-        if (name == "paper-smc" && E_ >= gain_bound(cfg_).e_max)
-            return protocol::error(id, Error::unstable_gains,
-                                   "paper-smc's E = " + config::format_number(E_) +
-                                       " is not below " +
-                                       config::format_number(gain_bound(cfg_).e_max) + " (" +
-                                       gain_bound(cfg_).why + ")");
+        const bool force =
+            req.contains("force") && req["force"].is_boolean() && req["force"].get<bool>();
+        const bool unstable = name == "paper-smc" && E_ >= gain_bound(cfg_).e_max;
+        if (unstable && !force)
+            return protocol::error(
+                id, Error::unstable_gains,
+                "paper-smc's E = " + config::format_number(E_) + " is not below " +
+                    config::format_number(gain_bound(cfg_).e_max) + " (" + gain_bound(cfg_).why +
+                    "); send \"force\":true to run it anyway");
+        if (unstable)
+            log::warning("controller paper-smc FORCED with E = " + config::format_number(E_) +
+                         " beyond the stability bound, by " + s.peer().user);
         if (!push({RtCommand::Kind::set_controller, static_cast<std::uint32_t>(idx), 0, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
         log::info("controller " + name + " by " + s.peer().user);

@@ -21,6 +21,15 @@ namespace sprayd::daemon {
 
 class Session;
 
+/// What the operator has asked for: requests are checked and built against this, not against
+/// the newest sample (which is up to 10 ms old).
+struct Intent {
+    control::Mode mode = control::Mode::off;
+    std::uint32_t sections = 0;
+    double setpoint_bar = 2.0;
+    double rate_lha = 200.0;
+};
+
 struct ServerStats {
     std::uint64_t clients_total = 0;
     std::uint64_t clients_refused = 0;
@@ -81,6 +90,8 @@ class Server {
     std::chrono::steady_clock::time_point next_tick_;
     ServerStats stats_;
     bool stopped_ = false;
+    bool bound_ = false;
+    Intent intent_;
 };
 
 }  // namespace sprayd::daemon

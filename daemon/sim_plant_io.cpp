@@ -1,5 +1,6 @@
 #include "sim_plant_io.hpp"
 
+#include <algorithm>
 #include <bit>
 
 namespace sprayd::daemon {
@@ -18,6 +19,7 @@ SimPlantIo::SimPlantIo(const sim::Scenario& scenario, int sections, int nozzles_
     const double deg = model_.steady_angle_deg(initial_bar * 1e5);
     model_.set_nozzles_open(0);
     model_.reset_steady(deg);
+    last_pa_ = model_.measured_pressure_pa();
 }
 
 int SimPlantIo::nozzles_for(std::uint32_t sections) const {
@@ -39,7 +41,9 @@ void SimPlantIo::read(double t_s, PlantReading& r) {
     if (sc.fault_active(FaultKind::pressure_open, t_s)) p = -1.25e5;  // 4-20 mA loop at 0 mA
     if (sc.fault_active(FaultKind::pressure_short, t_s)) p = 15.0e5;  // ... at its rail
     if (sc.fault_active(FaultKind::pressure_lost, t_s)) r.pressure_fresh = false;
-    if (r.pressure_fresh) r.pressure_pa = p;
+    // A transducer that stops sending leaves its last value, as on CAN.
+    if (r.pressure_fresh) last_pa_ = p;
+    r.pressure_pa = last_pa_;
     r.speed_kmh = sc.speed_kmh(t_s);
     r.speed_valid = !sc.speed.empty();
     r.section_request = false;
@@ -66,7 +70,8 @@ void SimPlantIo::write(double t_s, double dt_s, double voltage_v, std::uint32_t 
     int open = nozzles_for(sections);
     if (scenario_.fault_active(FaultKind::nozzles_blocked, t_s)) open = 0;
     if (open != model_.nozzles_open()) model_.set_nozzles_open(open);
-    model_.step(voltage_v, dt_s);
+    // After a long stall the plant has moved on by the whole gap; cap the work of one call.
+    model_.step(voltage_v, std::min(dt_s, 1.0));
 }
 
 }  // namespace sprayd::daemon

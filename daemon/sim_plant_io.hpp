@@ -29,6 +29,7 @@ class SimPlantIo final : public PlantIo {
     int per_section_;
     std::size_t next_switch_ = 0;
     double stuck_pa_ = 0.0;
+    double last_pa_ = 0.0;
     bool was_stuck_ = false;
     double stall_done_until_ = -1.0;
 };

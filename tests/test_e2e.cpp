@@ -215,9 +215,14 @@ TEST(E2E, SigtermShutsDownCleanly) {
     DaemonProcess d;
     {
         Client c(d.socket());
-        c.request({{"class", "set_section"}, {"section", "all"}, {"on", true}});
-        c.request({{"class", "set_mode"}, {"mode", "manual"}});
-        c.request({{"class", "jog"}, {"direction", "close"}, {"ms", 3000}});
+        // Requests back to back build on each other (not on a sample that may be 10 ms old).
+        ASSERT_EQ(c.request({{"class", "set_section"}, {"section", 1}, {"on", true}})["ok"], true);
+        const json two = c.request({{"class", "set_section"}, {"section", 2}, {"on", true}});
+        EXPECT_EQ(two["sections"][0], true);
+        EXPECT_EQ(two["sections"][1], true);
+        ASSERT_EQ(c.request({{"class", "set_mode"}, {"mode", "manual"}})["ok"], true);
+        const json jog = c.request({{"class", "jog"}, {"direction", "close"}, {"ms", 3000}});
+        ASSERT_EQ(jog["ok"], true) << jog.dump();
     }
     std::this_thread::sleep_for(200ms);
     EXPECT_EQ(d.stop(SIGTERM), 0);
@@ -244,4 +249,34 @@ TEST(E2E, BadConfigIsRefusedWithTheKeyNamed) {
         << err;
     EXPECT_NE(out.find(": ok"), std::string::npos);
     std::filesystem::remove_all(dir);
+}
+
+TEST(E2E, SigtermRightAfterStartIsStillClean) {
+    for (int i = 0; i < 10; ++i) {
+        DaemonProcess d;  // returns as soon as the socket accepts
+        EXPECT_EQ(d.stop(SIGTERM), 0) << "run " << i << "\n" << d.log();
+        EXPECT_FALSE(std::filesystem::exists(d.socket())) << "run " << i;
+    }
+}
+
+TEST(E2E, SecondDaemonLeavesTheFirstAloneAndRegularFilesAreNotSockets) {
+    DaemonProcess first;
+    std::string out, err;
+    EXPECT_EQ(sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--sim", "--no-rt", "--socket",
+                                         first.socket(), "--db", first.dir() + "/h2.db"},
+                                        &out, &err, first.dir()),
+              1);
+    EXPECT_NE(err.find("another sprayd is already serving"), std::string::npos) << err;
+    EXPECT_TRUE(std::filesystem::exists(first.socket()));
+    Client still(first.socket());  // and it still answers
+    EXPECT_EQ(still.request({{"class", "status"}})["class"], "status");
+
+    const std::string file = first.dir() + "/not-a-socket";
+    std::ofstream(file) << "keep me\n";
+    EXPECT_EQ(sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--sim", "--no-rt", "--socket",
+                                         file, "--db", first.dir() + "/h3.db"},
+                                        &out, &err, first.dir()),
+              1);
+    EXPECT_NE(err.find("is not a socket"), std::string::npos) << err;
+    EXPECT_TRUE(std::filesystem::exists(file));
 }

@@ -191,3 +191,32 @@ TEST(Supervisor, NoRateAlarmsWithTheBoomClosed) {
     EXPECT_FALSE(r.sup.alarm(Alarm::too_slow));
     EXPECT_FALSE(out.regulating);
 }
+
+TEST(Supervisor, OutOfRangeWithReadingsOnlyEveryFewPeriods) {
+    // A CAN transducer sends every 10 or 20 ms; between its frames the loop holds the last
+    // value. A broken or shorted wire must still raise its alarm within 50 ms, and a short
+    // must never be taken for an overpressure.
+    for (int every : {2, 10, 20}) {
+        for (double bad : {-1.25, 15.0}) {
+            Rig r;
+            r.sup.set_mode(Mode::pressure);
+            for (int k = 0; k < 100; ++k)
+                r.step(2.0, k % every == 0);
+            int ms = 0;
+            SupervisorOutput out;
+            bool regulated_on_bad = false;
+            while (!r.sup.alarm(Alarm::pressure_out_of_range) && ms < 1000) {
+                out = r.step(bad, ms % every == 0);
+                if (ms >= every && out.regulating) regulated_on_bad = true;
+                ++ms;
+            }
+            EXPECT_LE(ms, 50) << "every " << every << " ms, " << bad << " bar";
+            EXPECT_FALSE(regulated_on_bad) << "every " << every << " ms, " << bad << " bar";
+            for (int k = 0; k < 60; ++k) {
+                out = r.step(bad, k % every == 0);
+                EXPECT_EQ(out.voltage_v, 0.0);
+            }
+            EXPECT_FALSE(r.sup.alarm(Alarm::overpressure)) << "every " << every;
+        }
+    }
+}

@@ -43,7 +43,8 @@ Client::Client(const std::string& path, double timeout_s) : timeout_s_(timeout_s
     auto line = read_line(timeout_s_);
     if (!line) throw ConnectError("sprayd at " + path + " sent no banner");
     banner_ = json::parse(*line, nullptr, false);
-    if (banner_.is_discarded()) throw ConnectError("sprayd at " + path + " sent a bad banner");
+    if (banner_.is_discarded() || !banner_.is_object())
+        throw ConnectError("sprayd at " + path + " sent a bad banner");
     if (banner_.value("class", "") == "error")
         throw ConnectError("sprayd refused the connection: " + banner_.value("message", ""));
 }
@@ -104,7 +105,7 @@ json Client::request(json req) {
             throw ConnectError("sprayd did not answer within " +
                                std::to_string(static_cast<int>(timeout_s_)) + " s");
         json j = json::parse(*line, nullptr, false);
-        if (j.is_discarded()) continue;
+        if (j.is_discarded() || !j.is_object()) continue;
         if (j.contains("id") && j["id"] == id) return j;
         if (j.value("class", "") == "error" && !j.contains("id")) return j;
         pending_.push_back(std::move(j));
@@ -121,7 +122,7 @@ std::optional<json> Client::next_message(double timeout_s) {
         auto line = read_line(timeout_s);
         if (!line) return std::nullopt;
         json j = json::parse(*line, nullptr, false);
-        if (!j.is_discarded()) return j;
+        if (!j.is_discarded() && j.is_object()) return j;
     }
 }
 

@@ -111,8 +111,11 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
     words(
         app.add_subcommand("nudge", "nudge up|down: the set-point or rate by the configured step"),
         "up or down");
-    words(app.add_subcommand("controller", "controller NAME: switch the running controller"),
-          "controller name");
+    auto* ctl = app.add_subcommand("controller",
+                                   "controller NAME [--force]: switch the running controller");
+    words(ctl, "controller name");
+    ctl->add_flag("--force", opt.force,
+                  "Switch even to gains beyond the stability bound (recorded)");
     for (auto* sub : app.get_subcommands({}))
         sub->fallthrough();
 }
@@ -173,6 +176,7 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         } else if (cmd == "controller") {
             if (a.size() != 1) throw Usage("usage: sprayctl controller NAME");
             req = {{"class", "set_controller"}, {"name", a[0]}};
+            if (opt.force) req["force"] = true;
         }
 
         Client c(path);

@@ -26,7 +26,6 @@ struct PlantFrameLayout {
     double motor_scale_v = 0.001;            // volts per bit
     std::uint32_t sections_id = 0x18FF1280;  // section valves: uint32 mask in bytes 0-3; 0 = none
     bool sections_extended = true;
-    double timeout_s = 0.02;  // no transducer frame this long: signal lost
 };
 
 /// The identifier as it appears in can_frame::can_id (with CAN_EFF_FLAG for 29 bits).

@@ -67,6 +67,8 @@ double PaperSmc::delayed_estimate() const {
 }
 
 double PaperSmc::update(const ControlInput& in) {
+    // The period just held: longer than one after missed periods (the plant moved on).
+    const double dt = std::clamp(in.dt_s, dt_s_, 1.0);
     const auto& d = p_.design;
     const double km = d.km_deg_per_vs;
     // x1(t-h) from the measurement: (20) solved for the angle, as (23) does for p_d.
@@ -78,7 +80,7 @@ double PaperSmc::update(const ControlInput& in) {
     u = std::clamp(u, -p_.u_max_v, p_.u_max_v);
     // Observer (21) with the voltage actually applied, held over the period (ZOH of an
     // integrator: exact).
-    xhat_ += dt_s_ * (km * model::dead_zone(u, d.c0_v, d.c1_v) + p_.E * innovation);
+    xhat_ += dt * (km * model::dead_zone(u, d.c0_v, d.c1_v) + p_.E * innovation);
     head_ = (head_ + 1) % history_.size();
     history_[head_] = xhat_;
     return u;

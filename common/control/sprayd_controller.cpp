@@ -78,6 +78,8 @@ void SpraydController::reset(double pressure_pa) {
 }
 
 double SpraydController::update(const ControlInput& in) {
+    // The period just held: longer than one after missed periods (the plant moved on).
+    const double dt = std::clamp(in.dt_s, dt_s_, 1.0);
     const auto& d = p_.design;
     if (in.nozzles_open != last_nozzles_) {
         if (last_nozzles_ >= 0) holdoff_s_ = p_.section_holdoff_s;
@@ -105,14 +107,14 @@ double SpraydController::update(const ControlInput& in) {
     bool settled = false;
     double innovation = 0.0;
     if (holdoff_s_ > 0.0) {
-        holdoff_s_ -= dt_s_;
+        holdoff_s_ -= dt;
     } else {
         // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it
         // is still in the delay or the lag.
         settled = std::abs(xhat_ - x_seen) < p_.in_flight_deg;
         const double rate = settled ? p_.bias_rate_rest : p_.bias_rate_moving;
         innovation = x_meas - (x_seen + bias_);
-        bias_ += std::min(1.0, dt_s_ * rate) * innovation;
+        bias_ += std::min(1.0, dt * rate) * innovation;
     }
 
     // Position the predicted valve with a dead-zone inverse; a quiet band at the target.
@@ -125,13 +127,13 @@ double SpraydController::update(const ControlInput& in) {
     const double tol = dp_dx > 0.0 ? p_.tolerance_pct * pa_per_pct / dp_dx : 0.0;
     const double restart = dp_dx > 0.0 ? p_.restart_pct * pa_per_pct / dp_dx : 0.0;
     // The bias has learnt the boom once the innovation has stayed small for a while.
-    quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt_s_ : 0.0;
+    quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt : 0.0;
     if (quiet_s_ >= quiet_needed_s_) trusted_ = true;
     if (!trusted_) {
         // Just started (perhaps on a transient: sections opening as regulation begins): hold
         // the valve until the bias has learnt where the boom says it is.
         target_acted_ = x_d_;
-        t_s_ += dt_s_;
+        t_s_ += dt;
         delay_.push(t_s_, xhat_, 0);
         seen_ += lag_gain_ * (delay_.output() - seen_);
         return 0.0;
@@ -156,8 +158,8 @@ double SpraydController::update(const ControlInput& in) {
 
     // Advance the prediction with the voltage applied: (16)-(17), the mount's delay, the lag.
     const double v = d.km_deg_per_vs * model::dead_zone(u, d.c0_v, d.c1_v);
-    xhat_ += dt_s_ * v;
-    t_s_ += dt_s_;
+    xhat_ += dt * v;
+    t_s_ += dt;
     delay_.push(t_s_, xhat_, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));
     seen_ += lag_gain_ * (delay_.output() - seen_);
     return u;

@@ -105,9 +105,13 @@ bool Supervisor::signal_ok(const SupervisorInput& in) {
     }
     if (in.pressure_fresh) last_fresh_s_ = t;
     const bool lost = t - last_fresh_s_ > safe_.signal_timeout_s;
-    const double bar = in.pressure_pa * 1e-5;
-    const bool out_of_range =
-        in.pressure_fresh && (bar < safe_.signal_min_bar || bar > safe_.signal_max_bar);
+    // The range is judged on each new reading and holds until the next one: a transducer that
+    // sends every 10 ms must not look good in the periods between its frames.
+    if (in.pressure_fresh) {
+        const double bar = in.pressure_pa * 1e-5;
+        range_bad_ = bar < safe_.signal_min_bar || bar > safe_.signal_max_bar;
+    }
+    const bool out_of_range = range_bad_;
     if (in.pressure_fresh && in.pressure_pa != last_raw_) {
         last_raw_ = in.pressure_pa;
         last_change_s_ = t;

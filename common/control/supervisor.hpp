@@ -115,6 +115,7 @@ class Supervisor {
 
     // Signal supervision.
     double last_fresh_s_ = 0.0;
+    bool range_bad_ = false;
     double bad_since_s_ = -1.0;
     double last_raw_ = 0.0;
     double last_change_s_ = 0.0;

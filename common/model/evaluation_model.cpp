@@ -17,7 +17,7 @@ EvaluationModel::EvaluationModel(const PlantParams& p)
     : p_(p),
       duct_(make_duct(p.duct)),
       delay_(p.valve.delay_closing_s, p.valve.delay_opening_s, p.valve.delay_slew,
-             p.integration.max_substep_s),
+             std::min(p.integration.max_substep_s, p.integration.hydraulic_substep_s)),
       rng_(static_cast<uint64_t>(p.sensor.seed)) {
     kp_m3s_ = p.pump.mean_flow_lpm * kM3sPerLpm;
     pump_w_ = 2.0 * std::numbers::pi * p.pump.speed_rpm / 60.0;

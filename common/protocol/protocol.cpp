@@ -38,8 +38,7 @@ nlohmann::json error(const nlohmann::json& id, Error e, std::string_view message
 
 bool is_read_only_command(std::string_view cls) {
     // The explicit list, as chrony keeps one: a monitor may look, never change.
-    static constexpr std::array<std::string_view, 4> kReadOnly = {"status", "watch", "version",
-                                                                  "analyze"};
+    static constexpr std::array<std::string_view, 3> kReadOnly = {"status", "watch", "version"};
     for (auto c : kReadOnly)
         if (c == cls) return true;
     return false;
