@@ -97,20 +97,32 @@ Phase run_phase(const RtOptions& o, const std::string& bin, int watchers, const 
         ws.push_back(std::make_unique<tui::Client>(d.socket));
         ws.back()->request({{"class", "watch"}, {"hz", o.watch_hz}});
     }
+    // Every watching client is read, the control client too (a client that does not read its
+    // stream is dropped by the daemon, as it should be).
+    std::vector<tui::Client*> all;
+    if (watchers > 0) all.push_back(&ctl);
+    for (auto& w : ws)
+        all.push_back(w.get());
+    const json st0 = ctl.request({{"class", "status"}});
     std::atomic<bool> done{false};
     std::atomic<long> frames{0};
     std::vector<std::thread> readers;
-    const int nws = static_cast<int>(ws.size());
-    const int nthreads = std::min<int>(nws, 4);
+    const int nall = static_cast<int>(all.size());
+    const int nthreads = std::min<int>(nall, 4);
     for (int t = 0; t < nthreads; ++t)
         readers.emplace_back([&, t] {
-            while (!done)
-                for (int i = t; i < nws; i += nthreads)
-                    while (auto m = ws[static_cast<std::size_t>(i)]->next_message(0.0))
-                        if ((*m)["class"] == "sample") ++frames;
-            std::this_thread::yield();
+            try {
+                while (!done) {
+                    for (int i = t; i < nall; i += nthreads)
+                        while (auto m = all[static_cast<std::size_t>(i)]->next_message(0.0))
+                            if ((*m)["class"] == "sample") ++frames;
+                    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                }
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "spraybench rt: a watcher lost its connection: %s\n",
+                             e.what());
+            }
         });
-    const json st0 = ctl.request({{"class", "status"}});
     const double cpu0 = d.cpu_s();
     const auto t0 = clk::now();
     std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
@@ -126,7 +138,7 @@ Phase run_phase(const RtOptions& o, const std::string& bin, int watchers, const 
     p.rt["overruns"] = st1["rt"]["overruns"].get<double>() - st0["rt"]["overruns"].get<double>();
     p.cpu_pct = 100.0 * (cpu1 - cpu0) / wall;
     p.cycles = st1["rt"]["cycles"].get<double>() - st0["rt"]["cycles"].get<double>();
-    p.frames_per_client = nws > 0 ? static_cast<double>(frames) / nws / wall : 0.0;
+    p.frames_per_client = nall > 0 ? static_cast<double>(frames) / nall / wall : 0.0;
     return p;
 }
 
