@@ -15,6 +15,7 @@ add_library(sprayd_common STATIC
   rate/rate.cpp
   protocol/protocol.cpp
   can/plant_frames.cpp
+  can/j1939.cpp
   sim/closed_loop.cpp
   sim/metrics.cpp
   sim/scenario.cpp

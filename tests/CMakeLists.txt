@@ -21,6 +21,8 @@ sprayd_test(test_paper_smc)
 sprayd_test(test_sprayd_controller)
 sprayd_test(test_metrics)
 sprayd_test(test_supervisor)
+sprayd_test(test_j1939)
+sprayd_test(test_rate)
 
 # The command lines, as a user runs them.
 set(SPRAYCTL $<TARGET_FILE:sprayctl>)
