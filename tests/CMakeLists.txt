@@ -3,11 +3,17 @@ include(GoogleTest)
 
 # One gtest binary per component; `ctest` runs each test case on its own.
 function(sprayd_test name)
+  cmake_parse_arguments(ARG "SERIAL" "" "" ${ARGN})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE sprayd_common GTest::gtest GTest::gtest_main sprayd_warnings)
   target_compile_definitions(${name} PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+  if(ARG_SERIAL)
+    # Timing-sensitive: run alone, not beside another test on a 2-core machine.
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+  endif()
 endfunction()
 
 sprayd_test(test_config)
@@ -62,20 +68,20 @@ set_tests_properties(bench.micro_once PROPERTIES PASS_REGULAR_EXPRESSION "BM_Eva
 
 # Components of the daemon.
 function(sprayd_daemon_test name)
-  sprayd_test(${name})
+  sprayd_test(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE sprayd_daemon)
 endfunction()
-sprayd_daemon_test(test_rt_loop)
+sprayd_daemon_test(test_rt_loop SERIAL)
 # It replaces the global operator new/delete to count allocations.
 target_compile_options(test_rt_loop PRIVATE -Wno-mismatched-new-delete)
 sprayd_daemon_test(test_can_plant_io)
 
 # End to end: the real daemon on the simulated sprayer.
-sprayd_daemon_test(test_e2e)
+sprayd_daemon_test(test_e2e SERIAL)
 target_link_libraries(test_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_e2e sprayd sprayctl)
-sprayd_daemon_test(test_notify)
+sprayd_daemon_test(test_notify SERIAL)
 target_compile_definitions(test_notify PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_notify sprayd)
 

@@ -167,19 +167,15 @@ TEST(E2E, SixtyFourClientsWatchingWhileTheLoopKeepsItsPeriod) {
     // The 65th is turned away, politely.
     Raw extra(d.socket());
     EXPECT_EQ(json::parse(extra.line())["code"], "busy");
+    // One reader for all of them, as a light client machine would have.
     std::vector<int> frames(watchers.size(), 0);
-    std::atomic<bool> done{false};
-    std::vector<std::thread> readers;
-    for (std::size_t i = 0; i < watchers.size(); ++i)
-        readers.emplace_back([&, i] {
-            while (!done)
-                if (auto m = watchers[i]->next_message(0.2); m && (*m)["class"] == "sample")
-                    ++frames[i];
-        });
-    std::this_thread::sleep_for(2s);
-    done = true;
-    for (auto& t : readers)
-        t.join();
+    const auto t_end = std::chrono::steady_clock::now() + 2s;
+    while (std::chrono::steady_clock::now() < t_end) {
+        for (std::size_t i = 0; i < watchers.size(); ++i)
+            while (auto m = watchers[i]->next_message(0.0))
+                if ((*m)["class"] == "sample") ++frames[i];
+        std::this_thread::sleep_for(2ms);
+    }
     const json st1 = ctl.request({{"class", "status"}});
     for (std::size_t i = 0; i < frames.size(); ++i)
         EXPECT_GE(frames[i], 80) << "watcher " << i;
