@@ -29,6 +29,7 @@ sprayd_test(test_metrics)
 sprayd_test(test_supervisor)
 sprayd_test(test_j1939)
 sprayd_test(test_rate)
+sprayd_test(test_speed_selector)
 
 # The command lines, as a user runs them.
 set(SPRAYCTL $<TARGET_FILE:sprayctl>)
