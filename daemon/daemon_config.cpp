@@ -157,6 +157,26 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
                                          " V), (42) of the paper");
         t.finish();
     }
+    {
+        auto t = root.table("speed");
+        std::vector<std::string> order;
+        for (const auto& o : c.speed.order)
+            order.emplace_back(speed::source_name(o.source));
+        t.strings("order", order, {"can", "gpsd", "replay", "sim", "fixed"});
+        if (order.empty()) t.problem("order", "is empty; name at least one speed source");
+        double stale[speed::kSourceCount] = {0.3, 1.5, 0.3, 0.5, 1e9};
+        t.number("can_stale_s", stale[0], 0.01, 60.0, "s");
+        t.number("gpsd_stale_s", stale[1], 0.01, 60.0, "s");
+        t.number("replay_stale_s", stale[2], 0.01, 60.0, "s");
+        t.number("sim_stale_s", stale[3], 0.01, 60.0, "s");
+        t.number("max_accel_mps2", c.speed.max_accel_mps2, 0.1, 100.0, "m/s^2");
+        c.speed.order.clear();
+        for (const auto& o : order) {
+            const speed::Source src = *speed::parse_source(o);
+            c.speed.order.push_back({src, stale[static_cast<std::size_t>(src)]});
+        }
+        t.finish();
+    }
     root.finish();
 
     // Cross-table checks.

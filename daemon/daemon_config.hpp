@@ -8,6 +8,7 @@
 #include "config/settings.hpp"
 #include "control/supervisor.hpp"
 #include "rate/rate.hpp"
+#include "speed/selector.hpp"
 
 namespace sprayd::daemon {
 
@@ -41,6 +42,7 @@ struct DaemonConfig {
     control::SafetyParams safety;
     control::RegulationParams regulation;
     GainLimits gains;
+    speed::SelectorParams speed{{{speed::Source::sim, 0.5}, {speed::Source::fixed, 1e9}}, 5.0};
     double status_period_s = 1.0;        // STATUS= to systemd
     double slow_client_timeout_s = 5.0;  // a client that reads no telemetry this long is dropped
 };

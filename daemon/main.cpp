@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
     ro.realtime = !no_rt;
     ro.priority = cfg.rt_priority;
     ro.lock_memory = cfg.lock_memory;
-    RtLoop rt(ro, *io, sup, std::move(controllers), active);
+    RtLoop rt(ro, *io, sup, std::move(controllers), active, cfg.speed);
 
     Server server(ioc, cfg, rt, names, active);
     try {

@@ -85,8 +85,14 @@ LatencyHistogram::Summary LatencyHistogram::summary() const {
 }
 
 RtLoop::RtLoop(const RtOptions& o, PlantIo& io, control::Supervisor& sup,
-               std::vector<std::unique_ptr<control::Controller>> controllers, std::size_t active)
-    : opt_(o), io_(io), sup_(sup), controllers_(std::move(controllers)), active_(active) {
+               std::vector<std::unique_ptr<control::Controller>> controllers, std::size_t active,
+               const speed::SelectorParams& speed)
+    : opt_(o),
+      io_(io),
+      sup_(sup),
+      controllers_(std::move(controllers)),
+      active_(active),
+      speed_(speed) {
     sup_.set_controller(controllers_.at(active_).get());
 }
 
@@ -185,6 +191,9 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
                 if (auto* p = dynamic_cast<control::PaperSmc*>(ctl.get()))
                     p->set_gains(c.a, c.b, c.c);
             break;
+        case K::set_speed:
+            speed_readings_[static_cast<std::size_t>(speed::Source::fixed)] = {t_s, c.a, true};
+            break;
         case K::set_controller:
             if (c.i < controllers_.size()) {
                 active_ = c.i;
@@ -211,14 +220,24 @@ void RtLoop::cycle(double t_s, double dt_s) {
         events_.push(
             RtEvent{RtEvent::Kind::sections_by_scenario, control::Alarm::count, r.sections, t_s});
     }
+    // The speed: the newest reading of every source, chosen by the configured order.
+    if (r.speed_valid)
+        speed_readings_[static_cast<std::size_t>(speed::Source::sim)] = {t_s, r.speed_kmh, true};
+    const speed::Selection sel = speed_.step(t_s, speed_readings_);
+    const std::uint8_t src =
+        sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource;
+    if (sel.changed)
+        events_.push(RtEvent{RtEvent::Kind::speed_source_changed, control::Alarm::count, src, t_s});
+
     const std::uint32_t applied = sup_.mode() == control::Mode::off ? 0u : sup_.sections();
     control::SupervisorInput in;
     in.t_s = t_s;
     in.dt_s = dt_s;
     in.pressure_pa = r.pressure_pa;
     in.pressure_fresh = r.pressure_fresh;
-    in.speed_kmh = r.speed_kmh;
-    in.speed_valid = r.speed_valid;
+    in.speed_kmh = sel.kmh;
+    in.speed_valid = sel.has_speed;
+    in.speed_fallback = sel.fallback;
     in.nozzles_total = io_.nozzles_total();
     in.nozzles_for_sections = io_.nozzles_for(applied);
     const control::SupervisorOutput out = sup_.step(in);
@@ -242,8 +261,9 @@ void RtLoop::cycle(double t_s, double dt_s) {
     s.t_s = t_s;
     s.pressure_pa = r.pressure_pa;
     s.setpoint_pa = out.setpoint_pa;
-    s.speed_kmh = r.speed_kmh;
-    s.speed_valid = r.speed_valid;
+    s.speed_kmh = sel.kmh;
+    s.speed_valid = sel.has_speed;
+    s.speed_source = src;
     const auto* ctl = controllers_[active_].get();
     s.valve_deg_est = ctl->telemetry().valve_deg_est;
     s.valve_deg_true = io_.true_valve_deg();

@@ -19,6 +19,7 @@
 #include "control/controller.hpp"
 #include "control/supervisor.hpp"
 #include "plant_io.hpp"
+#include "speed/selector.hpp"
 
 namespace sprayd::daemon {
 
@@ -31,6 +32,7 @@ struct RtCommand {
         jog,             // i = direction (+1 close, -1 open), a = ms
         set_gains,       // a = E, b = a, c = h-hat
         set_controller,  // i = index
+        set_speed,       // a = km/h for the fixed speed source
     };
     Kind kind = Kind::set_mode;
     std::uint32_t i = 0;
@@ -57,10 +59,17 @@ struct RtSample {
     double setpoint_bar = 0.0;  // the operator's pressure set-point
     double rate_lha = 0.0;      // the operator's target rate
     std::uint8_t controller = 0;
+    std::uint8_t speed_source = kNoSpeedSource;  // a speed::Source, or none
+    static constexpr std::uint8_t kNoSpeedSource = 0xFF;
 };
 
 struct RtEvent {
-    enum class Kind : std::uint8_t { alarm_raised, alarm_cleared, sections_by_scenario };
+    enum class Kind : std::uint8_t {
+        alarm_raised,
+        alarm_cleared,
+        sections_by_scenario,
+        speed_source_changed,  // value = the new speed::Source, or 0xFF for none
+    };
     Kind kind = Kind::alarm_raised;
     control::Alarm alarm = control::Alarm::overpressure;
     std::uint32_t value = 0;
@@ -95,7 +104,12 @@ struct RtOptions {
 class RtLoop {
   public:
     RtLoop(const RtOptions& o, PlantIo& io, control::Supervisor& sup,
-           std::vector<std::unique_ptr<control::Controller>> controllers, std::size_t active);
+           std::vector<std::unique_ptr<control::Controller>> controllers, std::size_t active,
+           const speed::SelectorParams& speed = sim_speed());
+    /// The simulated sprayer's speed, then a typed one: the default for tests and the demo.
+    static speed::SelectorParams sim_speed() {
+        return {{{speed::Source::sim, 0.5}, {speed::Source::fixed, 1e9}}, 5.0};
+    }
     ~RtLoop();
     RtLoop(const RtLoop&) = delete;
     RtLoop& operator=(const RtLoop&) = delete;
@@ -150,6 +164,8 @@ class RtLoop {
     std::thread thread_;
     std::uint64_t cycle_ = 0;
     std::uint32_t last_alarms_ = 0;
+    speed::Selector speed_;
+    speed::Readings speed_readings_{};
     double last_t_ = 0.0;
 };
 

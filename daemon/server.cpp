@@ -358,7 +358,10 @@ json Server::status_json() const {
         {"pressure_setpoint_bar", s.setpoint_bar},
         {"target_rate_lha", s.rate_lha},
         {"speed_kmh", round_to(s.speed_kmh, 1e-3)},
-        {"speed_source", s.speed_valid ? "sim" : "none"},
+        {"speed_source",
+         s.speed_source == RtSample::kNoSpeedSource
+             ? std::string("none")
+             : std::string(speed::source_name(static_cast<speed::Source>(s.speed_source)))},
         {"controller", controller_names_.at(s.controller)},
         {"controllers", controller_names_},
         {"gains", {{"E", E_}, {"a", a_}, {"hhat", hhat_}, {"ud", ud_}}},
@@ -432,6 +435,16 @@ void Server::tick() {
     });
     std::vector<json> events;
     rt_.drain_events([&](const RtEvent& e) {
+        if (e.kind == RtEvent::Kind::speed_source_changed) {
+            const std::string to =
+                e.value == RtSample::kNoSpeedSource
+                    ? std::string("none")
+                    : std::string(speed::source_name(static_cast<speed::Source>(e.value)));
+            log::notice("speed source is now " + to);
+            events.push_back(
+                {{"class", "speed_source"}, {"source", to}, {"time", iso_time(e.t_s)}});
+            return;
+        }
         if (e.kind == RtEvent::Kind::sections_by_scenario) {
             intent_.sections = e.value;
             log::info("scenario switched sections to mask " + std::to_string(e.value));
@@ -528,11 +541,11 @@ json Server::handle(Session& s, const json& req) {
         return protocol::error(id, Error::bad_value, "\"class\" must be a string");
     const std::string cls = req["class"].get<std::string>();
     static const char* kKnown =
-        "status, version, watch, set_mode, set_pressure, set_rate, set_section, jog, nudge, "
-        "set_gains, set_controller";
+        "status, version, watch, set_mode, set_pressure, set_rate, set_speed, set_section, jog, "
+        "nudge, set_gains, set_controller";
     const bool known = cls == "status" || cls == "version" || cls == "watch" || cls == "set_mode" ||
                        cls == "set_pressure" || cls == "set_rate" || cls == "set_section" ||
-                       cls == "jog" || cls == "nudge" || cls == "set_gains" ||
+                       cls == "set_speed" || cls == "jog" || cls == "nudge" || cls == "set_gains" ||
                        cls == "set_controller";
     if (!known)
         return protocol::error(id, Error::unknown_command,
@@ -599,6 +612,14 @@ json Server::handle(Session& s, const json& req) {
         intent_.rate_lha = lha;
         log::info("target rate " + config::format_number(lha) + " L/ha by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"target_rate_lha", lha}});
+    }
+    if (cls == "set_speed") {
+        double kmh = 0;
+        if (!need_number(req, "kmh", 0.0, 60.0, "km/h", kmh, err, id)) return err;
+        if (!push({RtCommand::Kind::set_speed, 0, kmh, 0, 0}))
+            return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        log::info("typed speed " + config::format_number(kmh) + " km/h by " + s.peer().user);
+        return with_id({{"class", cls}, {"ok", true}, {"speed_kmh", kmh}});
     }
     if (cls == "set_section") {
         std::uint32_t mask = cur.sections;

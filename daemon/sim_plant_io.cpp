@@ -45,7 +45,7 @@ void SimPlantIo::read(double t_s, PlantReading& r) {
     if (r.pressure_fresh) last_pa_ = p;
     r.pressure_pa = last_pa_;
     r.speed_kmh = sc.speed_kmh(t_s);
-    r.speed_valid = !sc.speed.empty();
+    r.speed_valid = !sc.speed.empty() && !sc.fault_active(FaultKind::speed_lost, t_s);
     r.section_request = false;
     const double lt = sc.local_time(t_s);
     if (sc.loop && next_switch_ > 0 && next_switch_ <= sc.sections.size() &&

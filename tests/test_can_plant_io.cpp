@@ -113,7 +113,8 @@ TEST(CanPlantIo, RegulatesTheEvaluationModelClosedLoop) {
     EXPECT_NEAR(sum / 500 / 3e5, 1.0, 0.02);
     EXPECT_EQ(r.peer->sections, 0x3Fu);
     EXPECT_GT(r.io->frames_in(), 3000u);
-    EXPECT_EQ(r.sup.alarms(), 0u);
+    // No pressure alarm (this rig has no speed source, so speed_fallback may be up).
+    EXPECT_EQ(r.sup.alarms() & ~(1u << static_cast<unsigned>(control::Alarm::speed_fallback)), 0u);
 }
 
 TEST(CanPlantIo, IgnoresGarbageOtherIdsAndStandardFrames) {

@@ -158,3 +158,53 @@ TEST(LatencyHistogram, Percentiles) {
     EXPECT_NEAR(s.p999, 5000.0, 100.0);
     EXPECT_DOUBLE_EQ(s.max, 5000.0);
 }
+
+TEST(RtLoop, SpeedFallsBackToTheTypedSpeedAndRecovers) {
+    // The scenario's speed (8 km/h) stops for 1 s; the typed speed (5 km/h) stands in, with an
+    // alarm and an event each way.
+    sim::Scenario sc;
+    sc.speed = {{0.0, 8.0}};
+    sc.faults = {{1.0, 1.0, sim::FaultKind::speed_lost}};
+    SimPlantIo io(sc, 6, 8, 2.0);
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
+                            rate::NozzleRating{});
+    control::ControllerSettings s;
+    std::vector<std::unique_ptr<control::Controller>> cs;
+    cs.push_back(control::make_controller("sprayd", s, 0.001));
+    RtOptions o;
+    o.realtime = false;
+    RtLoop rt(o, io, sup, std::move(cs), 0, RtLoop::sim_speed());
+    rt.push_command({RtCommand::Kind::set_speed, 0, 5.0, 0, 0});
+    std::vector<RtEvent> events;
+    auto run = [&](int ms) {
+        for (int k = 0; k < ms; ++k)
+            rt.step_once();
+        rt.drain_events([&](const RtEvent& e) { events.push_back(e); });
+    };
+    RtSample last;
+    run(900);
+    rt.drain_samples([&](const RtSample& x) { last = x; });
+    EXPECT_EQ(last.speed_source, static_cast<std::uint8_t>(speed::Source::sim));
+    EXPECT_DOUBLE_EQ(last.speed_kmh, 8.0);
+    EXPECT_FALSE(sup.alarm(control::Alarm::speed_fallback));
+    run(700);  // t = 1.6 s: the sim speed has been gone for 0.6 s (stale after 0.5 s)
+    rt.drain_samples([&](const RtSample& x) { last = x; });
+    EXPECT_EQ(last.speed_source, static_cast<std::uint8_t>(speed::Source::fixed));
+    EXPECT_DOUBLE_EQ(last.speed_kmh, 5.0);
+    EXPECT_TRUE(sup.alarm(control::Alarm::speed_fallback));
+    run(1000);  // t = 2.6 s: back
+    rt.drain_samples([&](const RtSample& x) { last = x; });
+    EXPECT_EQ(last.speed_source, static_cast<std::uint8_t>(speed::Source::sim));
+    EXPECT_FALSE(sup.alarm(control::Alarm::speed_fallback));
+    int changes = 0, raised = 0, cleared = 0;
+    for (const auto& e : events) {
+        if (e.kind == RtEvent::Kind::speed_source_changed) ++changes;
+        if (e.alarm == control::Alarm::speed_fallback && e.kind == RtEvent::Kind::alarm_raised)
+            ++raised;
+        if (e.alarm == control::Alarm::speed_fallback && e.kind == RtEvent::Kind::alarm_cleared)
+            ++cleared;
+    }
+    EXPECT_EQ(changes, 2);
+    EXPECT_EQ(raised, 1);
+    EXPECT_EQ(cleared, 1);
+}

@@ -98,7 +98,9 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
     w->add_option("--hz", opt.hz, "Frames per second (the daemon caps it at 100)")
         ->check(CLI::Range(0.1, 1000.0));
     w->add_option("--count", opt.count, "Stop after N frames")->check(CLI::PositiveNumber);
-    words(app.add_subcommand("set", "set pressure BAR | set rate LHA"), "pressure BAR or rate LHA");
+    words(app.add_subcommand(
+              "set", "set pressure BAR | set rate LHA | set speed KMH (the typed speed source)"),
+          "pressure BAR or rate LHA");
     words(app.add_subcommand("mode", "mode off|manual|pressure|rate"), "the mode");
     auto* g = app.add_subcommand("gains",
                                  "gains E=.. a=.. hhat=.. [--force]: the paper controller's gains");
@@ -132,13 +134,14 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         // Check the words before connecting: a usage error needs no daemon.
         json req;
         if (cmd == "set") {
-            if (a.size() != 2) throw Usage("usage: sprayctl set pressure BAR | set rate LHA");
+            if (a.size() != 2)
+                throw Usage("usage: sprayctl set pressure BAR | set rate LHA | set speed KMH");
             if (a[0] == "pressure")
                 req = {{"class", "set_pressure"}, {"bar", parse_number(a[1], "pressure")}};
             else if (a[0] == "rate")
                 req = {{"class", "set_rate"}, {"lha", parse_number(a[1], "rate")}};
             else
-                throw Usage("set: \"" + a[0] + "\" is not pressure or rate");
+                throw Usage("set: \"" + a[0] + "\" is not pressure, rate or speed");
         } else if (cmd == "mode") {
             if (a.size() != 1) throw Usage("usage: sprayctl mode off|manual|pressure|rate");
             if (a[0] != "off" && a[0] != "manual" && a[0] != "pressure" && a[0] != "rate")

@@ -109,6 +109,34 @@ void TableReader::choice(std::string_view key, std::string& out,
     out = *s;
 }
 
+void TableReader::strings(std::string_view key, std::vector<std::string>& out,
+                          std::initializer_list<std::string_view> allowed) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return;
+    std::string list;
+    for (auto a : allowed)
+        list += (list.empty() ? "\"" : ", \"") + std::string(a) + "\"";
+    if (!n->is_array()) {
+        problem(key, "must be a list of " + list);
+        return;
+    }
+    std::vector<std::string> v;
+    for (const auto& e : *n->as_array()) {
+        auto str = e.value_exact<std::string>();
+        if (!str || std::find(allowed.begin(), allowed.end(), *str) == allowed.end()) {
+            problem(key, "holds " + (str ? "\"" + *str + "\"" : std::string("a non-string")) +
+                             "; each entry must be one of " + list);
+            return;
+        }
+        if (std::find(v.begin(), v.end(), *str) != v.end()) {
+            problem(key, "names \"" + *str + "\" twice");
+            return;
+        }
+        v.push_back(*str);
+    }
+    out = std::move(v);
+}
+
 TableReader TableReader::table(std::string_view key) {
     const toml::node* n = get(key);
     if (n == nullptr) return TableReader(nullptr, full(key), *problems_);

@@ -47,6 +47,10 @@ class TableReader {
     void choice(std::string_view key, std::string& out,
                 std::initializer_list<std::string_view> allowed);
 
+    /// A list of strings, each one of `allowed`, none twice.
+    void strings(std::string_view key, std::vector<std::string>& out,
+                 std::initializer_list<std::string_view> allowed);
+
     /// The sub-table `key`; reports a problem if `key` exists but is not a table.
     TableReader table(std::string_view key);
 

@@ -39,6 +39,8 @@ std::string_view alarm_code(Alarm a) {
             return "too_fast";
         case Alarm::too_slow:
             return "too_slow";
+        case Alarm::speed_fallback:
+            return "speed_fallback";
         case Alarm::count:
             break;
     }
@@ -63,6 +65,10 @@ std::string_view alarm_message(Alarm a) {
         case Alarm::too_slow:
             return "Too slow for this rate: the nozzles are at their lowest pressure. Speed up "
                    "or fit smaller nozzles.";
+        case Alarm::speed_fallback:
+            return "The preferred speed source is lost: the speed comes from the next one in "
+                   "the configured order (see speed_source), or there is none and rate mode "
+                   "holds the valve.";
         case Alarm::count:
             break;
     }
@@ -145,6 +151,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     SupervisorOutput out;
     const double t = in.t_s;
     const bool signal = signal_ok(in);
+    raise(Alarm::speed_fallback, in.speed_fallback, t);
     last_t_ = t;
     out.sections = mode_ == Mode::off ? 0u : sections_;
 

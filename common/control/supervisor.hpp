@@ -25,6 +25,7 @@ enum class Alarm : std::uint8_t {
     pressure_stuck,         // the reading does not change while the valve is driven
     too_fast,               // rate mode: the nozzles cannot give the rate at this speed
     too_slow,
+    speed_fallback,  // the preferred speed source is lost: another one (or none) is used
     count
 };
 inline constexpr std::size_t kAlarmCount = static_cast<std::size_t>(Alarm::count);
@@ -60,6 +61,7 @@ struct SupervisorInput {
     bool speed_valid = false;
     int nozzles_total = 0;
     int nozzles_for_sections = 0;  // open nozzles if the applied sections are open
+    bool speed_fallback = false;   // the speed comes from a fallback source, or from none
 };
 
 struct SupervisorOutput {

@@ -12,7 +12,8 @@ namespace sprayd::sim {
 namespace {
 constexpr FaultKind kAllFaults[] = {FaultKind::pressure_open,   FaultKind::pressure_short,
                                     FaultKind::pressure_stuck,  FaultKind::pressure_lost,
-                                    FaultKind::nozzles_blocked, FaultKind::rt_stall};
+                                    FaultKind::nozzles_blocked, FaultKind::rt_stall,
+                                    FaultKind::speed_lost};
 
 const toml::array* array_of(const toml::table& doc, std::string_view key,
                             std::vector<config::Problem>& problems) {
@@ -41,6 +42,8 @@ std::string_view fault_name(FaultKind k) {
             return "nozzles_blocked";
         case FaultKind::rt_stall:
             return "rt_stall";
+        case FaultKind::speed_lost:
+            return "speed_lost";
     }
     return "?";
 }
@@ -147,7 +150,7 @@ Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
             std::string kind = "pressure_open";
             t.choice("kind", kind,
                      {"pressure_open", "pressure_short", "pressure_stuck", "pressure_lost",
-                      "nozzles_blocked", "rt_stall"});
+                      "nozzles_blocked", "rt_stall", "speed_lost"});
             for (FaultKind k : kAllFaults)
                 if (fault_name(k) == kind) f.kind = k;
             t.finish();

@@ -18,6 +18,7 @@ enum class FaultKind : std::uint8_t {
     pressure_lost,    // no readings arrive
     nozzles_blocked,  // every nozzle clogs: the pressure rises towards the relief valve
     rt_stall,         // the control loop stops for the duration (tests the watchdog)
+    speed_lost,       // the scenario's speed stops arriving (tests the speed fallback)
 };
 
 struct SpeedPoint {
