@@ -7,6 +7,7 @@ add_library(sprayd_daemon STATIC
   rt_loop.cpp
   sim_plant_io.cpp
   can_plant_io.cpp
+  can_speed_source.cpp
   server.cpp
   auth.cpp
   log.cpp

@@ -170,6 +170,15 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.number("replay_stale_s", stale[2], 0.01, 60.0, "s");
         t.number("sim_stale_s", stale[3], 0.01, 60.0, "s");
         t.number("max_accel_mps2", c.speed.max_accel_mps2, 0.1, 100.0, "m/s^2");
+        {
+            auto sc = t.table("can");
+            c.speed_can.interface = c.can.interface;
+            sc.text("interface", c.speed_can.interface);
+            sc.choice("message", c.speed_can.message,
+                      {"wheel", "ground", "machine_selected", "ccvs"});
+            sc.integer("source_address", c.speed_can.source_address, -1, 253);
+            sc.finish();
+        }
         c.speed.order.clear();
         for (const auto& o : order) {
             const speed::Source src = *speed::parse_source(o);

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "can/plant_frames.hpp"
+#include "can_speed_source.hpp"
 #include "config/settings.hpp"
 #include "control/supervisor.hpp"
 #include "rate/rate.hpp"
@@ -43,6 +44,7 @@ struct DaemonConfig {
     control::RegulationParams regulation;
     GainLimits gains;
     speed::SelectorParams speed{{{speed::Source::sim, 0.5}, {speed::Source::fixed, 1e9}}, 5.0};
+    CanSpeedConfig speed_can;
     double status_period_s = 1.0;        // STATUS= to systemd
     double slow_client_timeout_s = 5.0;  // a client that reads no telemetry this long is dropped
 };

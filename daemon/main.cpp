@@ -150,6 +150,19 @@ int main(int argc, char** argv) {
     ro.priority = cfg.rt_priority;
     ro.lock_memory = cfg.lock_memory;
     RtLoop rt(ro, *io, sup, std::move(controllers), active, cfg.speed);
+    std::unique_ptr<CanSpeedSource> can_speed;
+    for (const auto& o : cfg.speed.order) {
+        if (o.source != speed::Source::can) continue;
+        try {
+            can_speed = std::make_unique<CanSpeedSource>(open_socketcan_speed(cfg.speed_can),
+                                                         cfg.speed_can);
+            rt.set_can_speed(can_speed.get());
+            log::info("speed: " + cfg.speed_can.message + " speed on " + cfg.speed_can.interface);
+        } catch (const std::exception& e) {
+            // Not fatal: the source counts as lost and the next one in the order stands in.
+            log::warning(std::string("speed source can unavailable: ") + e.what());
+        }
+    }
 
     Server server(ioc, cfg, rt, names, active);
     try {

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "can_speed_source.hpp"
 #include "control/controller.hpp"
 #include "control/supervisor.hpp"
 #include "plant_io.hpp"
@@ -141,6 +142,9 @@ class RtLoop {
         return controllers_;
     }
 
+    /// Adds the ISOBUS speed (call before start()).
+    void set_can_speed(CanSpeedSource* s) { can_speed_ = s; }
+
     /// One period, for tests that step the loop by hand (no thread, no sleeping).
     void step_once();
 
@@ -166,6 +170,7 @@ class RtLoop {
     std::uint32_t last_alarms_ = 0;
     speed::Selector speed_;
     speed::Readings speed_readings_{};
+    CanSpeedSource* can_speed_ = nullptr;
     double last_t_ = 0.0;
 };
 

@@ -93,3 +93,4 @@ add_test(NAME install.fhs_and_deb COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/insta
 set_tests_properties(install.fhs_and_deb PROPERTIES TIMEOUT 300)
 add_test(NAME bench.rt_once COMMAND ${SPRAYBENCH} rt --duration 0.3 --watchers 4 --status-requests 20 --no-rt --json)
 set_tests_properties(bench.rt_once PROPERTIES PASS_REGULAR_EXPRESSION "\"status_rtt_us\"" TIMEOUT 60)
+sprayd_daemon_test(test_can_speed)

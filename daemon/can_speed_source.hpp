@@ -1,0 +1,47 @@
+// The tractor's speed from ISOBUS / J1939 frames on SocketCAN (Wheel-based, Ground-based or
+// Machine Selected Speed, or CCVS), read without blocking from the control loop.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "speed/selector.hpp"
+
+namespace sprayd::daemon {
+
+struct CanSpeedConfig {
+    std::string interface = "can0";
+    std::string message = "machine_selected";  // wheel, ground, machine_selected, ccvs
+    int source_address = -1;                   // only frames from this SA; -1: any
+};
+
+/// The PGN of a message name; 0 for an unknown one.
+std::uint32_t speed_pgn(const std::string& message);
+
+/// A CAN_RAW socket on `c.interface` whose kernel filter passes only the configured PGN (and
+/// source address). Throws std::system_error naming the interface.
+int open_socketcan_speed(const CanSpeedConfig& c);
+
+class CanSpeedSource {
+  public:
+    /// Takes ownership of `fd` (a CAN_RAW socket, or a test's socketpair end).
+    CanSpeedSource(int fd, const CanSpeedConfig& c);
+    ~CanSpeedSource();
+    CanSpeedSource(const CanSpeedSource&) = delete;
+    CanSpeedSource& operator=(const CanSpeedSource&) = delete;
+
+    /// Drains the frames that arrived; updates `r` with the newest one of ours (stamped with
+    /// loop time `t_s`). Real-time safe: never blocks, never allocates.
+    void poll(double t_s, speed::Reading& r);
+
+    std::uint64_t accepted() const { return accepted_; }
+    std::uint64_t ignored() const { return ignored_; }
+
+  private:
+    int fd_;
+    std::uint32_t pgn_;
+    int sa_;
+    std::uint64_t accepted_ = 0, ignored_ = 0;
+};
+
+}  // namespace sprayd::daemon

@@ -1,0 +1,125 @@
+// The ISOBUS speed over a SOCK_SEQPACKET pair carrying struct can_frame: good frames, garbage,
+// other PGNs, 11-bit identifiers, the wrong source address, reverse; then the fallback
+// can -> fixed when the frames stop, and back when they resume.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "can/j1939.hpp"
+#include "can_speed_source.hpp"
+#include "control/registry.hpp"
+#include "rt_loop.hpp"
+#include "sim_plant_io.hpp"
+
+using namespace sprayd;
+using namespace sprayd::daemon;
+namespace j = sprayd::can::j1939;
+
+namespace {
+can_frame mss(double kmh, std::uint8_t sa, j::Direction dir = j::Direction::forward) {
+    j::SpeedDistance m;
+    m.pgn = j::kPgnMachineSelectedSpeed;
+    m.source_address = sa;
+    m.speed_validity = j::Validity::valid;
+    m.speed_mps = kmh / 3.6;
+    m.direction = dir;
+    m.speed_source = j::SpeedSource::ground;
+    return j::encode_speed_distance(m);
+}
+
+struct Pair {
+    Pair() {
+        int sv[2];
+        EXPECT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv), 0);
+        CanSpeedConfig c;
+        c.source_address = 0x80;
+        src = std::make_unique<CanSpeedSource>(sv[0], c);
+        peer = sv[1];
+    }
+    ~Pair() { ::close(peer); }
+    void send(const can_frame& f) const {
+        ASSERT_EQ(::send(peer, &f, sizeof f, 0), static_cast<ssize_t>(sizeof f));
+    }
+    std::unique_ptr<CanSpeedSource> src;
+    int peer;
+};
+}  // namespace
+
+TEST(CanSpeedSource, TakesOnlyItsOwnForwardFrames) {
+    Pair p;
+    speed::Reading r;
+    p.send(mss(8.0, 0x80));
+    p.src->poll(1.0, r);
+    EXPECT_TRUE(r.valid);
+    EXPECT_NEAR(r.kmh, 8.0, 0.004);  // 1 mm/s resolution
+    EXPECT_DOUBLE_EQ(r.t_s, 1.0);
+    // The wrong source address, another PGN, an 11-bit frame and garbage change nothing.
+    p.send(mss(20.0, 0x81));
+    j::SpeedDistance w;
+    w.pgn = j::kPgnWheelBasedSpeed;
+    w.source_address = 0x80;
+    w.speed_validity = j::Validity::valid;
+    w.speed_mps = 5.0;
+    w.direction = j::Direction::forward;
+    p.send(j::encode_speed_distance(w));
+    can_frame sff = mss(30.0, 0x80);
+    sff.can_id = 0x123;
+    p.send(sff);
+    const char junk[3] = {1, 2, 3};
+    ASSERT_EQ(::send(p.peer, junk, 3, 0), 3);
+    p.src->poll(1.1, r);
+    EXPECT_DOUBLE_EQ(r.t_s, 1.0);
+    EXPECT_NEAR(r.kmh, 8.0, 0.004);
+    EXPECT_EQ(p.src->ignored(), 4u);
+    // Reverse arrives as a reading that is not valid.
+    p.send(mss(3.0, 0x80, j::Direction::reverse));
+    p.src->poll(1.2, r);
+    EXPECT_FALSE(r.valid);
+    EXPECT_DOUBLE_EQ(r.t_s, 1.2);
+}
+
+TEST(CanSpeedSource, FallbackToTheTypedSpeedWhenFramesStopAndBack) {
+    Pair p;
+    sim::Scenario sc;
+    SimPlantIo io(sc, 6, 8, 2.0);
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
+                            rate::NozzleRating{});
+    control::ControllerSettings s;
+    std::vector<std::unique_ptr<control::Controller>> cs;
+    cs.push_back(control::make_controller("sprayd", s, 0.001));
+    RtOptions o;
+    o.realtime = false;
+    speed::SelectorParams sp{{{speed::Source::can, 0.3}, {speed::Source::fixed, 1e9}}, 5.0};
+    RtLoop rt(o, io, sup, std::move(cs), 0, sp);
+    rt.set_can_speed(p.src.get());
+    rt.push_command({RtCommand::Kind::set_speed, 0, 4.0, 0, 0});
+    std::vector<std::uint8_t> sources;
+    auto run = [&](int ms, bool frames) {
+        for (int k = 0; k < ms; ++k) {
+            if (frames && k % 100 == 0) p.send(mss(9.0, 0x80));
+            rt.step_once();
+        }
+        rt.drain_events([&](const RtEvent& e) {
+            if (e.kind == RtEvent::Kind::speed_source_changed)
+                sources.push_back(static_cast<std::uint8_t>(e.value));
+        });
+    };
+    RtSample last;
+    run(1000, true);
+    rt.drain_samples([&](const RtSample& x) { last = x; });
+    EXPECT_EQ(last.speed_source, static_cast<std::uint8_t>(speed::Source::can));
+    EXPECT_NEAR(last.speed_kmh, 9.0, 0.004);
+    EXPECT_FALSE(sup.alarm(control::Alarm::speed_fallback));
+    run(1000, false);  // the tractor ECU goes quiet
+    rt.drain_samples([&](const RtSample& x) { last = x; });
+    EXPECT_EQ(last.speed_source, static_cast<std::uint8_t>(speed::Source::fixed));
+    EXPECT_DOUBLE_EQ(last.speed_kmh, 4.0);
+    EXPECT_TRUE(sup.alarm(control::Alarm::speed_fallback));
+    run(1000, true);  // and comes back
+    rt.drain_samples([&](const RtSample& x) { last = x; });
+    EXPECT_EQ(last.speed_source, static_cast<std::uint8_t>(speed::Source::can));
+    EXPECT_FALSE(sup.alarm(control::Alarm::speed_fallback));
+    ASSERT_EQ(sources.size(), 2u);
+    EXPECT_EQ(sources[0], static_cast<std::uint8_t>(speed::Source::fixed));
+    EXPECT_EQ(sources[1], static_cast<std::uint8_t>(speed::Source::can));
+}
