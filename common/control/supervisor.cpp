@@ -184,12 +184,13 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
         const double v = in.speed_valid ? in.speed_kmh : 0.0;
         // Nothing is sprayed with the boom closed: no rate to keep, no rate alarms.
         const bool spraying = in.nozzles_total <= 0 || in.nozzles_for_sections > 0;
-        if (v >= reg_.regulation_off_below_kmh && spraying) {
+        if (v >= reg_.regulation_off_below_kmh) {
+            // The set-point is shown even with the boom closed; it is kept once spraying.
             const double p = rate::pressure_for_rate_bar(nozzle_, rate_lha_, v);
-            raise(Alarm::too_fast, p > reg_.max_bar, t);
-            raise(Alarm::too_slow, p < reg_.min_bar, t);
+            raise(Alarm::too_fast, spraying && p > reg_.max_bar, t);
+            raise(Alarm::too_slow, spraying && p < reg_.min_bar, t);
             out.setpoint_pa = std::clamp(p, reg_.min_bar, reg_.max_bar) * 1e5;
-            want_regulation = true;
+            want_regulation = spraying;
         } else {
             raise(Alarm::too_fast, false, t);
             raise(Alarm::too_slow, false, t);
