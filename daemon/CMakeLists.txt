@@ -8,6 +8,7 @@ add_library(sprayd_daemon STATIC
   sim_plant_io.cpp
   can_plant_io.cpp
   can_speed_source.cpp
+  can_socket.cpp
   server.cpp
   auth.cpp
   log.cpp

@@ -14,31 +14,15 @@
 #include <limits>
 #include <system_error>
 
+#include "can_socket.hpp"
+
 namespace sprayd::daemon {
 
 int open_socketcan(const can::PlantFrameLayout& l) {
-    const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
-    if (fd < 0) throw std::system_error(errno, std::generic_category(), "socket(PF_CAN)");
-    ifreq ifr{};
-    std::strncpy(ifr.ifr_name, l.interface.c_str(), IFNAMSIZ - 1);
-    if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
-        const int e = errno;
-        ::close(fd);
-        throw std::system_error(e, std::generic_category(), "CAN interface " + l.interface);
-    }
     can_filter f{};
     f.can_id = can::wire_id(l.pressure_id, l.pressure_extended);
     f.can_mask = (l.pressure_extended ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
-    ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &f, sizeof f);
-    sockaddr_can addr{};
-    addr.can_family = AF_CAN;
-    addr.can_ifindex = ifr.ifr_ifindex;
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) {
-        const int e = errno;
-        ::close(fd);
-        throw std::system_error(e, std::generic_category(), "bind to CAN interface " + l.interface);
-    }
-    return fd;
+    return open_can_raw(l.interface, f);
 }
 
 CanPlantIo::CanPlantIo(int fd, const can::PlantFrameLayout& layout, int sections,

@@ -12,6 +12,7 @@
 #include <system_error>
 
 #include "can/j1939.hpp"
+#include "can_socket.hpp"
 
 namespace sprayd::daemon {
 
@@ -26,15 +27,6 @@ std::uint32_t speed_pgn(const std::string& m) {
 }
 
 int open_socketcan_speed(const CanSpeedConfig& c) {
-    const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
-    if (fd < 0) throw std::system_error(errno, std::generic_category(), "socket(PF_CAN)");
-    ifreq ifr{};
-    std::strncpy(ifr.ifr_name, c.interface.c_str(), IFNAMSIZ - 1);
-    if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
-        const int e = errno;
-        ::close(fd);
-        throw std::system_error(e, std::generic_category(), "CAN interface " + c.interface);
-    }
     // The PGN sits in bits 8-25 of the identifier (PDU2: PF >= 240, so PS is part of it).
     can_filter f{};
     f.can_id = (speed_pgn(c.message) << 8) | CAN_EFF_FLAG;
@@ -43,16 +35,7 @@ int open_socketcan_speed(const CanSpeedConfig& c) {
         f.can_id |= static_cast<canid_t>(c.source_address);
         f.can_mask |= 0xFFu;
     }
-    ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &f, sizeof f);
-    sockaddr_can addr{};
-    addr.can_family = AF_CAN;
-    addr.can_ifindex = ifr.ifr_ifindex;
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) {
-        const int e = errno;
-        ::close(fd);
-        throw std::system_error(e, std::generic_category(), "bind to CAN interface " + c.interface);
-    }
-    return fd;
+    return open_can_raw(c.interface, f);
 }
 
 CanSpeedSource::CanSpeedSource(int fd, const CanSpeedConfig& c)

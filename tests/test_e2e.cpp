@@ -276,3 +276,18 @@ TEST(E2E, SecondDaemonLeavesTheFirstAloneAndRegularFilesAreNotSockets) {
     EXPECT_NE(err.find("is not a socket"), std::string::npos) << err;
     EXPECT_TRUE(std::filesystem::exists(file));
 }
+
+TEST(E2E, MissingCanInterfaceIsNamed) {
+    // This machine has no CAN: the real SocketCAN path must fail with the interface named.
+    const std::string dir = sprayd::test::make_temp_dir();
+    std::ofstream(dir + "/can.toml")
+        << "[plant_io]\nbackend = \"can\"\n[can]\ninterface = \"can7\"\n";
+    std::string out, err;
+    EXPECT_EQ(sprayd::test::run_command(
+                  {SPRAYD_BIN_DIR "/sprayd", "--no-rt", "--config", dir + "/can.toml", "--socket",
+                   dir + "/s.sock", "--db", dir + "/h.db"},
+                  &out, &err, dir),
+              1);
+    EXPECT_NE(err.find("can7"), std::string::npos) << err;
+    std::filesystem::remove_all(dir);
+}
