@@ -56,7 +56,23 @@ struct Daemon {
     ~Daemon() {
         ::kill(pid, SIGTERM);
         int st = 0;
-        ::waitpid(pid, &st, 0);
+        // Bounded: a daemon that does not stop on SIGTERM is reported, then killed.
+        bool gone = false;
+        for (int i = 0; i < 500 && !gone; ++i) {
+            gone = ::waitpid(pid, &st, WNOHANG) == pid;
+            if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        if (!gone) {
+            std::fprintf(stderr,
+                         "spraybench rt: sprayd (pid %d) did not stop within 5 s of SIGTERM; "
+                         "its log:\n",
+                         static_cast<int>(pid));
+            std::ifstream log(dir + "/sprayd.log");
+            std::fprintf(stderr, "%s\n",
+                         std::string(std::istreambuf_iterator<char>(log), {}).c_str());
+            ::kill(pid, SIGKILL);
+            ::waitpid(pid, &st, 0);
+        }
         std::error_code ec;
         std::filesystem::remove_all(dir, ec);
     }
@@ -128,10 +144,10 @@ Phase run_phase(const RtOptions& o, const std::string& bin, int watchers, const 
     std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
     const double wall = std::chrono::duration<double>(clk::now() - t0).count();
     const double cpu1 = d.cpu_s();
-    const json st1 = ctl.request({{"class", "status"}});
-    done = true;
+    done = true;  // the readers let go of the clients before ctl is used here again
     for (auto& r : readers)
         r.join();
+    const json st1 = ctl.request({{"class", "status"}});
     Phase p;
     p.name = name;
     p.rt = st1["rt"];

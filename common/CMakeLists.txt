@@ -16,6 +16,7 @@ add_library(sprayd_common STATIC
   protocol/protocol.cpp
   can/plant_frames.cpp
   can/j1939.cpp
+  can/candump.cpp
   speed/selector.cpp
   sim/closed_loop.cpp
   sim/metrics.cpp

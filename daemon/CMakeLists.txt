@@ -9,6 +9,7 @@ add_library(sprayd_daemon STATIC
   can_plant_io.cpp
   can_speed_source.cpp
   can_socket.cpp
+  replay_speed_source.cpp
   server.cpp
   auth.cpp
   log.cpp

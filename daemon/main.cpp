@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
     CLI::App app{
         "sprayd: boom-pressure controller for agricultural sprayers.\n"
         "Runs in the foreground; logs to stderr (the journal under systemd)."};
-    std::string config_file, scenario, socket_path, db_path, check_file;
+    std::string config_file, scenario, socket_path, db_path, check_file, speed_replay;
     bool sim = false, no_rt = false;
     app.add_option("--config", config_file,
                    "Configuration file (default " + default_config_path() +
@@ -71,6 +71,10 @@ int main(int argc, char** argv) {
                    "History database (default /var/lib/sprayd/history.db, or "
                    "$STATE_DIRECTORY/history.db)");
     app.add_flag("--no-rt", no_rt, "Do not ask for SCHED_FIFO or mlockall (development)");
+    app.add_option("--speed-replay", speed_replay,
+                   "Take the speed from a candump -l log at its own timing (the source \"replay\", "
+                   "put first in [speed] order)")
+        ->check(CLI::ExistingFile);
     app.add_option("--check-config", check_file,
                    "Check a configuration file, print a summary and exit")
         ->check(CLI::ExistingFile);
@@ -149,7 +153,25 @@ int main(int argc, char** argv) {
     ro.realtime = !no_rt;
     ro.priority = cfg.rt_priority;
     ro.lock_memory = cfg.lock_memory;
+    if (!speed_replay.empty()) {
+        auto& order = cfg.speed.order;
+        std::erase_if(
+            order, [](const speed::SourceSetting& o) { return o.source == speed::Source::replay; });
+        order.insert(order.begin(), {speed::Source::replay, 0.3});
+    }
     RtLoop rt(ro, *io, sup, std::move(controllers), active, cfg.speed);
+    std::unique_ptr<ReplaySpeedSource> replay;
+    if (!speed_replay.empty()) {
+        try {
+            replay = std::make_unique<ReplaySpeedSource>(speed_replay, cfg.speed_can);
+        } catch (const config::ConfigError& e) {
+            log::error(e.what());
+            return 1;
+        }
+        rt.set_replay_speed(replay.get());
+        log::info("speed: replaying " + speed_replay + " (" + std::to_string(replay->ours()) + " " +
+                  cfg.speed_can.message + " frames of " + std::to_string(replay->frames()) + ")");
+    }
     std::unique_ptr<CanSpeedSource> can_speed;
     for (const auto& o : cfg.speed.order) {
         if (o.source != speed::Source::can) continue;
@@ -172,6 +194,7 @@ int main(int argc, char** argv) {
         return 1;
     }
     rt.start();
+    if (replay) replay->start();
     log::info("serving " + cfg.socket + "; controller " + names[active] + "; mode off");
 
     asio::steady_timer warn_timer(ioc, std::chrono::milliseconds(100));

@@ -225,6 +225,8 @@ void RtLoop::cycle(double t_s, double dt_s) {
         speed_readings_[static_cast<std::size_t>(speed::Source::sim)] = {t_s, r.speed_kmh, true};
     if (can_speed_ != nullptr)
         can_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::can)]);
+    if (replay_speed_ != nullptr)
+        replay_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::replay)]);
     const speed::Selection sel = speed_.step(t_s, speed_readings_);
     const std::uint8_t src =
         sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource;

@@ -20,6 +20,7 @@
 #include "control/controller.hpp"
 #include "control/supervisor.hpp"
 #include "plant_io.hpp"
+#include "replay_speed_source.hpp"
 #include "speed/selector.hpp"
 
 namespace sprayd::daemon {
@@ -144,6 +145,8 @@ class RtLoop {
 
     /// Adds the ISOBUS speed (call before start()).
     void set_can_speed(CanSpeedSource* s) { can_speed_ = s; }
+    /// Adds the speed from a candump log (call before start()).
+    void set_replay_speed(ReplaySpeedSource* s) { replay_speed_ = s; }
 
     /// One period, for tests that step the loop by hand (no thread, no sleeping).
     void step_once();
@@ -171,6 +174,7 @@ class RtLoop {
     speed::Selector speed_;
     speed::Readings speed_readings_{};
     CanSpeedSource* can_speed_ = nullptr;
+    ReplaySpeedSource* replay_speed_ = nullptr;
     double last_t_ = 0.0;
 };
 

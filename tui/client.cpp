@@ -99,8 +99,13 @@ json Client::request(json req) {
     const long id = next_id_++;
     req["id"] = id;
     send_line(protocol::to_line(req));
+    // One deadline for the reply, however many other lines (watch frames) come first.
+    using clock = std::chrono::steady_clock;
+    const auto deadline = clock::now() + std::chrono::duration_cast<clock::duration>(
+                                             std::chrono::duration<double>(timeout_s_));
     for (;;) {
-        auto line = read_line(timeout_s_);
+        const double left = std::chrono::duration<double>(deadline - clock::now()).count();
+        auto line = left > 0.0 ? read_line(left) : std::nullopt;
         if (!line)
             throw ConnectError("sprayd did not answer within " +
                                std::to_string(static_cast<int>(timeout_s_)) + " s");

@@ -1,0 +1,100 @@
+#include "replay_speed_source.hpp"
+
+#include <chrono>
+#include <fstream>
+
+#include "can/j1939.hpp"
+#include "config/toml_reader.hpp"
+
+namespace sprayd::daemon {
+
+namespace j = can::j1939;
+
+ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConfig& filter,
+                                     double time_scale)
+    : filter_(filter), scale_(time_scale > 0.0 ? time_scale : 1.0) {
+    std::ifstream in(file);
+    if (!in)
+        throw config::ConfigError(file + ": cannot read the candump log", {{file, "cannot read"}});
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+        ++n;
+        if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+        std::string why;
+        auto f = can::parse_candump_line(line, &why);
+        if (!f)
+            throw config::ConfigError(
+                file + ":" + std::to_string(n) + ": not a candump -l line: " + why, {{file, why}});
+        frames_.push_back(std::move(*f));
+    }
+    const std::uint32_t pgn = speed_pgn(filter_.message);
+    for (const auto& f : frames_)
+        if ((f.frame.can_id & CAN_EFF_FLAG) &&
+            j::parse_id(f.frame.can_id & CAN_EFF_MASK).pgn == pgn)
+            ++ours_;
+}
+
+ReplaySpeedSource::~ReplaySpeedSource() {
+    stop();
+}
+
+void ReplaySpeedSource::start() {
+    if (running_.exchange(true)) return;
+    thread_ = std::thread([this] { run(); });
+}
+
+void ReplaySpeedSource::stop() {
+    running_ = false;
+    if (thread_.joinable()) thread_.join();
+}
+
+void ReplaySpeedSource::run() {
+    using clk = std::chrono::steady_clock;
+    const std::uint32_t pgn = speed_pgn(filter_.message);
+    const auto t0 = clk::now();
+    const double log0 = frames_.empty() ? 0.0 : frames_.front().t_s;
+    for (const auto& lf : frames_) {
+        if (!running_) return;
+        const auto due = t0 + std::chrono::duration_cast<clk::duration>(
+                                  std::chrono::duration<double>((lf.t_s - log0) / scale_));
+        while (running_ && clk::now() < due)
+            std::this_thread::sleep_for(
+                std::min<clk::duration>(due - clk::now(), std::chrono::milliseconds(20)));
+        const can_frame& f = lf.frame;
+        if (!(f.can_id & CAN_EFF_FLAG) || (f.can_id & CAN_RTR_FLAG)) continue;
+        const j::Id id = j::parse_id(f.can_id & CAN_EFF_MASK);
+        if (id.pgn != pgn || (filter_.source_address >= 0 && id.source != filter_.source_address))
+            continue;
+        std::optional<double> kmh;
+        bool decoded = false;
+        if (pgn == j::kPgnCcvs) {
+            if (auto m = j::decode_ccvs(f)) {
+                kmh = j::forward_speed_kmh(*m);
+                decoded = true;
+            }
+        } else if (auto m = j::decode_speed_distance(f)) {
+            kmh = j::forward_speed_kmh(*m);
+            decoded = true;
+        }
+        if (!decoded) continue;
+        seq_.fetch_add(1, std::memory_order_acq_rel);  // odd: writing
+        kmh_.store(kmh.value_or(0.0), std::memory_order_relaxed);
+        valid_.store(kmh.has_value(), std::memory_order_relaxed);
+        seq_.fetch_add(1, std::memory_order_release);  // even: done
+    }
+    finished_ = true;
+}
+
+void ReplaySpeedSource::poll(double t_s, speed::Reading& r) {
+    const std::uint64_t s1 = seq_.load(std::memory_order_acquire);
+    if (s1 == seen_ || (s1 & 1u)) return;
+    const double kmh = kmh_.load(std::memory_order_relaxed);
+    const bool valid = valid_.load(std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_acquire);
+    if (seq_.load(std::memory_order_relaxed) != s1) return;  // written meanwhile: next period
+    seen_ = s1;
+    r = {t_s, kmh, valid};
+}
+
+}  // namespace sprayd::daemon

@@ -1,0 +1,53 @@
+// The tractor's speed from a `candump -l` log, at the log's own timing: for reproducing a field
+// day and for tests. A thread of its own paces the frames; the control loop only reads the
+// newest speed, without waiting.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "can/candump.hpp"
+#include "can_speed_source.hpp"
+#include "speed/selector.hpp"
+
+namespace sprayd::daemon {
+
+class ReplaySpeedSource {
+  public:
+    /// Reads the whole log; throws config::ConfigError naming the file and line of a bad line.
+    /// `time_scale` 1 replays at the log's timing, 2 twice as fast.
+    ReplaySpeedSource(const std::string& file, const CanSpeedConfig& filter,
+                      double time_scale = 1.0);
+    ~ReplaySpeedSource();
+    ReplaySpeedSource(const ReplaySpeedSource&) = delete;
+    ReplaySpeedSource& operator=(const ReplaySpeedSource&) = delete;
+
+    void start();
+    void stop();
+    /// Real-time safe: the newest speed, stamped with loop time `t_s` when it is new.
+    void poll(double t_s, speed::Reading& r);
+
+    std::size_t frames() const { return frames_.size(); }
+    std::size_t ours() const { return ours_; }
+    bool finished() const { return finished_.load(); }
+
+  private:
+    void run();
+
+    std::vector<can::LoggedFrame> frames_;
+    CanSpeedConfig filter_;
+    double scale_;
+    std::size_t ours_ = 0;
+    std::thread thread_;
+    std::atomic<bool> running_{false}, finished_{false};
+    // A sequence lock around the newest speed: odd while being written.
+    std::atomic<std::uint64_t> seq_{0};
+    std::atomic<double> kmh_{0.0};
+    std::atomic<bool> valid_{false};
+    std::uint64_t seen_ = 0;
+};
+
+}  // namespace sprayd::daemon

@@ -1,0 +1,45 @@
+#include <gtest/gtest.h>
+
+#include "can/candump.hpp"
+#include "can/j1939.hpp"
+
+using namespace sprayd::can;
+
+TEST(Candump, ParsesAnExtendedFrame) {
+    const auto f = parse_candump_line("(1700000000.123456) can0 0CFE4880#B80B87D61200FFFD\n");
+    ASSERT_TRUE(f);
+    EXPECT_DOUBLE_EQ(f->t_s, 1700000000.123456);
+    EXPECT_EQ(f->interface, "can0");
+    EXPECT_EQ(f->frame.can_id, 0x0CFE4880u | CAN_EFF_FLAG);
+    EXPECT_EQ(f->frame.can_dlc, 8);
+    const auto m = j1939::decode_speed_distance(f->frame);
+    ASSERT_TRUE(m);
+    EXPECT_DOUBLE_EQ(m->speed_mps, 3.0);
+    EXPECT_EQ(format_candump_line(*f), "(1700000000.123456) can0 0CFE4880#B80B87D61200FFFD");
+}
+
+TEST(Candump, StandardShortAndRemoteFrames) {
+    const auto s = parse_candump_line("(1.5) vcan0 123#DEAD");
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->frame.can_id, 0x123u);
+    EXPECT_EQ(s->frame.can_dlc, 2);
+    EXPECT_EQ(s->frame.data[1], 0xAD);
+    const auto r = parse_candump_line("(2.0) can0 18FEF100#R");
+    ASSERT_TRUE(r);
+    EXPECT_TRUE(r->frame.can_id & CAN_RTR_FLAG);
+    const auto e = parse_candump_line("(2.0) can0 18FEF100#");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->frame.can_dlc, 0);
+}
+
+TEST(Candump, BadLinesSayWhy) {
+    std::string why;
+    EXPECT_FALSE(parse_candump_line("can0 123#00", &why));
+    EXPECT_NE(why.find("timestamp"), std::string::npos);
+    EXPECT_FALSE(parse_candump_line("(1.0) can0 12345#00", &why));
+    EXPECT_NE(why.find("3 (11-bit) or 8"), std::string::npos);
+    EXPECT_FALSE(parse_candump_line("(1.0) can0 123#0", &why));
+    EXPECT_FALSE(parse_candump_line("(1.0) can0 123#00112233445566778899", &why));
+    EXPECT_FALSE(parse_candump_line("(x) can0 123#00", &why));
+    EXPECT_FALSE(parse_candump_line("(1.0) can0 12G#00", &why));
+}
