@@ -12,6 +12,8 @@
 #include <memory>
 #include <thread>
 
+#include "can/candump.hpp"
+#include "can/j1939.hpp"
 #include "client.hpp"
 #include "daemon_process.hpp"
 
@@ -289,5 +291,55 @@ TEST(E2E, MissingCanInterfaceIsNamed) {
                   &out, &err, dir),
               1);
     EXPECT_NE(err.find("can7"), std::string::npos) << err;
+    std::filesystem::remove_all(dir);
+}
+
+TEST(E2E, CandumpReplayDrivesTheRateModeSetPoint) {
+    // A field-day log: Machine Selected Speed at 10 Hz, 6 km/h for 2 s, then 10 km/h for 3 s.
+    const std::string dir = sprayd::test::make_temp_dir();
+    {
+        std::ofstream log(dir + "/field.log");
+        for (int k = 0; k < 50; ++k) {
+            const double kmh = k < 20 ? 6.0 : 10.0;
+            sprayd::can::j1939::SpeedDistance m;
+            m.pgn = sprayd::can::j1939::kPgnMachineSelectedSpeed;
+            m.source_address = 0x80;
+            m.speed_validity = sprayd::can::j1939::Validity::valid;
+            m.speed_mps = kmh / 3.6;
+            m.direction = sprayd::can::j1939::Direction::forward;
+            m.speed_source = sprayd::can::j1939::SpeedSource::ground;
+            sprayd::can::LoggedFrame lf{1700000000.0 + 0.1 * k, "can0",
+                                        sprayd::can::j1939::encode_speed_distance(m)};
+            log << sprayd::can::format_candump_line(lf) << "\n";
+        }
+    }
+    DaemonProcess d("", {"--speed-replay", dir + "/field.log"});
+    Client c(d.socket());
+    c.request({{"class", "set_section"}, {"section", "all"}, {"on", true}});
+    c.request({{"class", "set_rate"}, {"lha", 200}});
+    c.request({{"class", "set_mode"}, {"mode", "rate"}});
+    // 200 L/ha, 0.5 m, 1.58 L/min at 3 bar: 6 km/h -> 1.202 bar, 10 km/h -> 3.338 bar.
+    std::this_thread::sleep_for(1500ms);
+    json st = c.request({{"class", "status"}});
+    EXPECT_EQ(st["speed_source"], "replay");
+    EXPECT_NEAR(st["speed_kmh"].get<double>(), 6.0, 0.01);
+    EXPECT_NEAR(st["setpoint_bar"].get<double>(), 1.2017, 0.002);
+    std::this_thread::sleep_for(2000ms);
+    st = c.request({{"class", "status"}});
+    EXPECT_EQ(st["speed_source"], "replay");
+    EXPECT_NEAR(st["speed_kmh"].get<double>(), 10.0, 0.01);
+    EXPECT_NEAR(st["setpoint_bar"].get<double>(), 3.338, 0.003);
+    EXPECT_NEAR(st["pressure_bar"].get<double>(), 3.338, 0.1);  // and the boom follows
+    // The log ends at 4.9 s: 0.3 s later the source is stale and the next one stands in.
+    const auto t0 = std::chrono::steady_clock::now();
+    do {
+        std::this_thread::sleep_for(100ms);
+        st = c.request({{"class", "status"}});
+    } while (st["speed_source"] == "replay" && std::chrono::steady_clock::now() - t0 < 5s);
+    EXPECT_NE(st["speed_source"], "replay");
+    bool fallback = false;
+    for (const auto& a : st["alarms"])
+        fallback = fallback || a["code"] == "speed_fallback";
+    EXPECT_TRUE(fallback);
     std::filesystem::remove_all(dir);
 }
