@@ -125,6 +125,9 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.number("min_bar", r.min_bar, 0.1, 20.0, "bar");
         t.number("max_bar", r.max_bar, 0.1, 20.0, "bar");
         t.number("regulation_off_below_kmh", r.regulation_off_below_kmh, 0.0, 30.0, "km/h");
+        t.number("sprayer_off_below_kmh", r.sprayer_off_below_kmh, 0.0, 30.0, "km/h");
+        t.number("speed_filter_s", r.speed_filter_s, 0.0, 10.0, "s");
+        t.number("setpoint_rate_bar_s", r.setpoint_rate_bar_s, 0.01, 100.0, "bar/s");
         t.number("jog_voltage_v", r.jog_voltage_v, 1.0, 48.0, "V");
         t.number("nudge_pct", r.nudge_pct, 1.0, 50.0, "%");
         t.number("initial_setpoint_bar", c.initial_setpoint_bar, 0.0, 20.0, "bar");

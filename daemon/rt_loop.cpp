@@ -268,6 +268,10 @@ void RtLoop::cycle(double t_s, double dt_s) {
     s.speed_kmh = sel.kmh;
     s.speed_valid = sel.has_speed;
     s.speed_source = src;
+    s.speed_filtered_kmh = out.speed_filtered_kmh;
+    s.actual_rate_lha = out.actual_rate_lha;
+    s.area_ha = out.area_ha;
+    s.volume_l = out.volume_l;
     const auto* ctl = controllers_[active_].get();
     s.valve_deg_est = ctl->telemetry().valve_deg_est;
     s.valve_deg_true = io_.true_valve_deg();

@@ -62,6 +62,10 @@ struct RtSample {
     double rate_lha = 0.0;      // the operator's target rate
     std::uint8_t controller = 0;
     std::uint8_t speed_source = kNoSpeedSource;  // a speed::Source, or none
+    double speed_filtered_kmh = 0.0;
+    double actual_rate_lha = 0.0;
+    double area_ha = 0.0;
+    double volume_l = 0.0;
     static constexpr std::uint8_t kNoSpeedSource = 0xFF;
 };
 

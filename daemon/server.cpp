@@ -357,6 +357,10 @@ json Server::status_json() const {
          round_to((s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar), 1e-4)},
         {"pressure_setpoint_bar", s.setpoint_bar},
         {"target_rate_lha", s.rate_lha},
+        {"actual_rate_lha", round_to(s.actual_rate_lha, 0.1)},
+        {"area_ha", round_to(s.area_ha, 1e-4)},
+        {"volume_l", round_to(s.volume_l, 0.01)},
+        {"speed_filtered_kmh", round_to(s.speed_filtered_kmh, 1e-3)},
         {"speed_kmh", round_to(s.speed_kmh, 1e-3)},
         {"speed_source",
          s.speed_source == RtSample::kNoSpeedSource

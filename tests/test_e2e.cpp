@@ -295,12 +295,12 @@ TEST(E2E, MissingCanInterfaceIsNamed) {
 }
 
 TEST(E2E, CandumpReplayDrivesTheRateModeSetPoint) {
-    // A field-day log: Machine Selected Speed at 10 Hz, 6 km/h for 2 s, then 10 km/h for 3 s.
+    // A field-day log: Machine Selected Speed at 10 Hz, 6 km/h for 4 s, then 10 km/h for 4 s.
     const std::string dir = sprayd::test::make_temp_dir();
     {
         std::ofstream log(dir + "/field.log");
-        for (int k = 0; k < 50; ++k) {
-            const double kmh = k < 20 ? 6.0 : 10.0;
+        for (int k = 0; k < 80; ++k) {
+            const double kmh = k < 40 ? 6.0 : 10.0;
             sprayd::can::j1939::SpeedDistance m;
             m.pgn = sprayd::can::j1939::kPgnMachineSelectedSpeed;
             m.source_address = 0x80;
@@ -318,19 +318,23 @@ TEST(E2E, CandumpReplayDrivesTheRateModeSetPoint) {
     c.request({{"class", "set_section"}, {"section", "all"}, {"on", true}});
     c.request({{"class", "set_rate"}, {"lha", 200}});
     c.request({{"class", "set_mode"}, {"mode", "rate"}});
-    // 200 L/ha, 0.5 m, 1.58 L/min at 3 bar: 6 km/h -> 1.202 bar, 10 km/h -> 3.338 bar.
-    std::this_thread::sleep_for(1500ms);
+    // 200 L/ha, 0.5 m, 1.58 L/min at 3 bar: 6 km/h -> 1.202 bar, 10 km/h -> 3.338 bar (the
+    // set-point follows the speed through a 0.5 s filter).
+    std::this_thread::sleep_for(3500ms);
     json st = c.request({{"class", "status"}});
     EXPECT_EQ(st["speed_source"], "replay");
     EXPECT_NEAR(st["speed_kmh"].get<double>(), 6.0, 0.01);
-    EXPECT_NEAR(st["setpoint_bar"].get<double>(), 1.2017, 0.002);
-    std::this_thread::sleep_for(2000ms);
+    EXPECT_NEAR(st["setpoint_bar"].get<double>(), 1.2017, 0.005);
+    EXPECT_GT(st["area_ha"].get<double>(), 0.0);
+    EXPECT_GT(st["volume_l"].get<double>(), 0.0);
+    EXPECT_NEAR(st["actual_rate_lha"].get<double>(), 200.0, 20.0);
+    std::this_thread::sleep_for(4000ms);
     st = c.request({{"class", "status"}});
     EXPECT_EQ(st["speed_source"], "replay");
     EXPECT_NEAR(st["speed_kmh"].get<double>(), 10.0, 0.01);
-    EXPECT_NEAR(st["setpoint_bar"].get<double>(), 3.338, 0.003);
+    EXPECT_NEAR(st["setpoint_bar"].get<double>(), 3.338, 0.01);
     EXPECT_NEAR(st["pressure_bar"].get<double>(), 3.338, 0.1);  // and the boom follows
-    // The log ends at 4.9 s: 0.3 s later the source is stale and the next one stands in.
+    // The log ends at 7.9 s: 0.3 s later the source is stale and the next one stands in.
     const auto t0 = std::chrono::steady_clock::now();
     do {
         std::this_thread::sleep_for(100ms);

@@ -77,21 +77,68 @@ TEST(Supervisor, PressureModeRunsTheControllerFromABumplessStart) {
 
 TEST(Supervisor, RateModeFollowsTheFormulaAndClampsWithAlarms) {
     Rig r;
+    r.sup.set_sections(0x3F);
     r.sup.set_rate(200.0);
     r.sup.set_mode(Mode::rate);
+    auto hold = [&](double kmh, double seconds) {
+        SupervisorOutput out;
+        // (a live reading: one that never changes while the valve is driven is "stuck")
+        for (int k = 0; k < static_cast<int>(seconds * 1000); ++k)
+            out = r.step(2.0 + 1e-6 * (k % 7), true, kmh, true);
+        return out;
+    };
     // 200 L/ha at 8 km/h with 0.5 m spacing and 1.58 L/min at 3 bar: 2.136 bar.
-    auto out = r.step(2.0, true, 8.0, true);
-    EXPECT_NEAR(out.setpoint_pa / 1e5, 3.0 * std::pow(200.0 * 8 * 0.5 / 600 / 1.58, 2), 1e-9);
+    auto out = hold(8.0, 8.0);  // 16 time constants of the speed filter
+    EXPECT_NEAR(out.setpoint_pa / 1e5, 3.0 * std::pow(200.0 * 8 * 0.5 / 600 / 1.58, 2), 1e-4);
     EXPECT_NEAR(out.setpoint_pa / 1e5, 2.136, 1e-3);
-    out = r.step(2.0, true, 20.0, true);  // 13.3 bar needed
+    EXPECT_TRUE(out.regulating);
+    out = hold(20.0, 4.0);  // 13.3 bar needed
     EXPECT_TRUE(r.sup.alarm(Alarm::too_fast));
     EXPECT_DOUBLE_EQ(out.setpoint_pa / 1e5, 5.0);
-    out = r.step(2.0, true, 4.0, true);  // 0.53 bar
+    out = hold(4.0, 4.0);  // 0.53 bar
     EXPECT_FALSE(r.sup.alarm(Alarm::too_fast));
     EXPECT_TRUE(r.sup.alarm(Alarm::too_slow));
-    out = r.step(2.0, true, 0.5, true);  // below "regulation off below": the valve holds
+    out = hold(0.8, 4.0);  // below "regulation off below": the valve holds, the boom stays open
     EXPECT_FALSE(out.regulating);
     EXPECT_EQ(out.voltage_v, 0.0);
+    EXPECT_EQ(out.sections, 0x3Fu);
+    out = hold(0.2, 4.0);  // below "sprayer off below": the boom closes
+    EXPECT_EQ(out.sections, 0u);
+}
+
+TEST(Supervisor, RateSetPointIsFilteredAndRateLimited) {
+    Rig r;
+    r.sup.set_sections(0x3F);
+    r.sup.set_mode(Mode::rate);
+    SupervisorOutput out;
+    for (int k = 0; k < 4000; ++k)
+        out = r.step(2.0 + 1e-6 * (k % 7), true, 6.0, true);
+    const double before = out.setpoint_pa / 1e5;  // 1.20 bar
+    // The speed reading jumps to 12 km/h (4.8 bar): the set-point moves no faster than
+    // 2 bar/s, and the filtered speed gets there in a few time constants.
+    double fastest = 0.0, last = before;
+    for (int k = 0; k < 8000; ++k) {
+        out = r.step(2.0 + 1e-6 * (k % 7), true, 12.0, true);
+        fastest = std::max(fastest, (out.setpoint_pa / 1e5 - last) / 0.001);
+        last = out.setpoint_pa / 1e5;
+    }
+    EXPECT_LE(fastest, 2.0 + 1e-9);
+    EXPECT_NEAR(last, 3.0 * std::pow(200.0 * 12 * 0.5 / 600 / 1.58, 2), 1e-3);
+    EXPECT_NEAR(out.speed_filtered_kmh, 12.0, 0.01);
+}
+
+TEST(Supervisor, AreaVolumeAndActualRate) {
+    Rig r;  // 48 nozzles open, 0.5 m apart: a 24 m boom
+    r.sup.set_sections(0x3F);
+    r.sup.set_mode(Mode::pressure);
+    SupervisorOutput out;
+    for (int k = 0; k < 60000; ++k)
+        out = r.step(3.0 + 1e-12 * (k % 7), true, 8.0, true);  // one minute at 3 bar
+    // 8 km/h x 24 m for 60 s = 3200 m^2 = 0.32 ha; 48 x 1.58 L/min for a minute = 75.84 L.
+    EXPECT_NEAR(out.area_ha, 0.32, 1e-6);
+    EXPECT_NEAR(out.volume_l, 75.84, 1e-6);
+    // 1.58 L/min per nozzle at 8 km/h and 0.5 m: 237 L/ha.
+    EXPECT_NEAR(out.actual_rate_lha, 1.58 * 600 / (8 * 0.5), 1e-6);
 }
 
 TEST(Supervisor, OverpressureDrivesTheValveOpenInAnyMode) {

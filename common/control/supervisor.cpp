@@ -152,6 +152,12 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     const double t = in.t_s;
     const bool signal = signal_ok(in);
     raise(Alarm::speed_fallback, in.speed_fallback, t);
+    // The speed the rate follows, filtered (a first-order lag).
+    const double v_in = in.speed_valid ? in.speed_kmh : 0.0;
+    const double k =
+        reg_.speed_filter_s > 0.0 ? 1.0 - std::exp(-in.dt_s / reg_.speed_filter_s) : 1.0;
+    v_filt_kmh_ += k * (v_in - v_filt_kmh_);
+    out.speed_filtered_kmh = v_filt_kmh_;
     last_t_ = t;
     out.sections = mode_ == Mode::off ? 0u : sections_;
 
@@ -181,17 +187,26 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
         raise(Alarm::too_fast, false, t);
         raise(Alarm::too_slow, false, t);
     } else if (mode_ == Mode::rate) {
-        const double v = in.speed_valid ? in.speed_kmh : 0.0;
+        const double v = v_filt_kmh_;
         // Nothing is sprayed with the boom closed: no rate to keep, no rate alarms.
-        const bool spraying = in.nozzles_total <= 0 || in.nozzles_for_sections > 0;
+        if (v < reg_.sprayer_off_below_kmh) out.sections = 0;  // the boom closes when stopping
+        const bool spraying =
+            out.sections != 0 && (in.nozzles_total <= 0 || in.nozzles_for_sections > 0);
         if (v >= reg_.regulation_off_below_kmh) {
             // The set-point is shown even with the boom closed; it is kept once spraying.
             const double p = rate::pressure_for_rate_bar(nozzle_, rate_lha_, v);
             raise(Alarm::too_fast, spraying && p > reg_.max_bar, t);
             raise(Alarm::too_slow, spraying && p < reg_.min_bar, t);
-            out.setpoint_pa = std::clamp(p, reg_.min_bar, reg_.max_bar) * 1e5;
+            const double target = std::clamp(p, reg_.min_bar, reg_.max_bar);
+            // Rate-limited, so that a jump in the speed reading does not jump the valve.
+            const double step = reg_.setpoint_rate_bar_s * in.dt_s;
+            rate_sp_bar_ = rate_sp_bar_ < 0.0
+                               ? target
+                               : rate_sp_bar_ + std::clamp(target - rate_sp_bar_, -step, step);
+            out.setpoint_pa = rate_sp_bar_ * 1e5;
             want_regulation = spraying;
         } else {
+            rate_sp_bar_ = -1.0;
             raise(Alarm::too_fast, false, t);
             raise(Alarm::too_slow, false, t);
         }
@@ -221,6 +236,20 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     was_regulating_ = out.regulating;
     last_voltage_ = u;
     out.voltage_v = u;
+
+    // What goes on the ground: from the measured pressure, the open nozzles and the speed.
+    if (out.sections != 0 && in.nozzles_for_sections > 0 && signal) {
+        const double p_bar = std::max(0.0, in.pressure_pa * 1e-5);
+        const double q_lpm =
+            nozzle_.flow_lpm * std::pow(p_bar / nozzle_.pressure_bar, nozzle_.exponent);
+        volume_l_ += in.nozzles_for_sections * q_lpm * in.dt_s / 60.0;
+        if (in.speed_valid && in.speed_kmh > 0.0) {
+            area_m2_ += in.speed_kmh / 3.6 * in.nozzles_for_sections * nozzle_.spacing_m * in.dt_s;
+            out.actual_rate_lha = rate::rate_for_pressure_lha(nozzle_, p_bar, in.speed_kmh);
+        }
+    }
+    out.area_ha = area_m2_ * 1e-4;
+    out.volume_l = volume_l_;
     return out;
 }
 

@@ -48,6 +48,9 @@ struct RegulationParams {
     double min_bar = 1.0;  // the nozzle's pressure range (rate mode clamps to it)
     double max_bar = 5.0;
     double regulation_off_below_kmh = 1.0;  // rate mode: hold the valve below this speed
+    double sprayer_off_below_kmh = 0.5;     // rate mode: close the boom below this speed
+    double speed_filter_s = 0.5;            // time constant of the speed the set-point follows
+    double setpoint_rate_bar_s = 2.0;       // rate mode: the set-point moves at most this fast
     double jog_voltage_v = 12.0;
     double nudge_pct = 10.0;
 };
@@ -69,6 +72,10 @@ struct SupervisorOutput {
     std::uint32_t sections = 0;  // applied: the requested ones, none in off
     bool regulating = false;     // the controller is in charge this period
     double setpoint_pa = 0.0;    // the active set-point (pressure or from rate)
+    double speed_filtered_kmh = 0.0;
+    double actual_rate_lha = 0.0;  // what the measured pressure puts on the ground now
+    double area_ha = 0.0;          // sprayed since start (the job)
+    double volume_l = 0.0;
 };
 
 class Supervisor {
@@ -114,6 +121,10 @@ class Supervisor {
     double jog_until_s_ = -1.0;
     int jog_dir_ = 0;
     double last_voltage_ = 0.0;
+    double v_filt_kmh_ = 0.0;
+    double rate_sp_bar_ = -1.0;  // the rate-limited rate-mode set-point; < 0: not yet set
+    double area_m2_ = 0.0;
+    double volume_l_ = 0.0;
 
     // Signal supervision.
     double last_fresh_s_ = 0.0;
