@@ -147,6 +147,7 @@ TEST(E2E, ReadOnlyPeerReadsButIsRefusedEveryWrite) {
     for (const auto& w : std::vector<std::vector<std::string>>{{"mode", "pressure"},
                                                                {"set", "pressure", "3"},
                                                                {"set", "rate", "150"},
+                                                               {"set", "speed", "6"},
                                                                {"gains", "E=2"},
                                                                {"section", "1", "on"},
                                                                {"jog", "open", "50"},

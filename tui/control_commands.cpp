@@ -100,7 +100,7 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
     w->add_option("--count", opt.count, "Stop after N frames")->check(CLI::PositiveNumber);
     words(app.add_subcommand(
               "set", "set pressure BAR | set rate LHA | set speed KMH (the typed speed source)"),
-          "pressure BAR or rate LHA");
+          "pressure BAR, rate LHA or speed KMH");
     words(app.add_subcommand("mode", "mode off|manual|pressure|rate"), "the mode");
     auto* g = app.add_subcommand("gains",
                                  "gains E=.. a=.. hhat=.. [--force]: the paper controller's gains");
@@ -140,6 +140,8 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
                 req = {{"class", "set_pressure"}, {"bar", parse_number(a[1], "pressure")}};
             else if (a[0] == "rate")
                 req = {{"class", "set_rate"}, {"lha", parse_number(a[1], "rate")}};
+            else if (a[0] == "speed")
+                req = {{"class", "set_speed"}, {"kmh", parse_number(a[1], "speed")}};
             else
                 throw Usage("set: \"" + a[0] + "\" is not pressure, rate or speed");
         } else if (cmd == "mode") {
