@@ -1,18 +1,12 @@
 #include "can_plant_io.hpp"
 
 #include <fcntl.h>
-#include <linux/can/raw.h>
-#include <net/if.h>
-#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <bit>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <limits>
-#include <system_error>
 
 #include "can_socket.hpp"
 

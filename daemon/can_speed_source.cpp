@@ -1,15 +1,8 @@
 #include "can_speed_source.hpp"
 
 #include <fcntl.h>
-#include <linux/can/raw.h>
-#include <net/if.h>
-#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
-#include <system_error>
 
 #include "can/j1939.hpp"
 #include "can_socket.hpp"
@@ -24,6 +17,20 @@ std::uint32_t speed_pgn(const std::string& m) {
     if (m == "machine_selected") return j::kPgnMachineSelectedSpeed;
     if (m == "ccvs") return j::kPgnCcvs;
     return 0;
+}
+
+std::optional<std::optional<double>> speed_of_frame(const can_frame& f, std::uint32_t pgn,
+                                                    int source_address) {
+    if (!(f.can_id & CAN_EFF_FLAG) || (f.can_id & (CAN_RTR_FLAG | CAN_ERR_FLAG)))
+        return std::nullopt;
+    const j::Id id = j::parse_id(f.can_id & CAN_EFF_MASK);
+    if (id.pgn != pgn || (source_address >= 0 && id.source != source_address)) return std::nullopt;
+    if (pgn == j::kPgnCcvs) {
+        if (const auto m = j::decode_ccvs(f)) return j::forward_speed_kmh(*m);
+        return std::nullopt;
+    }
+    if (const auto m = j::decode_speed_distance(f)) return j::forward_speed_kmh(*m);
+    return std::nullopt;
 }
 
 int open_socketcan_speed(const CanSpeedConfig& c) {
@@ -52,35 +59,16 @@ void CanSpeedSource::poll(double t_s, speed::Reading& r) {
     for (;;) {
         const ssize_t n = ::recv(fd_, &f, sizeof f, MSG_DONTWAIT);
         if (n < 0) break;
-        if (static_cast<std::size_t>(n) != sizeof f || !(f.can_id & CAN_EFF_FLAG)) {
+        // The kernel filter already picks the frames on a CAN socket; a socketpair has none.
+        const auto speed =
+            static_cast<std::size_t>(n) == sizeof f ? speed_of_frame(f, pgn_, sa_) : std::nullopt;
+        if (!speed) {
             ++ignored_;
             continue;
-        }
-        // The kernel filter already did this on a CAN socket; a test's socketpair has none.
-        const j::Id id = j::parse_id(f.can_id & CAN_EFF_MASK);
-        if (id.pgn != pgn_ || (sa_ >= 0 && id.source != sa_)) {
-            ++ignored_;
-            continue;
-        }
-        std::optional<double> kmh;
-        if (pgn_ == j::kPgnCcvs) {
-            const auto m = j::decode_ccvs(f);
-            if (!m) {
-                ++ignored_;
-                continue;
-            }
-            kmh = j::forward_speed_kmh(*m);
-        } else {
-            const auto m = j::decode_speed_distance(f);
-            if (!m) {
-                ++ignored_;
-                continue;
-            }
-            kmh = j::forward_speed_kmh(*m);
         }
         ++accepted_;
         // Reverse, error and not available arrive as readings that are not valid.
-        r = {t_s, kmh.value_or(0.0), kmh.has_value()};
+        r = {t_s, speed->value_or(0.0), speed->has_value()};
     }
 }
 

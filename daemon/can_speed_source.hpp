@@ -2,7 +2,10 @@
 // Machine Selected Speed, or CCVS), read without blocking from the control loop.
 #pragma once
 
+#include <linux/can.h>
+
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "speed/selector.hpp"
@@ -17,6 +20,12 @@ struct CanSpeedConfig {
 
 /// The PGN of a message name; 0 for an unknown one.
 std::uint32_t speed_pgn(const std::string& message);
+
+/// What one frame says of the speed for the configured message and source address: nullopt
+/// when the frame is not ours; else the forward speed in km/h, or an empty value when it says
+/// reverse, error or not available. Shared by the live and the replayed source.
+std::optional<std::optional<double>> speed_of_frame(const can_frame& f, std::uint32_t pgn,
+                                                    int source_address);
 
 /// A CAN_RAW socket on `c.interface` whose kernel filter passes only the configured PGN (and
 /// source address). Throws std::system_error naming the interface.

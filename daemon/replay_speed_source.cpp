@@ -3,12 +3,9 @@
 #include <chrono>
 #include <fstream>
 
-#include "can/j1939.hpp"
 #include "config/toml_reader.hpp"
 
 namespace sprayd::daemon {
-
-namespace j = can::j1939;
 
 ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConfig& filter,
                                      double time_scale)
@@ -30,9 +27,7 @@ ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConf
     }
     const std::uint32_t pgn = speed_pgn(filter_.message);
     for (const auto& f : frames_)
-        if ((f.frame.can_id & CAN_EFF_FLAG) &&
-            j::parse_id(f.frame.can_id & CAN_EFF_MASK).pgn == pgn)
-            ++ours_;
+        if (speed_of_frame(f.frame, pgn, filter_.source_address)) ++ours_;
 }
 
 ReplaySpeedSource::~ReplaySpeedSource() {
@@ -61,23 +56,9 @@ void ReplaySpeedSource::run() {
         while (running_ && clk::now() < due)
             std::this_thread::sleep_for(
                 std::min<clk::duration>(due - clk::now(), std::chrono::milliseconds(20)));
-        const can_frame& f = lf.frame;
-        if (!(f.can_id & CAN_EFF_FLAG) || (f.can_id & CAN_RTR_FLAG)) continue;
-        const j::Id id = j::parse_id(f.can_id & CAN_EFF_MASK);
-        if (id.pgn != pgn || (filter_.source_address >= 0 && id.source != filter_.source_address))
-            continue;
-        std::optional<double> kmh;
-        bool decoded = false;
-        if (pgn == j::kPgnCcvs) {
-            if (auto m = j::decode_ccvs(f)) {
-                kmh = j::forward_speed_kmh(*m);
-                decoded = true;
-            }
-        } else if (auto m = j::decode_speed_distance(f)) {
-            kmh = j::forward_speed_kmh(*m);
-            decoded = true;
-        }
-        if (!decoded) continue;
+        const auto speed = speed_of_frame(lf.frame, pgn, filter_.source_address);
+        if (!speed) continue;
+        const std::optional<double> kmh = *speed;
         seq_.fetch_add(1, std::memory_order_acq_rel);  // odd: writing
         kmh_.store(kmh.value_or(0.0), std::memory_order_relaxed);
         valid_.store(kmh.has_value(), std::memory_order_relaxed);

@@ -757,13 +757,14 @@ json Server::handle(Session& s, const json& req) {
                                    "controller \"" + name + "\" is not one of " + list);
         const bool force =
             req.contains("force") && req["force"].is_boolean() && req["force"].get<bool>();
-        const bool unstable = name == "paper-smc" && E_ >= gain_bound(cfg_).e_max;
+        const GainBound bound = gain_bound(cfg_);
+        const bool unstable = name == "paper-smc" && E_ >= bound.e_max;
         if (unstable && !force)
-            return protocol::error(
-                id, Error::unstable_gains,
-                "paper-smc's E = " + config::format_number(E_) + " is not below " +
-                    config::format_number(gain_bound(cfg_).e_max) + " (" + gain_bound(cfg_).why +
-                    "); send \"force\":true to run it anyway");
+            return protocol::error(id, Error::unstable_gains,
+                                   "paper-smc's E = " + config::format_number(E_) +
+                                       " is not below " + config::format_number(bound.e_max) +
+                                       " (" + bound.why +
+                                       "); send \"force\":true to run it anyway");
         if (unstable)
             log::warning("controller paper-smc FORCED with E = " + config::format_number(E_) +
                          " beyond the stability bound, by " + s.peer().user);

@@ -133,9 +133,7 @@ double SpraydController::update(const ControlInput& in) {
         // Just started (perhaps on a transient: sections opening as regulation begins): hold
         // the valve until the bias has learnt where the boom says it is.
         target_acted_ = x_d_;
-        t_s_ += dt;
-        delay_.push(t_s_, xhat_, 0);
-        seen_ += lag_gain_ * (delay_.output() - seen_);
+        advance(0.0, dt);
         return 0.0;
     }
     if (!moving_ && std::abs(e) > restart) {
@@ -156,13 +154,18 @@ double SpraydController::update(const ControlInput& in) {
         u = std::clamp(u, -p_.u_max_v, p_.u_max_v);
     }
 
-    // Advance the prediction with the voltage applied: (16)-(17), the mount's delay, the lag.
+    advance(u, dt);
+    return u;
+}
+
+void SpraydController::advance(double u, double dt) {
+    // The prediction under the voltage applied: (16)-(17), the mount's delay, the lag.
+    const auto& d = p_.design;
     const double v = d.km_deg_per_vs * model::dead_zone(u, d.c0_v, d.c1_v);
     xhat_ += dt * v;
     t_s_ += dt;
     delay_.push(t_s_, xhat_, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));
     seen_ += lag_gain_ * (delay_.output() - seen_);
-    return u;
 }
 
 ControllerTelemetry SpraydController::telemetry() const {

@@ -59,6 +59,7 @@ class SpraydController final : public Controller {
     model::ReducedParams map_for(int nozzles_open, int nozzles_total) const;
     double mean_push(std::vector<double>& ring, double& sum, double v);
     void start_at(double angle_deg);
+    void advance(double u, double dt);
 
     SpraydParams p_;
     double dt_s_;
