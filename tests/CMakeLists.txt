@@ -97,3 +97,7 @@ set_tests_properties(bench.rt_once PROPERTIES PASS_REGULAR_EXPRESSION "\"status_
 sprayd_daemon_test(test_can_speed)
 add_test(NAME cli.sprayctl_set_usage COMMAND ${SPRAYCTL} --socket /nonexistent/s.sock set speed fast)
 set_tests_properties(cli.sprayctl_set_usage PROPERTIES PASS_REGULAR_EXPRESSION "speed: \"fast\" is not a number")
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/control.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/spraytop.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/history.cmake)

@@ -6,3 +6,5 @@ target_link_libraries(sprayd_client PUBLIC sprayd_common PRIVATE sprayd_warnings
 add_executable(sprayctl sprayctl.cpp analyze_command.cpp control_commands.cpp)
 target_link_libraries(sprayctl PRIVATE sprayd_client CLI11::CLI11 sprayd_warnings)
 install(TARGETS sprayctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_subdirectory(spraytop)

@@ -1,0 +1,1 @@
+# Tests of the controllers and the control benchmark.

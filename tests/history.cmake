@@ -1,0 +1,1 @@
+# Tests of the history database and export.

@@ -1,0 +1,1 @@
+# Tests of spraytop, the operator dashboard.

@@ -1,0 +1,1 @@
+# spraytop, the operator dashboard (ncursesw).
