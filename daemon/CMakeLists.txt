@@ -1,6 +1,7 @@
 # The daemon: threads, sockets and systemd around the common library.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+pkg_check_modules(LIBGPS REQUIRED IMPORTED_TARGET libgps)
 
 add_library(sprayd_daemon STATIC
   daemon_config.cpp
@@ -10,13 +11,14 @@ add_library(sprayd_daemon STATIC
   can_speed_source.cpp
   can_socket.cpp
   replay_speed_source.cpp
+  gpsd_speed_source.cpp
   server.cpp
   auth.cpp
   log.cpp
 )
 target_include_directories(sprayd_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sprayd_daemon PUBLIC sprayd_common Boost::boost Threads::Threads
-                                     PRIVATE sprayd_warnings)
+                                     PRIVATE PkgConfig::LIBGPS sprayd_warnings)
 
 add_executable(sprayd main.cpp)
 target_link_libraries(sprayd PRIVATE sprayd_daemon CLI11::CLI11 PkgConfig::SYSTEMD sprayd_warnings)

@@ -182,6 +182,14 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
             sc.integer("source_address", c.speed_can.source_address, -1, 253);
             sc.finish();
         }
+        {
+            auto sg = t.table("gpsd");
+            sg.text("host", c.speed_gpsd.host);
+            int port = std::stoi(c.speed_gpsd.port);
+            sg.integer("port", port, 1, 65535);
+            c.speed_gpsd.port = std::to_string(port);
+            sg.finish();
+        }
         c.speed.order.clear();
         for (const auto& o : order) {
             const speed::Source src = *speed::parse_source(o);

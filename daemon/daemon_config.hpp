@@ -8,6 +8,7 @@
 #include "can_speed_source.hpp"
 #include "config/settings.hpp"
 #include "control/supervisor.hpp"
+#include "gpsd_speed_source.hpp"
 #include "rate/rate.hpp"
 #include "speed/selector.hpp"
 
@@ -45,6 +46,7 @@ struct DaemonConfig {
     GainLimits gains;
     speed::SelectorParams speed{{{speed::Source::sim, 0.5}, {speed::Source::fixed, 1e9}}, 5.0};
     CanSpeedConfig speed_can;
+    GpsdConfig speed_gpsd;
     double status_period_s = 1.0;        // STATUS= to systemd
     double slow_client_timeout_s = 5.0;  // a client that reads no telemetry this long is dropped
 };

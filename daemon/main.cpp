@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -75,6 +76,12 @@ int main(int argc, char** argv) {
                    "Take the speed from a candump -l log at its own timing (the source \"replay\", "
                    "put first in [speed] order)")
         ->check(CLI::ExistingFile);
+    std::string replay_rate = "1";
+    app.add_option("--speed-replay-rate", replay_rate,
+                   "How fast to replay: a factor of the log's timing (0.1 to 1000), or \"max\": "
+                   "every speed frame in a control period of its own, as fast as the loop takes "
+                   "them")
+        ->default_str("1");
     app.add_option("--check-config", check_file,
                    "Check a configuration file, print a summary and exit")
         ->check(CLI::ExistingFile);
@@ -153,17 +160,37 @@ int main(int argc, char** argv) {
     ro.realtime = !no_rt;
     ro.priority = cfg.rt_priority;
     ro.lock_memory = cfg.lock_memory;
+    double replay_scale = 1.0;  // 0: as fast as possible
+    if (replay_rate != "max") {
+        try {
+            std::size_t used = 0;
+            replay_scale = std::stod(replay_rate, &used);
+            if (used != replay_rate.size() || !(replay_scale >= 0.1 && replay_scale <= 1000.0))
+                throw std::invalid_argument("range");
+        } catch (const std::exception&) {
+            log::error("--speed-replay-rate: \"" + replay_rate +
+                       "\" is neither a factor from 0.1 to 1000 nor \"max\"");
+            return 1;
+        }
+    } else {
+        replay_scale = 0.0;
+    }
     if (!speed_replay.empty()) {
         auto& order = cfg.speed.order;
         std::erase_if(
             order, [](const speed::SourceSetting& o) { return o.source == speed::Source::replay; });
-        order.insert(order.begin(), {speed::Source::replay, 0.3});
+        // Compressed time shows the log's accelerations scale^2 times larger; with "max" the
+        // log's timing is gone altogether, so the bound does not apply to it.
+        const double accel_scale = replay_scale > 0.0 ? replay_scale * replay_scale
+                                                      : std::numeric_limits<double>::infinity();
+        const double stale_s = replay_scale > 0.0 ? 0.3 : 1.0;
+        order.insert(order.begin(), {speed::Source::replay, stale_s, accel_scale});
     }
     RtLoop rt(ro, *io, sup, std::move(controllers), active, cfg.speed);
     std::unique_ptr<ReplaySpeedSource> replay;
     if (!speed_replay.empty()) {
         try {
-            replay = std::make_unique<ReplaySpeedSource>(speed_replay, cfg.speed_can);
+            replay = std::make_unique<ReplaySpeedSource>(speed_replay, cfg.speed_can, replay_scale);
         } catch (const config::ConfigError& e) {
             log::error(e.what());
             return 1;
@@ -171,6 +198,14 @@ int main(int argc, char** argv) {
         rt.set_replay_speed(replay.get());
         log::info("speed: replaying " + speed_replay + " (" + std::to_string(replay->ours()) + " " +
                   cfg.speed_can.message + " frames of " + std::to_string(replay->frames()) + ")");
+    }
+    std::unique_ptr<GpsdSpeedSource> gpsd_speed;
+    for (const auto& o : cfg.speed.order) {
+        if (o.source != speed::Source::gpsd) continue;
+        gpsd_speed = std::make_unique<GpsdSpeedSource>(cfg.speed_gpsd);
+        rt.set_gpsd_speed(gpsd_speed.get());
+        log::info("speed: GPS speed over ground from gpsd at " + cfg.speed_gpsd.host + ":" +
+                  cfg.speed_gpsd.port);
     }
     std::unique_ptr<CanSpeedSource> can_speed;
     for (const auto& o : cfg.speed.order) {
@@ -195,6 +230,7 @@ int main(int argc, char** argv) {
     }
     rt.start();
     if (replay) replay->start();
+    if (gpsd_speed) gpsd_speed->start();
     log::info("serving " + cfg.socket + "; controller " + names[active] + "; mode off");
 
     asio::steady_timer warn_timer(ioc, std::chrono::milliseconds(100));

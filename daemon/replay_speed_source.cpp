@@ -9,7 +9,7 @@ namespace sprayd::daemon {
 
 ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConfig& filter,
                                      double time_scale)
-    : filter_(filter), scale_(time_scale > 0.0 ? time_scale : 1.0) {
+    : filter_(filter), scale_(time_scale > 0.0 ? time_scale : 0.0) {
     std::ifstream in(file);
     if (!in)
         throw config::ConfigError(file + ": cannot read the candump log", {{file, "cannot read"}});
@@ -51,31 +51,21 @@ void ReplaySpeedSource::run() {
     const double log0 = frames_.empty() ? 0.0 : frames_.front().t_s;
     for (const auto& lf : frames_) {
         if (!running_) return;
-        const auto due = t0 + std::chrono::duration_cast<clk::duration>(
-                                  std::chrono::duration<double>((lf.t_s - log0) / scale_));
-        while (running_ && clk::now() < due)
-            std::this_thread::sleep_for(
-                std::min<clk::duration>(due - clk::now(), std::chrono::milliseconds(20)));
+        if (scale_ > 0.0) {
+            const auto due = t0 + std::chrono::duration_cast<clk::duration>(
+                                      std::chrono::duration<double>((lf.t_s - log0) / scale_));
+            while (running_ && clk::now() < due)
+                std::this_thread::sleep_for(
+                    std::min<clk::duration>(due - clk::now(), std::chrono::milliseconds(20)));
+        }
         const auto speed = speed_of_frame(lf.frame, pgn, filter_.source_address);
         if (!speed) continue;
-        const std::optional<double> kmh = *speed;
-        seq_.fetch_add(1, std::memory_order_acq_rel);  // odd: writing
-        kmh_.store(kmh.value_or(0.0), std::memory_order_relaxed);
-        valid_.store(kmh.has_value(), std::memory_order_relaxed);
-        seq_.fetch_add(1, std::memory_order_release);  // even: done
+        box_.publish(speed->value_or(0.0), speed->has_value());
+        // As fast as possible: the next frame once the loop has taken this one.
+        while (scale_ <= 0.0 && running_ && !box_.taken())
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     finished_ = true;
-}
-
-void ReplaySpeedSource::poll(double t_s, speed::Reading& r) {
-    const std::uint64_t s1 = seq_.load(std::memory_order_acquire);
-    if (s1 == seen_ || (s1 & 1u)) return;
-    const double kmh = kmh_.load(std::memory_order_relaxed);
-    const bool valid = valid_.load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
-    if (seq_.load(std::memory_order_relaxed) != s1) return;  // written meanwhile: next period
-    seen_ = s1;
-    r = {t_s, kmh, valid};
 }
 
 }  // namespace sprayd::daemon

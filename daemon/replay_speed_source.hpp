@@ -12,13 +12,15 @@
 #include "can/candump.hpp"
 #include "can_speed_source.hpp"
 #include "speed/selector.hpp"
+#include "speed_mailbox.hpp"
 
 namespace sprayd::daemon {
 
 class ReplaySpeedSource {
   public:
     /// Reads the whole log; throws config::ConfigError naming the file and line of a bad line.
-    /// `time_scale` 1 replays at the log's timing, 2 twice as fast.
+    /// `time_scale` 1 replays at the log's timing, 2 twice as fast; 0 as fast as possible:
+    /// each of our frames is handed to the control loop in a period of its own, none lost.
     ReplaySpeedSource(const std::string& file, const CanSpeedConfig& filter,
                       double time_scale = 1.0);
     ~ReplaySpeedSource();
@@ -28,7 +30,7 @@ class ReplaySpeedSource {
     void start();
     void stop();
     /// Real-time safe: the newest speed, stamped with loop time `t_s` when it is new.
-    void poll(double t_s, speed::Reading& r);
+    void poll(double t_s, speed::Reading& r) { box_.poll(t_s, r); }
 
     std::size_t frames() const { return frames_.size(); }
     std::size_t ours() const { return ours_; }
@@ -43,11 +45,7 @@ class ReplaySpeedSource {
     std::size_t ours_ = 0;
     std::thread thread_;
     std::atomic<bool> running_{false}, finished_{false};
-    // A sequence lock around the newest speed: odd while being written.
-    std::atomic<std::uint64_t> seq_{0};
-    std::atomic<double> kmh_{0.0};
-    std::atomic<bool> valid_{false};
-    std::uint64_t seen_ = 0;
+    SpeedMailbox box_;
 };
 
 }  // namespace sprayd::daemon

@@ -227,6 +227,8 @@ void RtLoop::cycle(double t_s, double dt_s) {
         can_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::can)]);
     if (replay_speed_ != nullptr)
         replay_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::replay)]);
+    if (gpsd_speed_ != nullptr)
+        gpsd_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::gpsd)]);
     const speed::Selection sel = speed_.step(t_s, speed_readings_);
     const std::uint8_t src =
         sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource;

@@ -19,6 +19,7 @@
 #include "can_speed_source.hpp"
 #include "control/controller.hpp"
 #include "control/supervisor.hpp"
+#include "gpsd_speed_source.hpp"
 #include "plant_io.hpp"
 #include "replay_speed_source.hpp"
 #include "speed/selector.hpp"
@@ -151,6 +152,8 @@ class RtLoop {
     void set_can_speed(CanSpeedSource* s) { can_speed_ = s; }
     /// Adds the speed from a candump log (call before start()).
     void set_replay_speed(ReplaySpeedSource* s) { replay_speed_ = s; }
+    /// Adds the GPS speed from gpsd (call before start()).
+    void set_gpsd_speed(GpsdSpeedSource* s) { gpsd_speed_ = s; }
 
     /// One period, for tests that step the loop by hand (no thread, no sleeping).
     void step_once();
@@ -179,6 +182,7 @@ class RtLoop {
     speed::Readings speed_readings_{};
     CanSpeedSource* can_speed_ = nullptr;
     ReplaySpeedSource* replay_speed_ = nullptr;
+    GpsdSpeedSource* gpsd_speed_ = nullptr;
     double last_t_ = 0.0;
 };
 

@@ -5,9 +5,15 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include "can/candump.hpp"
 #include "can/j1939.hpp"
 #include "can_speed_source.hpp"
 #include "control/registry.hpp"
+#include "replay_speed_source.hpp"
 #include "rt_loop.hpp"
 #include "sim_plant_io.hpp"
 
@@ -122,4 +128,44 @@ TEST(CanSpeedSource, FallbackToTheTypedSpeedWhenFramesStopAndBack) {
     ASSERT_EQ(sources.size(), 2u);
     EXPECT_EQ(sources[0], static_cast<std::uint8_t>(speed::Source::fixed));
     EXPECT_EQ(sources[1], static_cast<std::uint8_t>(speed::Source::can));
+}
+
+// "As fast as possible": every speed frame of the log reaches the loop, in order, one per
+// period, however fast the loop polls.
+TEST(ReplaySpeedSource, AsFastAsPossibleLosesNoFrame) {
+    const std::string dir = std::filesystem::temp_directory_path() / "sprayd-replay-XXXXXX";
+    std::string tmpl = dir;
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    const std::string file = tmpl + "/fast.log";
+    {
+        std::ofstream log(file);
+        for (int k = 0; k < 200; ++k) {
+            // One frame a minute apart: at the log's own timing this would take 3 hours.
+            can::LoggedFrame lf{1700000000.0 + 60.0 * k, "can0", mss(0.1 * k, 0x80)};
+            log << can::format_candump_line(lf) << "\n";
+            if (k % 10 == 0) {  // someone else's frame in between
+                can::LoggedFrame other{1700000000.0 + 60.0 * k + 1, "can0", mss(50.0, 0x81)};
+                log << can::format_candump_line(other) << "\n";
+            }
+        }
+    }
+    CanSpeedConfig c;
+    c.source_address = 0x80;
+    ReplaySpeedSource replay(file, c, 0.0);
+    EXPECT_EQ(replay.frames(), 220u);
+    EXPECT_EQ(replay.ours(), 200u);
+    replay.start();
+    std::vector<double> seen;
+    speed::Reading r;
+    double t = 0.0;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (seen.size() < 200 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20)) {
+        const double before = r.t_s;
+        replay.poll(t += 0.001, r);
+        if (r.t_s != before) seen.push_back(r.kmh);
+    }
+    ASSERT_EQ(seen.size(), 200u);
+    for (int k = 0; k < 200; ++k)
+        EXPECT_NEAR(seen[static_cast<std::size_t>(k)], 0.1 * k, 0.004) << k;
+    std::filesystem::remove_all(tmpl);
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cstdlib>
 #include <new>
@@ -207,4 +208,48 @@ TEST(RtLoop, SpeedFallsBackToTheTypedSpeedAndRecovers) {
     EXPECT_EQ(changes, 2);
     EXPECT_EQ(raised, 1);
     EXPECT_EQ(cleared, 1);
+}
+
+// A section switched through the command queue reaches the plant and the controller in the same
+// period, so that a controller can react before the pressure does.
+namespace {
+struct NozzleSpy final : control::Controller {
+    std::string_view name() const override { return "spy"; }
+    void reset(double) override {}
+    double update(const control::ControlInput& in) override {
+        told = in.nozzles_open;
+        return 0.0;
+    }
+    control::ControllerTelemetry telemetry() const override { return {}; }
+    int told = -1;
+};
+}  // namespace
+
+TEST(RtLoop, SectionsReachThePlantAndTheControllerInTheSamePeriod) {
+    sim::Scenario sc;
+    sc.speed = {{0.0, 8.0}};
+    SimPlantIo io(sc, 6, 8, 2.0);
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
+                            rate::NozzleRating{});
+    std::vector<std::unique_ptr<control::Controller>> cs;
+    cs.push_back(std::make_unique<NozzleSpy>());
+    auto* spy = static_cast<NozzleSpy*>(cs.back().get());
+    RtOptions o;
+    o.realtime = false;
+    RtLoop rt(o, io, sup, std::move(cs), 0);
+    using K = RtCommand::Kind;
+    rt.push_command({K::set_sections, 0x3F, 0, 0, 0});
+    rt.push_command({K::set_pressure, 0, 3.0, 0, 0});
+    rt.push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0});
+    for (int k = 0; k < 200; ++k)
+        rt.step_once();
+    ASSERT_EQ(spy->told, 48);
+    EXPECT_EQ(io.model().nozzles_open(), 48);
+    for (std::uint32_t mask : {0x3Eu, 0x30u, 0x3Fu, 0x01u}) {
+        rt.push_command({K::set_sections, mask, 0, 0, 0});
+        rt.step_once();  // one period
+        const int want = 8 * std::popcount(mask);
+        EXPECT_EQ(spy->told, want) << std::hex << mask;
+        EXPECT_EQ(io.model().nozzles_open(), want) << std::hex << mask;
+    }
 }

@@ -34,7 +34,7 @@ bool Selector::usable(const SourceSetting& s, double now_s, const Reading& r) {
     Track& tr = track_[static_cast<std::size_t>(s.source)];
     auto plausible = [&](double t0, double v0) {
         const double dt = std::max(r.t_s - t0, 1e-3);
-        return std::abs(r.kmh - v0) / 3.6 / dt <= p_.max_accel_mps2;
+        return std::abs(r.kmh - v0) / 3.6 / dt <= p_.max_accel_mps2 * s.accel_scale;
     };
     if (r.t_s != tr.seen_t_s) {
         // A new reading: judge it once.

@@ -28,6 +28,9 @@ using Readings = std::array<Reading, kSourceCount>;
 struct SourceSetting {
     Source source = Source::sim;
     double stale_s = 0.3;
+    // The acceleration bound is multiplied by this for the source: a log replayed F times
+    // faster than it was recorded shows F^2 times the acceleration (infinity: no bound).
+    double accel_scale = 1.0;
 };
 
 struct SelectorParams {

@@ -1,0 +1,47 @@
+// The ground speed from gpsd (libgps): speed over ground, only while the receiver has a 2D or
+// 3D fix. A thread of its own talks to gpsd, reconnecting when it goes away; the control loop
+// only reads the newest speed, without waiting.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <thread>
+
+#include "speed/selector.hpp"
+#include "speed_mailbox.hpp"
+
+namespace sprayd::daemon {
+
+struct GpsdConfig {
+    std::string host = "localhost";
+    std::string port = "2947";
+};
+
+class GpsdSpeedSource {
+  public:
+    explicit GpsdSpeedSource(const GpsdConfig& c);
+    ~GpsdSpeedSource();
+    GpsdSpeedSource(const GpsdSpeedSource&) = delete;
+    GpsdSpeedSource& operator=(const GpsdSpeedSource&) = delete;
+
+    void start();
+    void stop();
+    /// Real-time safe: the newest speed, stamped with loop time `t_s` when it is new.
+    void poll(double t_s, speed::Reading& r) { box_.poll(t_s, r); }
+
+    /// For status and tests: fixes received with a speed, and whether gpsd is connected now.
+    std::uint64_t fixes() const { return fixes_.load(); }
+    bool connected() const { return connected_.load(); }
+
+  private:
+    void run();
+
+    GpsdConfig cfg_;
+    SpeedMailbox box_;
+    std::thread thread_;
+    std::atomic<bool> running_{false}, connected_{false};
+    std::atomic<std::uint64_t> fixes_{0};
+};
+
+}  // namespace sprayd::daemon
