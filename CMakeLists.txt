@@ -48,6 +48,7 @@ endif()
 include(GNUInstallDirs)
 
 add_subdirectory(common)
+add_subdirectory(common/history)
 add_subdirectory(daemon)
 add_subdirectory(tui)
 add_subdirectory(bench)

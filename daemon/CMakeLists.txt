@@ -17,7 +17,7 @@ add_library(sprayd_daemon STATIC
   log.cpp
 )
 target_include_directories(sprayd_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sprayd_daemon PUBLIC sprayd_common Boost::boost Threads::Threads
+target_link_libraries(sprayd_daemon PUBLIC sprayd_common sprayd_history Boost::boost Threads::Threads
                                      PRIVATE PkgConfig::LIBGPS sprayd_warnings)
 
 add_executable(sprayd main.cpp)

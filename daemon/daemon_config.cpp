@@ -30,6 +30,23 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.finish();
     }
     {
+        auto t = root.table("history");
+        auto& h = c.history;
+        t.boolean("enabled", h.enabled);
+        t.number("sample_hz", h.sample_hz, 1.0, 1000.0, "Hz");
+        t.number("commit_interval_s", h.commit_interval_s, 0.05, 1.0, "s");
+        t.number("samples_days", h.samples_days, 0.01, 3650.0, "days");
+        t.number("seconds_days", h.seconds_days, 0.01, 3650.0, "days");
+        t.number("minutes_days", h.minutes_days, 0.01, 36500.0, "days");
+        t.number("max_backlog_s", h.max_backlog_s, 1.0, 3600.0, "s");
+        const double every = 1000.0 / h.sample_hz;
+        if (std::abs(every - std::round(every)) > 1e-9)
+            t.problem("sample_hz", "is " + config::format_number(h.sample_hz) +
+                                       " Hz; it must divide the 1000 Hz loop (1, 2, 5, 10, 20, "
+                                       "50, 100, 200, 250, 500, 1000, ...)");
+        t.finish();
+    }
+    {
         auto t = root.table("rt");
         t.integer("priority", c.rt_priority, 1, 99);
         t.boolean("lock_memory", c.lock_memory);

@@ -31,6 +31,15 @@ struct DaemonConfig {
     config::ModelSettings model;
     std::string socket = "/run/sprayd/sprayd.sock";
     std::string database = "/var/lib/sprayd/history.db";
+    struct History {
+        bool enabled = true;
+        double sample_hz = 100.0;
+        double commit_interval_s = 0.5;
+        double samples_days = 7.0;
+        double seconds_days = 90.0;
+        double minutes_days = 3650.0;
+        double max_backlog_s = 600.0;
+    } history;
     std::string control_group = "sprayd";
     int rt_priority = 80;
     bool lock_memory = true;

@@ -15,6 +15,7 @@
 #include "can_plant_io.hpp"
 #include "control/registry.hpp"
 #include "daemon_config.hpp"
+#include "history/writer.hpp"
 #include "log.hpp"
 #include "rt_loop.hpp"
 #include "server.hpp"
@@ -51,6 +52,61 @@ int check_config(const std::string& file) {
     }
 }
 
+}  // namespace
+
+namespace {
+// What the last run left in the history replaces the configuration's initial values; the mode
+// always starts in off. Values that the present configuration does not allow are ignored.
+std::vector<std::string> restore_settings(const sprayd::history::Restored& r, DaemonConfig& cfg) {
+    std::vector<std::string> notes;
+    auto number = [&](const char* key, double lo, double hi) -> std::optional<double> {
+        const auto it = r.state.find(key);
+        if (it == r.state.end()) return std::nullopt;
+        try {
+            std::size_t used = 0;
+            const double v = std::stod(it->second, &used);
+            if (used == it->second.size() && v >= lo && v <= hi) return v;
+        } catch (const std::exception&) {
+        }
+        log::warning(std::string("history: ignoring the stored ") + key + " = " + it->second +
+                     " (outside what the configuration allows)");
+        return std::nullopt;
+    };
+    if (auto v = number("setpoint_bar", cfg.regulation.min_bar, cfg.regulation.max_bar)) {
+        cfg.initial_setpoint_bar = *v;
+        notes.push_back("set-point " + config::format_number(*v) + " bar");
+    }
+    if (auto v = number("rate_lha", 1.0, 2000.0)) {
+        cfg.initial_rate_lha = *v;
+        notes.push_back("rate " + config::format_number(*v) + " L/ha");
+    }
+    auto& g = cfg.model.controllers.paper_smc;
+    const auto E = number("gains_E", 0.0, 1000.0), a = number("gains_a", 0.0, 1000.0),
+               h = number("gains_hhat", 0.0, 1.0);
+    if (E && a && h && *E >= gain_bound(cfg).e_max) {
+        // Forced beyond the bound last time: that was for that session, not for a restart.
+        log::warning("history: not restoring E = " + config::format_number(*E) +
+                     ", beyond the stability bound " +
+                     config::format_number(gain_bound(cfg).e_max) +
+                     "; starting with the configured gains");
+    } else if (E && a && h) {
+        g.E = *E;
+        g.a = *a;
+        g.hhat_s = *h;
+        notes.push_back("gains E=" + config::format_number(*E) + " a=" + config::format_number(*a) +
+                        " hhat=" + config::format_number(*h));
+    }
+    if (const auto it = r.state.find("controller"); it != r.state.end()) {
+        bool known = false;
+        for (auto n : control::controller_names())
+            known = known || n == it->second;
+        if (known) {
+            cfg.model.controller = it->second;
+            notes.push_back("controller " + it->second);
+        }
+    }
+    return notes;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,6 +149,8 @@ int main(int argc, char** argv) {
     // Signals first: a SIGTERM at any moment from here on ends the daemon cleanly (the set
     // holds a signal that arrives before its handler is attached).
     ::signal(SIGPIPE, SIG_IGN);
+    // A history file that reaches RLIMIT_FSIZE must fail its write (EFBIG), not kill control.
+    ::signal(SIGXFSZ, SIG_IGN);
     asio::io_context ioc;
     asio::signal_set signals(ioc, SIGINT, SIGTERM);
 
@@ -116,6 +174,33 @@ int main(int argc, char** argv) {
     if (!db_path.empty()) cfg.database = db_path;
     if (sim) cfg.backend = "sim";
     if (!scenario.empty()) cfg.scenario = scenario;
+
+    // History: opened first, because it remembers what the operator last asked for.
+    std::unique_ptr<history::Writer> hist;
+    std::vector<std::string> restored_notes;
+    if (cfg.history.enabled) {
+        history::WriterConfig hc;
+        hc.path = cfg.database;
+        hc.commit_interval_s = cfg.history.commit_interval_s;
+        hc.samples_days = cfg.history.samples_days;
+        hc.seconds_days = cfg.history.seconds_days;
+        hc.minutes_days = cfg.history.minutes_days;
+        hc.max_backlog_rows =
+            static_cast<std::size_t>(cfg.history.max_backlog_s * cfg.history.sample_hz);
+        hist = std::make_unique<history::Writer>(hc);
+        hist->open();
+        const auto st = hist->status();
+        if (st.set_aside_as)
+            log::error("history: " + cfg.database + " was corrupt; set aside as " +
+                       *st.set_aside_as + ", a new one started");
+        if (!st.open)
+            log::error("history: " + st.problem + "; control goes on without a history");
+        else
+            log::info("history: " + cfg.database);
+        restored_notes = restore_settings(hist->restored(), cfg);
+        for (const auto& n : restored_notes)
+            log::info("restored from the history: " + n);
+    }
 
     // Plant I/O.
     std::unique_ptr<PlantIo> io;
@@ -221,12 +306,16 @@ int main(int argc, char** argv) {
         }
     }
 
-    Server server(ioc, cfg, rt, names, active);
+    Server server(ioc, cfg, rt, names, active, hist.get());
     try {
         server.start();
     } catch (const std::exception& e) {
         log::error(std::string("cannot serve the control socket: ") + e.what());
         return 1;
+    }
+    if (hist) {
+        hist->start();
+        server.record_startup(restored_notes);
     }
     rt.start();
     if (replay) replay->start();
@@ -291,7 +380,9 @@ int main(int argc, char** argv) {
     sd_notify(0, "READY=1");  // serving, the loop running, every handler in place
     ioc.run();
     rt.stop();
+    server.record_shutdown();
     server.stop();
+    if (hist) hist->stop();  // the last rows committed
     log::info("stopped: valve holding, sections closed");
     return 0;
 }

@@ -12,6 +12,8 @@
 #include <filesystem>
 
 #include "control/stability.hpp"
+#include "history/export.hpp"
+#include "history/schema.hpp"
 #include "log.hpp"
 #include "protocol/protocol.hpp"
 
@@ -32,6 +34,16 @@ double round_to(double v, double step) {
     return std::round(v / step) / std::round(1.0 / step);
 }
 }  // namespace
+
+// An export in progress on one connection: its own read-only connection to the database and
+// a cursor, read a chunk at a time as the client takes them.
+struct ExportState {
+    history::Db db;
+    std::unique_ptr<history::Cursor> cursor;
+    json id;
+    std::int64_t rows = 0;
+};
+constexpr int kExportChunkRows = 500;
 
 // One client connection.
 class Session : public std::enable_shared_from_this<Session> {
@@ -97,6 +109,7 @@ class Session : public std::enable_shared_from_this<Session> {
     long watch_left = -1;  // frames still to send; -1: no limit
     std::chrono::steady_clock::time_point next_frame{};
     json watch_id;
+    std::unique_ptr<ExportState> exporting;
 
   private:
     void read() {
@@ -150,6 +163,9 @@ class Session : public std::enable_shared_from_this<Session> {
     void write() {
         if (out_.empty() || closed_) {
             writing_ = false;
+            // An export goes on only when the client has taken the previous chunk: the daemon
+            // holds one chunk per export, whatever its size.
+            if (!closed_ && exporting) srv_.pump_export(*this);
             return;
         }
         writing_ = true;
@@ -182,7 +198,8 @@ class Session : public std::enable_shared_from_this<Session> {
 };
 
 Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
-               std::vector<std::string> controller_names, std::size_t active_controller)
+               std::vector<std::string> controller_names, std::size_t active_controller,
+               history::Writer* hist)
     : io_(io),
       cfg_(cfg),
       rt_(rt),
@@ -191,7 +208,16 @@ Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
       controller_names_(std::move(controller_names)),
       active_controller_(active_controller),
       control_gid_(lookup_group(cfg.control_group)),
-      wall_start_(std::chrono::system_clock::now()) {
+      wall_start_(std::chrono::system_clock::now()),
+      intent_controller_(active_controller),
+      hist_(hist) {
+    hist_every_ =
+        static_cast<std::uint64_t>(std::lround(1.0 / (cfg.history.sample_hz * cfg.period_s)));
+    if (hist_every_ == 0) hist_every_ = 1;
+    if (hist_ != nullptr && hist_->restored().open_job) {
+        const auto& j = *hist_->restored().open_job;
+        job_ = Job{j.name, j.started_ms, j.area_ha, j.volume_l, 0, 0, false};
+    }
     const auto& p = cfg.model.controllers.paper_smc;
     E_ = p.E;
     a_ = p.a;
@@ -335,6 +361,10 @@ json Server::alarms_json(std::uint32_t alarms) const {
                      {"since", iso_time(alarm_since_[i])},
                      {"message", control::alarm_message(al)}});
     }
+    for (const auto& sa : soft_)
+        if (sa.active)
+            a.push_back(
+                {{"code", sa.code}, {"since", iso_time(sa.since_s)}, {"message", sa.message}});
     return a;
 }
 
@@ -386,6 +416,26 @@ json Server::status_json() const {
     };
     if (!std::isnan(s.valve_deg_true)) j["valve_deg_sim"] = round_to(s.valve_deg_true, 1e-4);
     if (s.mode == control::Mode::rate) j["target_rate_lha"] = s.rate_lha;
+    if (hist_ != nullptr) {
+        const auto h = hist_->status();
+        json hj = {{"path", h.path},
+                   {"ok", h.open && h.ok},
+                   {"rows_written", h.rows_written},
+                   {"rows_dropped", h.rows_dropped},
+                   {"backlog", h.backlog},
+                   {"sample_hz", cfg_.history.sample_hz}};
+        if (!h.problem.empty()) hj["problem"] = h.problem;
+        j["history"] = hj;
+    }
+    if (job_) {
+        const double area = job_->base_area + (job_->have_ref ? s.area_ha - job_->ref_area : 0.0);
+        const double vol =
+            job_->base_volume + (job_->have_ref ? s.volume_l - job_->ref_volume : 0.0);
+        j["job"] = {{"name", job_->name},
+                    {"started", history::iso_ms(job_->started_ms)},
+                    {"area_ha", round_to(area, 1e-4)},
+                    {"volume_l", round_to(vol, 0.01)}};
+    }
     return j;
 }
 
@@ -403,6 +453,8 @@ json Server::sample_json() const {
     for (std::size_t i = 0; i < control::kAlarmCount; ++i)
         if (s.alarms & (1u << i))
             alarms.push_back(control::alarm_code(static_cast<control::Alarm>(i)));
+    for (const auto& sa : soft_)
+        if (sa.active) alarms.push_back(sa.code);
     return {
         {"class", "sample"},
         {"t", round_to(s.t_s, 0.001)},
@@ -436,7 +488,41 @@ void Server::tick() {
         recent_pa_[recent_pos_] = s.pressure_pa;
         recent_pos_ = (recent_pos_ + 1) % recent_pa_.size();
         recent_n_ = std::min(recent_n_ + 1, recent_pa_.size());
+        if (job_ && !job_->have_ref) {
+            job_->ref_area = s.area_ha;
+            job_->ref_volume = s.volume_l;
+            job_->have_ref = true;
+        }
+        hist_p_sum_ += s.pressure_pa;
+        ++hist_p_n_;
+        // Stored on a time grid, not by period count: a missed period must not skip a sample.
+        const double every_s = static_cast<double>(hist_every_) * cfg_.period_s;
+        if (hist_ != nullptr && s.t_s + 1e-9 >= hist_next_t_s_) {
+            hist_next_t_s_ = (std::floor(s.t_s / every_s + 1e-9) + 1.0) * every_s;
+            // The pressure stored is the mean over the periods since the last stored sample:
+            // the ripple is averaged, not aliased.
+            history::SampleRow r;
+            r.t_ms = wall_ms(s.t_s);
+            r.pressure_bar = hist_p_sum_ / static_cast<double>(hist_p_n_) * 1e-5;
+            r.setpoint_bar = s.mode == control::Mode::rate ? s.setpoint_pa * 1e-5 : s.setpoint_bar;
+            r.speed_kmh = s.speed_kmh;
+            r.valve_deg = s.valve_deg_est;
+            r.voltage_v = s.voltage_v;
+            r.mode = static_cast<int>(s.mode);
+            r.sections = s.sections_requested;
+            r.target_rate_lha = s.rate_lha;
+            r.actual_rate_lha = s.actual_rate_lha;
+            r.area_ha_total = s.area_ha;
+            r.volume_l_total = s.volume_l;
+            hist_rows_.push_back(r);
+            hist_p_sum_ = 0.0;
+            hist_p_n_ = 0;
+        }
     });
+    if (hist_ != nullptr && !hist_rows_.empty()) {
+        hist_->add_samples(hist_rows_);
+        hist_rows_.clear();
+    }
     std::vector<json> events;
     rt_.drain_events([&](const RtEvent& e) {
         if (e.kind == RtEvent::Kind::speed_source_changed) {
@@ -447,9 +533,13 @@ void Server::tick() {
             log::notice("speed source is now " + to);
             events.push_back(
                 {{"class", "speed_source"}, {"source", to}, {"time", iso_time(e.t_s)}});
+            record("speed_source", "sprayd", speed_source_name_, to, std::nullopt, wall_ms(e.t_s));
+            speed_source_name_ = to;
             return;
         }
         if (e.kind == RtEvent::Kind::sections_by_scenario) {
+            record("sections", "scenario", history::sections_label(intent_.sections),
+                   history::sections_label(e.value), std::nullopt, wall_ms(e.t_s));
             intent_.sections = e.value;
             log::info("scenario switched sections to mask " + std::to_string(e.value));
             return;
@@ -462,6 +552,15 @@ void Server::tick() {
             log::warning("alarm " + code + ": " + std::string(control::alarm_message(e.alarm)));
         else
             log::notice("alarm " + code + " cleared");
+        if (hist_ != nullptr) {
+            if (raised)
+                hist_->alarm_raised(code, wall_ms(e.t_s),
+                                    std::string(control::alarm_message(e.alarm)));
+            else
+                hist_->alarm_cleared(code, wall_ms(e.t_s));
+        }
+        record("alarm", "safety", std::nullopt, code + (raised ? " raised" : " cleared"),
+               std::nullopt, wall_ms(e.t_s));
         events.push_back({{"class", "alarm"},
                           {"code", code},
                           {"state", raised ? "raised" : "cleared"},
@@ -469,6 +568,13 @@ void Server::tick() {
                           {"message", control::alarm_message(e.alarm)}});
     });
     const auto now = std::chrono::steady_clock::now();
+    if (hist_ != nullptr && now >= next_hist_check_) {
+        check_history();
+        next_hist_check_ = now + std::chrono::milliseconds(250);
+    }
+    for (auto& ev : to_watchers_)
+        events.push_back(std::move(ev));
+    to_watchers_.clear();
     std::string frame;
     auto sessions = sessions_;  // sending may close a session
     for (auto& s : sessions) {
@@ -546,11 +652,12 @@ json Server::handle(Session& s, const json& req) {
     const std::string cls = req["class"].get<std::string>();
     static const char* kKnown =
         "status, version, watch, set_mode, set_pressure, set_rate, set_speed, set_section, jog, "
-        "nudge, set_gains, set_controller";
+        "nudge, set_gains, set_controller, history, export, job";
     const bool known = cls == "status" || cls == "version" || cls == "watch" || cls == "set_mode" ||
                        cls == "set_pressure" || cls == "set_rate" || cls == "set_section" ||
                        cls == "set_speed" || cls == "jog" || cls == "nudge" || cls == "set_gains" ||
-                       cls == "set_controller";
+                       cls == "set_controller" || cls == "history" || cls == "export" ||
+                       cls == "job";
     if (!known)
         return protocol::error(id, Error::unknown_command,
                                "unknown request \"" + cls + "\"; known: " + kKnown);
@@ -566,6 +673,9 @@ json Server::handle(Session& s, const json& req) {
     Intent& cur = intent_;  // what the operator has asked for, not a 10 ms old sample
 
     if (cls == "status") return with_id(status_json());
+    if (cls == "history") return history_request(req, id);
+    if (cls == "export") return export_request(s, req, id);
+    if (cls == "job") return job_request(s, req, id);
     if (cls == "version") return with_id(banner(s.peer()));
     if (cls == "watch") {
         double hz = 10.0;
@@ -592,6 +702,7 @@ json Server::handle(Session& s, const json& req) {
                                    "mode \"" + m + "\" is not one of off, manual, pressure, rate");
         if (!push({RtCommand::Kind::set_mode, static_cast<std::uint32_t>(*mode), 0, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        record("mode", s.peer().user, std::string(control::mode_name(intent_.mode)), m);
         intent_.mode = *mode;  // a following request sees the mode it asked for
         log::info("mode " + m + " by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"mode", m}});
@@ -604,6 +715,9 @@ json Server::handle(Session& s, const json& req) {
             return err;
         if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        record("setpoint", s.peer().user, config::format_number(intent_.setpoint_bar),
+               config::format_number(bar), "bar");
+        remember("setpoint_bar", config::format_number(bar));
         intent_.setpoint_bar = bar;
         log::info("pressure set-point " + config::format_number(bar) + " bar by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"setpoint_bar", bar}});
@@ -613,6 +727,9 @@ json Server::handle(Session& s, const json& req) {
         if (!need_number(req, "lha", 1.0, 2000.0, "L/ha", lha, err, id)) return err;
         if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        record("rate", s.peer().user, config::format_number(intent_.rate_lha),
+               config::format_number(lha), "L/ha");
+        remember("rate_lha", config::format_number(lha));
         intent_.rate_lha = lha;
         log::info("target rate " + config::format_number(lha) + " L/ha by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"target_rate_lha", lha}});
@@ -622,6 +739,7 @@ json Server::handle(Session& s, const json& req) {
         if (!need_number(req, "kmh", 0.0, 60.0, "km/h", kmh, err, id)) return err;
         if (!push({RtCommand::Kind::set_speed, 0, kmh, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        record("speed", s.peer().user, std::nullopt, config::format_number(kmh), "km/h, typed");
         log::info("typed speed " + config::format_number(kmh) + " km/h by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"speed_kmh", kmh}});
     }
@@ -648,6 +766,8 @@ json Server::handle(Session& s, const json& req) {
         }
         if (!push({RtCommand::Kind::set_sections, mask, 0, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        record("sections", s.peer().user, history::sections_label(intent_.sections),
+               history::sections_label(mask));
         intent_.sections = mask;  // a following request builds on it
         json sec = json::array();
         for (int i = 0; i < cfg_.boom.sections; ++i)
@@ -683,6 +803,9 @@ json Server::handle(Session& s, const json& req) {
             const double lha = std::clamp(round_to(cur.rate_lha * k, 0.1), 1.0, 2000.0);
             if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
                 return protocol::error(id, Error::busy, "the control loop is busy; try again");
+            record("rate", s.peer().user, config::format_number(intent_.rate_lha),
+                   config::format_number(lha), "L/ha, nudge " + dir);
+            remember("rate_lha", config::format_number(lha));
             intent_.rate_lha = lha;
             log::info("nudge " + dir + ": target rate " + config::format_number(lha) + " L/ha by " +
                       s.peer().user);
@@ -694,6 +817,9 @@ json Server::handle(Session& s, const json& req) {
                 std::clamp(round_to(cur.setpoint_bar * k, 0.001), r.min_bar, r.max_bar);
             if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
                 return protocol::error(id, Error::busy, "the control loop is busy; try again");
+            record("setpoint", s.peer().user, config::format_number(intent_.setpoint_bar),
+                   config::format_number(bar), "bar, nudge " + dir);
+            remember("setpoint_bar", config::format_number(bar));
             intent_.setpoint_bar = bar;
             log::info("nudge " + dir + ": pressure set-point " + config::format_number(bar) +
                       " bar by " + s.peer().user);
@@ -727,6 +853,18 @@ json Server::handle(Session& s, const json& req) {
                                        "); send \"force\":true to apply it anyway");
         if (!push({RtCommand::Kind::set_gains, 0, E, a, hhat}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        auto gains_text = [](double e, double aa, double h) {
+            return "E=" + config::format_number(e) + " a=" + config::format_number(aa) +
+                   " hhat=" + config::format_number(h);
+        };
+        record("gains", s.peer().user, gains_text(E_, a_, hhat_), gains_text(E, a, hhat),
+               unstable
+                   ? std::optional<std::string>("forced beyond the stability bound E_max = " +
+                                                config::format_number(b.e_max) + " (" + b.why + ")")
+                   : std::nullopt);
+        remember("gains_E", config::format_number(E));
+        remember("gains_a", config::format_number(a));
+        remember("gains_hhat", config::format_number(hhat));
         E_ = E;
         a_ = a;
         hhat_ = hhat;
@@ -770,10 +908,327 @@ json Server::handle(Session& s, const json& req) {
                          " beyond the stability bound, by " + s.peer().user);
         if (!push({RtCommand::Kind::set_controller, static_cast<std::uint32_t>(idx), 0, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
+        record("controller", s.peer().user, controller_names_.at(intent_controller_), name,
+               unstable ? std::optional<std::string>("forced beyond the stability bound")
+                        : std::nullopt);
+        remember("controller", name);
+        intent_controller_ = idx;
         log::info("controller " + name + " by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"controller", name}});
     }
     return protocol::error(id, Error::unknown_command, "unknown request \"" + cls + "\"");
+}
+
+std::int64_t Server::wall_ms(double loop_t_s) const {
+    const auto tp = wall_start_ + std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                      std::chrono::duration<double>(loop_t_s));
+    return std::chrono::duration_cast<std::chrono::milliseconds>(tp.time_since_epoch()).count();
+}
+
+std::int64_t Server::now_ms() const {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+void Server::record(const std::string& kind, const std::string& actor,
+                    std::optional<std::string> old_value, std::optional<std::string> new_value,
+                    std::optional<std::string> note, std::optional<std::int64_t> t_ms) {
+    const std::int64_t t = t_ms.value_or(now_ms());
+    json j = {{"class", "event"}, {"time", history::iso_ms(t)}, {"kind", kind}, {"actor", actor}};
+    if (old_value) j["old"] = *old_value;
+    if (new_value) j["new"] = *new_value;
+    if (note) j["note"] = *note;
+    to_watchers_.push_back(std::move(j));
+    if (hist_ != nullptr)
+        hist_->add_event(
+            {t, kind, actor, std::move(old_value), std::move(new_value), std::move(note)});
+}
+
+void Server::remember(const std::string& key, const std::string& value) {
+    if (hist_ != nullptr) hist_->set_state(key, value, now_ms());
+}
+
+void Server::set_soft_alarm(std::size_t i, bool on, const std::string& message) {
+    SoftAlarm& a = soft_[i];
+    if (on) a.message = message;
+    if (a.active == on) return;
+    a.active = on;
+    if (on) a.since_s = latest_.t_s;
+    const std::int64_t t = wall_ms(latest_.t_s);
+    if (on)
+        log::warning(std::string("alarm ") + a.code + ": " + message);
+    else
+        log::notice(std::string("alarm ") + a.code + " cleared");
+    to_watchers_.push_back({{"class", "alarm"},
+                            {"code", a.code},
+                            {"state", on ? "raised" : "cleared"},
+                            {"time", history::iso_ms(t)},
+                            {"message", a.message}});
+    if (hist_ != nullptr) {
+        if (on)
+            hist_->alarm_raised(a.code, t, message);
+        else
+            hist_->alarm_cleared(a.code, t);
+    }
+}
+
+void Server::check_history() {
+    const auto h = hist_->status();
+    const bool failing = !h.open || !h.ok;
+    if (failing) {
+        set_soft_alarm(0, true,
+                       "History not being written (" + h.problem + "). Control goes on; " +
+                           std::to_string(h.rows_dropped) + " rows lost so far, " +
+                           std::to_string(h.backlog) + " waiting.");
+    } else if (soft_[0].active) {
+        log::notice("history: writing again; " + std::to_string(h.rows_dropped) +
+                    " rows were lost in all");
+        set_soft_alarm(0, false, "");
+    }
+    if (h.rows_dropped > hist_dropped_reported_ && !failing) {
+        log::warning("history: " + std::to_string(h.rows_dropped - hist_dropped_reported_) +
+                     " rows dropped");
+        hist_dropped_reported_ = h.rows_dropped;
+    }
+    if (soft_[1].active && latest_.t_s > reset_alarm_until_s_) set_soft_alarm(1, false, "");
+}
+
+void Server::record_startup(const std::vector<std::string>& restored) {
+    std::string note;
+    for (const auto& r : restored)
+        note += (note.empty() ? "restored " : ", ") + r;
+    record("startup", "startup", std::nullopt, "sprayd 0.1.0",
+           note.empty() ? std::nullopt : std::optional<std::string>(note));
+    record("mode", "startup", std::nullopt, "off");
+    if (hist_ == nullptr) return;
+    const auto h = hist_->status();
+    if (h.set_aside_as) {
+        const std::string msg = "The history database was damaged; it was set aside as " +
+                                *h.set_aside_as + " and a new one started.";
+        record("history", "sprayd", std::nullopt, "new database", msg);
+        reset_alarm_until_s_ = 600.0;  // shown for the first 10 minutes
+        set_soft_alarm(1, true, msg);
+    }
+}
+
+void Server::record_shutdown() {
+    record("shutdown", "sprayd", std::string(control::mode_name(latest_.mode)),
+           "valve holding, sections closed");
+}
+
+history::Db* Server::reader(std::string& why) {
+    if (hist_ == nullptr) {
+        why = "the history is off ([history] enabled = false)";
+        return nullptr;
+    }
+    if (!reader_) {
+        try {
+            reader_ = std::make_unique<history::Db>(history::open_read_only(cfg_.database));
+        } catch (const std::exception& e) {
+            why = e.what();
+            return nullptr;
+        }
+    }
+    return reader_.get();
+}
+
+namespace {
+// A time field: ISO 8601 UTC text or seconds since 1970.
+bool need_time(const json& req, const char* key, std::int64_t& out, json& err, const json& id) {
+    const json& v = req[key];
+    std::optional<std::int64_t> t;
+    if (v.is_number()) t = history::parse_time_ms(std::to_string(v.get<double>()));
+    if (v.is_string()) t = history::parse_time_ms(v.get<std::string>());
+    if (!t) {
+        err = protocol::error(id, Error::bad_value,
+                              std::string("\"") + key +
+                                  "\" must be an ISO 8601 UTC time (2026-12-13T08:00:00Z) or "
+                                  "seconds since 1970");
+        return false;
+    }
+    out = *t;
+    return true;
+}
+}  // namespace
+
+json Server::history_request(const json& req, const json& id) {
+    json err;
+    double span = 600, points = 300, nevents = 20;
+    if (req.contains("span_s") && !need_number(req, "span_s", 1, 86400, "s", span, err, id))
+        return err;
+    if (req.contains("points") && !need_number(req, "points", 10, 2000, "points", points, err, id))
+        return err;
+    if (req.contains("events") && !need_number(req, "events", 0, 200, "events", nevents, err, id))
+        return err;
+    std::string why;
+    history::Db* db = reader(why);
+    if (db == nullptr) return protocol::error(id, Error::no_history, "no history to read: " + why);
+    const std::int64_t to = wall_ms(latest_.t_s);
+    try {
+        const auto series = history::recent_series(*db, to, static_cast<std::int64_t>(span * 1000),
+                                                   static_cast<int>(points));
+        json events = json::array();
+        history::Stmt st(*db,
+                         "SELECT t_ms, kind, actor, old, new, note FROM events ORDER BY id DESC "
+                         "LIMIT ?1");
+        st.bind(1, static_cast<std::int64_t>(nevents));
+        while (st.step()) {
+            json e = {{"time", history::iso_ms(st.int64(0))},
+                      {"kind", std::string(st.text(1))},
+                      {"actor", std::string(st.text(2))}};
+            if (st.type(3) != SQLITE_NULL) e["old"] = std::string(st.text(3));
+            if (st.type(4) != SQLITE_NULL) e["new"] = std::string(st.text(4));
+            if (st.type(5) != SQLITE_NULL) e["note"] = std::string(st.text(5));
+            events.push_back(std::move(e));
+        }
+        json r = {{"class", "history"},
+                  {"to", history::iso_ms(to)},
+                  {"every_s", series.every_s},
+                  {"t", series.t},
+                  {"pressure_bar", series.pressure_bar},
+                  {"setpoint_bar", series.setpoint_bar},
+                  {"events", events}};
+        if (!id.is_null()) r["id"] = id;
+        return r;
+    } catch (const std::exception& e) {
+        reader_.reset();  // open afresh next time
+        return protocol::error(id, Error::no_history,
+                               std::string("cannot read the history: ") + e.what());
+    }
+}
+
+json Server::export_request(Session& s, const json& req, const json& id) {
+    json err;
+    std::string table;
+    if (!need_string(req, "table", table, err, id, "samples, events, alarms, jobs")) return err;
+    history::Query q;
+    if (const auto t = history::parse_table(table))
+        q.table = *t;
+    else
+        return protocol::error(
+            id, Error::bad_value,
+            "table \"" + table + "\" is not one of samples, events, alarms, jobs");
+    if (req.contains("from") && !need_time(req, "from", q.from_ms, err, id)) return err;
+    if (req.contains("to") && !need_time(req, "to", q.to_ms, err, id)) return err;
+    if (req.contains("every_s")) {
+        double every = 0;
+        if (!need_number(req, "every_s", 0.001, 86400, "s", every, err, id)) return err;
+        q.every_ms = std::llround(every * 1000.0);
+    }
+    if (s.exporting)
+        return protocol::error(id, Error::busy, "an export is already running on this connection");
+    std::string why;
+    if (reader(why) == nullptr)
+        return protocol::error(id, Error::no_history, "no history to export: " + why);
+    try {
+        auto e = std::make_unique<ExportState>();
+        e->db = history::open_read_only(cfg_.database);
+        e->cursor = std::make_unique<history::Cursor>(e->db, q);
+        e->id = id;
+        json names = json::array(), descriptions = json::array();
+        for (const auto& c : e->cursor->columns()) {
+            names.push_back(c.name);
+            descriptions.push_back(c.description);
+        }
+        json r = {{"class", "export"},
+                  {"table", table},
+                  {"columns", names},
+                  {"descriptions", descriptions},
+                  {"source_rows", e->cursor->source_rows()}};
+        if (!id.is_null()) r["id"] = id;
+        s.exporting = std::move(e);
+        return r;
+    } catch (const std::invalid_argument& e) {
+        return protocol::error(id, Error::bad_value, e.what());
+    } catch (const std::exception& e) {
+        return protocol::error(id, Error::no_history, std::string("cannot export: ") + e.what());
+    }
+}
+
+void Server::pump_export(Session& s) {
+    ExportState& e = *s.exporting;
+    json rows = json::array();
+    bool done = false;
+    std::string error;
+    try {
+        json row;
+        for (int i = 0; i < kExportChunkRows; ++i) {
+            if (!e.cursor->next(row)) {
+                done = true;
+                break;
+            }
+            rows.push_back(std::move(row));
+        }
+    } catch (const std::exception& ex) {
+        error = ex.what();
+        done = true;
+    }
+    e.rows += static_cast<std::int64_t>(rows.size());
+    const json id = e.id;
+    const std::int64_t total = e.rows;
+    if (done) s.exporting.reset();  // before sending: the send may drain and call back
+    if (!rows.empty()) {
+        json m = {{"class", "rows"}, {"rows", std::move(rows)}};
+        if (!id.is_null()) m["id"] = id;
+        s.send(protocol::to_line(m));
+    }
+    if (done) {
+        json m = {{"class", "export_end"}, {"rows", total}};
+        if (!id.is_null()) m["id"] = id;
+        if (!error.empty()) m["error"] = error;
+        s.send(protocol::to_line(m));
+    }
+}
+
+json Server::job_request(Session& s, const json& req, const json& id) {
+    json err;
+    std::string action;
+    if (!need_string(req, "action", action, err, id, "start, stop")) return err;
+    const std::int64_t t = now_ms();
+    auto summary = [&]() {
+        const RtSample& x = latest_;
+        const double area = job_->base_area + (job_->have_ref ? x.area_ha - job_->ref_area : 0.0);
+        const double vol =
+            job_->base_volume + (job_->have_ref ? x.volume_l - job_->ref_volume : 0.0);
+        return json{{"name", job_->name},
+                    {"started", history::iso_ms(job_->started_ms)},
+                    {"area_ha", round_to(area, 1e-4)},
+                    {"volume_l", round_to(vol, 0.01)}};
+    };
+    auto with_id = [&](json j) {
+        if (!id.is_null()) j["id"] = id;
+        return j;
+    };
+    if (action == "start") {
+        std::string name = "job " + history::iso_ms(t).substr(0, 16);
+        if (req.contains("name")) {
+            if (!req["name"].is_string() || req["name"].get<std::string>().empty() ||
+                req["name"].get<std::string>().size() > 100)
+                return protocol::error(id, Error::bad_value,
+                                       "\"name\" must be a text of 1 to 100 characters");
+            name = req["name"].get<std::string>();
+        }
+        std::optional<std::string> before;
+        if (job_) before = job_->name;
+        job_ = Job{name, t, 0, 0, latest_.area_ha, latest_.volume_l, have_sample_};
+        if (hist_ != nullptr) hist_->job_start(name, t);
+        record("job", s.peer().user, before, name, "started");
+        log::info("job \"" + name + "\" started by " + s.peer().user);
+        return with_id({{"class", "job"}, {"ok", true}, {"job", summary()}});
+    }
+    if (action == "stop") {
+        if (!job_) return protocol::error(id, Error::bad_value, "no job is running");
+        const json sum = summary();
+        if (hist_ != nullptr) hist_->job_stop(t);
+        record("job", s.peer().user, job_->name, std::nullopt,
+               "stopped: " + config::format_number(sum["area_ha"].get<double>()) + " ha, " +
+                   config::format_number(sum["volume_l"].get<double>()) + " L");
+        log::info("job \"" + job_->name + "\" stopped by " + s.peer().user);
+        job_.reset();
+        return with_id({{"class", "job"}, {"ok", true}, {"stopped", sum}});
+    }
+    return protocol::error(id, Error::bad_value, "action \"" + action + "\" is not start or stop");
 }
 
 }  // namespace sprayd::daemon

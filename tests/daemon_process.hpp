@@ -63,24 +63,30 @@ inline int run_command(const std::vector<std::string>& argv, std::string* out = 
 class DaemonProcess {
   public:
     /// `config_text` empty: the shipped etc/sprayd.toml.
+    /// `db` empty: a history.db in the daemon's temporary directory. `prefix`: a command that
+    /// runs sprayd (e.g. {"prlimit", "--fsize=65536", "--"}).
     explicit DaemonProcess(const std::string& config_text = "", std::vector<std::string> extra = {},
-                           std::vector<std::string> env = {})
+                           std::vector<std::string> env = {}, std::string db = "",
+                           std::vector<std::string> prefix = {})
         : dir_(make_temp_dir()) {
+        db_ = db.empty() ? dir_ + "/history.db" : db;
         socket_ = dir_ + "/sprayd.sock";
         std::string config = SPRAYD_SOURCE_DIR "/etc/sprayd.toml";
         if (!config_text.empty()) {
             config = dir_ + "/sprayd.toml";
             std::ofstream(config) << config_text;
         }
-        std::vector<std::string> argv = {SPRAYD_BIN_DIR "/sprayd",
-                                         "--sim",
-                                         "--no-rt",
-                                         "--config",
-                                         config,
-                                         "--socket",
-                                         socket_,
-                                         "--db",
-                                         dir_ + "/history.db"};
+        std::vector<std::string> argv = prefix;
+        const std::vector<std::string> own = {SPRAYD_BIN_DIR "/sprayd",
+                                              "--sim",
+                                              "--no-rt",
+                                              "--config",
+                                              config,
+                                              "--socket",
+                                              socket_,
+                                              "--db",
+                                              db_};
+        argv.insert(argv.end(), own.begin(), own.end());
         argv.insert(argv.end(), extra.begin(), extra.end());
         std::vector<std::string> envs;
         for (char** e = environ; *e; ++e) {
@@ -101,7 +107,7 @@ class DaemonProcess {
         const std::string log = dir_ + "/sprayd.log";
         posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         posix_spawn_file_actions_adddup2(&fa, 1, 2);
-        if (posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), envp.data()) != 0)
+        if (posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), envp.data()) != 0)
             throw std::runtime_error("cannot start sprayd");
         posix_spawn_file_actions_destroy(&fa);
         wait_ready();
@@ -136,6 +142,7 @@ class DaemonProcess {
     }
     const std::string& socket() const { return socket_; }
     const std::string& dir() const { return dir_; }
+    const std::string& db() const { return db_; }
     pid_t pid() const { return pid_; }
 
   private:
@@ -159,6 +166,7 @@ class DaemonProcess {
     }
 
     std::string dir_;
+    std::string db_;
     std::string socket_;
     pid_t pid_ = -1;
 };

@@ -5,6 +5,7 @@
 
 #include "analyze_command.hpp"
 #include "control_commands.hpp"
+#include "history_commands.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{
@@ -16,9 +17,13 @@ int main(int argc, char** argv) {
     sprayd::tui::add_analyze_command(app, analyze);
     sprayd::tui::ControlOptions control;
     sprayd::tui::add_control_commands(app, control);
+    sprayd::tui::HistoryOptions hist;
+    sprayd::tui::add_history_commands(app, hist);
     try {
         app.parse(argc, argv);
         if (app.got_subcommand("analyze")) return sprayd::tui::run_analyze(analyze);
+        if (sprayd::tui::is_history_command(app))
+            return sprayd::tui::run_history(app, hist, control.socket, control.json);
         return sprayd::tui::run_control(app, control);
     } catch (const CLI::ParseError& e) {
         const int rc = app.exit(e);

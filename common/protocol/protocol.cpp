@@ -26,6 +26,8 @@ std::string_view error_code(Error e) {
             return "line_too_long";
         case Error::busy:
             return "busy";
+        case Error::no_history:
+            return "no_history";
     }
     return "unknown";
 }
@@ -38,7 +40,8 @@ nlohmann::json error(const nlohmann::json& id, Error e, std::string_view message
 
 bool is_read_only_command(std::string_view cls) {
     // The explicit list, as chrony keeps one: a monitor may look, never change.
-    static constexpr std::array<std::string_view, 3> kReadOnly = {"status", "watch", "version"};
+    static constexpr std::array<std::string_view, 5> kReadOnly = {"status", "watch", "version",
+                                                                  "history", "export"};
     for (auto c : kReadOnly)
         if (c == cls) return true;
     return false;

@@ -11,7 +11,7 @@
 namespace sprayd::protocol {
 
 inline constexpr int kProtoMajor = 1;
-inline constexpr int kProtoMinor = 0;
+inline constexpr int kProtoMinor = 1;  // 1: history, export, job; event messages
 inline constexpr std::size_t kMaxLineBytes = 4096;
 inline constexpr int kMaxClients = 64;
 inline constexpr int kMaxWatchHz = 100;
@@ -29,6 +29,7 @@ enum class Error {
     wrong_mode,       // the command needs another mode (e.g. jog outside manual)
     line_too_long,    // more than kMaxLineBytes before a newline
     busy,             // the daemon cannot take it now (command queue full, too many clients)
+    no_history,       // history or export asked for, but the history database is not available
 };
 std::string_view error_code(Error e);
 

@@ -1,0 +1,90 @@
+// Reading the history back out: a cursor over one table and time range (downsampled on the
+// way if asked), one row at a time, and writers for CSV, JSON and JSON lines. Constant memory
+// whatever the range: nothing is collected, every row goes out as it is read. Used by the
+// daemon (sprayctl export, the history request) and by sprayctl --db on a file.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "history/sqlite.hpp"
+
+namespace sprayd::history {
+
+enum class Table { samples, events, alarms, jobs };
+std::optional<Table> parse_table(std::string_view s);
+std::string_view table_name(Table t);
+
+struct Query {
+    Table table = Table::samples;
+    std::int64_t from_ms = std::numeric_limits<std::int64_t>::min();
+    std::int64_t to_ms = std::numeric_limits<std::int64_t>::max();  // exclusive
+    std::int64_t every_ms = 0;  // samples only: one row per interval (mean, min, max)
+};
+
+struct Column {
+    std::string name;         // with its unit: pressure_bar, speed_kmh, time
+    std::string description;  // for docs/HISTORY.md and --help
+};
+
+class Cursor {
+  public:
+    /// Throws DbError, or std::invalid_argument for a query that makes no sense.
+    Cursor(Db& db, const Query& q);
+    const std::vector<Column>& columns() const { return columns_; }
+    /// The next row as display values (ISO 8601 times, mode names, numbers rounded to their
+    /// resolution; null for "none"); false at the end.
+    bool next(nlohmann::json& row);
+    /// The number of stored rows the query reads (for progress), counted once.
+    std::int64_t source_rows();
+
+  private:
+    bool next_bucket(nlohmann::json& row);
+
+    Db& db_;
+    Query q_;
+    std::vector<Column> columns_;
+    Stmt st_;
+    std::string from_table_;
+    bool aggregated_source_ = false;
+    // The bucket being filled (downsampling).
+    struct Bucket {
+        std::int64_t t_ms = 0;
+        double n = 0, p_sum = 0, p_min = 0, p_max = 0, sp_sum = 0, v_sum = 0, deg_sum = 0,
+               u_sum = 0, tr_sum = 0, ar_sum = 0;
+        std::int64_t mode = 0, sections = 0;
+    } bucket_;
+    bool have_bucket_ = false, done_ = false;
+};
+
+/// The open sections of a mask, as people number them: "1 2 3 5" (empty: all closed).
+std::string sections_label(std::int64_t mask);
+
+class RowWriter {
+  public:
+    virtual ~RowWriter() = default;
+    virtual void begin(const std::vector<Column>& columns) = 0;
+    virtual void row(const nlohmann::json& values) = 0;
+    virtual void end() = 0;
+};
+
+/// "csv", "json" (one array of objects) or "jsonl" (one object per line). Throws
+/// std::invalid_argument naming the allowed formats.
+std::unique_ptr<RowWriter> make_writer(std::string_view format, std::ostream& out);
+
+/// A recent series for a dashboard: `points` means of pressure and set-point over the `span_ms`
+/// before `to_ms`, from the finest table that covers it. t is seconds relative to `to_ms`.
+struct Series {
+    double every_s = 0.0;
+    std::vector<double> t, pressure_bar, setpoint_bar;
+};
+Series recent_series(Db& db, std::int64_t to_ms, std::int64_t span_ms, int points);
+
+}  // namespace sprayd::history

@@ -1,0 +1,245 @@
+#include "history/schema.hpp"
+
+#include <sys/stat.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <stdexcept>
+
+namespace sprayd::history {
+
+namespace {
+// Version 1. Times are integer milliseconds since 1970 UTC; samples are keyed by their time,
+// so the time index is the table itself.
+constexpr const char* kV1 = R"sql(
+CREATE TABLE modes(mode INTEGER PRIMARY KEY, name TEXT NOT NULL);
+INSERT INTO modes VALUES (0, 'off'), (1, 'manual'), (2, 'pressure'), (3, 'rate');
+CREATE TABLE samples(
+  t_ms INTEGER PRIMARY KEY,
+  pressure_bar REAL NOT NULL,
+  setpoint_bar REAL NOT NULL,
+  speed_kmh REAL NOT NULL,
+  valve_deg REAL NOT NULL,
+  voltage_v REAL NOT NULL,
+  mode INTEGER NOT NULL REFERENCES modes(mode),
+  sections INTEGER NOT NULL,
+  target_rate_lha REAL NOT NULL,
+  actual_rate_lha REAL NOT NULL);
+CREATE TABLE samples_1s(
+  t_ms INTEGER PRIMARY KEY,
+  n INTEGER NOT NULL,
+  pressure_mean REAL NOT NULL, pressure_min REAL NOT NULL, pressure_max REAL NOT NULL,
+  setpoint_mean REAL NOT NULL,
+  speed_mean REAL NOT NULL, speed_min REAL NOT NULL, speed_max REAL NOT NULL,
+  valve_deg_mean REAL NOT NULL,
+  voltage_mean REAL NOT NULL, voltage_min REAL NOT NULL, voltage_max REAL NOT NULL,
+  target_rate_mean REAL NOT NULL,
+  actual_rate_mean REAL NOT NULL, actual_rate_min REAL NOT NULL, actual_rate_max REAL NOT NULL,
+  mode INTEGER NOT NULL, sections INTEGER NOT NULL);
+CREATE TABLE samples_1m(
+  t_ms INTEGER PRIMARY KEY,
+  n INTEGER NOT NULL,
+  pressure_mean REAL NOT NULL, pressure_min REAL NOT NULL, pressure_max REAL NOT NULL,
+  setpoint_mean REAL NOT NULL,
+  speed_mean REAL NOT NULL, speed_min REAL NOT NULL, speed_max REAL NOT NULL,
+  valve_deg_mean REAL NOT NULL,
+  voltage_mean REAL NOT NULL, voltage_min REAL NOT NULL, voltage_max REAL NOT NULL,
+  target_rate_mean REAL NOT NULL,
+  actual_rate_mean REAL NOT NULL, actual_rate_min REAL NOT NULL, actual_rate_max REAL NOT NULL,
+  mode INTEGER NOT NULL, sections INTEGER NOT NULL);
+CREATE TABLE events(
+  id INTEGER PRIMARY KEY,
+  t_ms INTEGER NOT NULL,
+  kind TEXT NOT NULL,
+  actor TEXT NOT NULL,
+  old TEXT,
+  new TEXT,
+  note TEXT);
+CREATE INDEX events_time ON events(t_ms);
+CREATE TABLE alarms(
+  id INTEGER PRIMARY KEY,
+  code TEXT NOT NULL,
+  raised_ms INTEGER NOT NULL,
+  cleared_ms INTEGER,
+  cleared_by TEXT,
+  message TEXT NOT NULL);
+CREATE INDEX alarms_time ON alarms(raised_ms);
+CREATE TABLE jobs(
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  started_ms INTEGER NOT NULL,
+  stopped_ms INTEGER,
+  area_ha REAL NOT NULL DEFAULT 0,
+  volume_l REAL NOT NULL DEFAULT 0);
+CREATE INDEX jobs_time ON jobs(started_ms);
+CREATE TABLE state(key TEXT PRIMARY KEY, value TEXT NOT NULL, t_ms INTEGER NOT NULL);
+)sql";
+
+const char* const kMigrations[] = {kV1};
+
+std::string utc_stamp() {
+    const std::time_t now = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&now, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+    return buf;
+}
+
+bool is_corruption(const DbError& e) {
+    return e.primary() == SQLITE_CORRUPT || e.primary() == SQLITE_NOTADB;
+}
+}  // namespace
+
+void migrate(Db& db) {
+    const auto version = db.scalar_int("PRAGMA user_version");
+    if (version > kSchemaVersion)
+        throw std::runtime_error("the history database has schema version " +
+                                 std::to_string(version) + ", newer than this sprayd's " +
+                                 std::to_string(kSchemaVersion));
+    for (auto v = version; v < kSchemaVersion; ++v) {
+        db.exec("BEGIN IMMEDIATE");
+        try {
+            db.exec(kMigrations[v]);
+            db.exec("PRAGMA user_version = " + std::to_string(v + 1));
+            db.exec("COMMIT");
+        } catch (...) {
+            sqlite3_exec(db.get(), "ROLLBACK", nullptr, nullptr, nullptr);
+            throw;
+        }
+    }
+}
+
+void configure_for_writing(Db& db, int busy_timeout_ms) {
+    sqlite3_busy_timeout(db.get(), busy_timeout_ms);
+    db.exec("PRAGMA journal_mode=WAL");
+    db.exec("PRAGMA synchronous=NORMAL");
+    // Checkpoints in small steps, so that no commit waits long for one.
+    db.exec("PRAGMA wal_autocheckpoint=1000");
+}
+
+Opened open_for_writing(const std::string& path, int busy_timeout_ms) {
+    Opened out;
+    auto try_open = [&]() {
+        Db db(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX);
+        configure_for_writing(db, busy_timeout_ms);
+        const std::string check = db.scalar_text("PRAGMA quick_check");
+        if (check != "ok") throw DbError(SQLITE_CORRUPT, "quick_check: " + check);
+        migrate(db);
+        return db;
+    };
+    try {
+        out.db = try_open();
+        return out;
+    } catch (const DbError& e) {
+        if (!is_corruption(e)) throw;
+    }
+    // Set the damaged file aside, with its journal, and start a new one.
+    namespace fs = std::filesystem;
+    const std::string aside = path + ".corrupt-" + utc_stamp();
+    std::error_code ec;
+    fs::rename(path, aside, ec);
+    if (ec) throw DbError(SQLITE_CANTOPEN, "cannot set aside " + path + ": " + ec.message());
+    for (const char* suffix : {"-wal", "-shm"}) {
+        if (fs::exists(path + suffix)) fs::rename(path + suffix, aside + suffix, ec);
+    }
+    out.set_aside_as = aside;
+    out.db = try_open();
+    return out;
+}
+
+Db open_read_only(const std::string& path) {
+    if (!std::filesystem::exists(path))
+        throw DbError(SQLITE_CANTOPEN, "cannot open " + path + ": no such file");
+    Db db(path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX);
+    sqlite3_busy_timeout(db.get(), 2000);
+    const auto version = db.scalar_int("PRAGMA user_version");
+    if (version == 0)
+        throw DbError(SQLITE_NOTADB, path + " is not a sprayd history database (no schema)");
+    if (version > kSchemaVersion)
+        throw std::runtime_error(path + " has schema version " + std::to_string(version) +
+                                 ", newer than this sprayd's " + std::to_string(kSchemaVersion));
+    return db;
+}
+
+std::string iso_ms(std::int64_t t_ms) {
+    std::int64_t secs = t_ms / 1000, ms = t_ms % 1000;
+    if (ms < 0) {
+        ms += 1000;
+        --secs;
+    }
+    const auto tt = static_cast<std::time_t>(secs);
+    std::tm tm{};
+    gmtime_r(&tt, &tm);
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                  tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                  static_cast<int>(ms));
+    return buf;
+}
+
+std::optional<std::int64_t> parse_time_ms(const std::string& s) {
+    if (s.empty()) return std::nullopt;
+    // Seconds since 1970.
+    {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (end == s.c_str() + s.size() && std::isfinite(v) && s.find('-') == std::string::npos)
+            return static_cast<std::int64_t>(std::llround(v * 1000.0));
+    }
+    int Y = 0, M = 0, D = 0, h = 0, m = 0, n = 0;
+    double sec = 0.0;
+    const char* p = s.c_str();
+    int used = 0;
+    if (std::sscanf(p, "%4d-%2d-%2d%n", &Y, &M, &D, &used) != 3 || used != 10) return std::nullopt;
+    p += used;
+    if (*p == 'T' || *p == ' ') {
+        ++p;
+        if (std::sscanf(p, "%2d:%2d%n", &h, &m, &n) != 2 || n != 5) return std::nullopt;
+        p += n;
+        if (*p == ':') {
+            ++p;
+            char* end = nullptr;
+            sec = std::strtod(p, &end);
+            if (end == p) return std::nullopt;
+            p = end;
+        }
+    }
+    if (*p == 'Z') {
+        ++p;
+    } else if (std::string_view(p) == "+00:00") {
+        p += 6;
+    }
+    if (*p != '\0') return std::nullopt;
+    if (M < 1 || M > 12 || D < 1 || D > 31 || h > 23 || m > 59 || sec < 0 || sec >= 61)
+        return std::nullopt;
+    std::tm tm{};
+    tm.tm_year = Y - 1900;
+    tm.tm_mon = M - 1;
+    tm.tm_mday = D;
+    tm.tm_hour = h;
+    tm.tm_min = m;
+    const std::time_t t = timegm(&tm);
+    return static_cast<std::int64_t>(t) * 1000 +
+           static_cast<std::int64_t>(std::llround(sec * 1000));
+}
+
+const char* mode_label(std::int64_t mode) {
+    switch (mode) {
+        case 0:
+            return "off";
+        case 1:
+            return "manual";
+        case 2:
+            return "pressure";
+        case 3:
+            return "rate";
+        default:
+            return "unknown";
+    }
+}
+
+}  // namespace sprayd::history

@@ -1,0 +1,287 @@
+// The history with the real daemon: kill -9 and restart, a full disk (RLIMIT_FSIZE), the file
+// held by another process in BEGIN EXCLUSIVE, a corrupt file at start-up, and the export
+// through the daemon against the export straight from the file. In every fault the control
+// loop keeps its period and the pressure stays regulated.
+#include <gtest/gtest.h>
+#include <pwd.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "client.hpp"
+#include "daemon_process.hpp"
+#include "history/schema.hpp"
+#include "history/sqlite.hpp"
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using sprayd::test::DaemonProcess;
+using sprayd::tui::Client;
+namespace h = sprayd::history;
+namespace fs = std::filesystem;
+
+namespace {
+std::string shipped_config() {
+    std::ifstream in(SPRAYD_SOURCE_DIR "/etc/sprayd.toml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+std::string config_with(const std::vector<std::pair<std::string, std::string>>& edits) {
+    std::string cfg = shipped_config();
+    for (const auto& [from, to] : edits) {
+        const auto at = cfg.find(from);
+        if (at == std::string::npos) throw std::runtime_error("not in the config: " + from);
+        cfg.replace(at, from.size(), to);
+    }
+    return cfg;
+}
+
+std::int64_t now_ms() {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+bool has_alarm(const json& st, const std::string& code) {
+    for (const auto& a : st["alarms"])
+        if (a["code"] == code) return true;
+    return false;
+}
+
+template <class F>
+bool wait_for(F&& ok, std::chrono::milliseconds limit) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!ok()) {
+        if (std::chrono::steady_clock::now() - t0 > limit) return false;
+        std::this_thread::sleep_for(20ms);
+    }
+    return true;
+}
+
+// Regulating at 3 bar in pressure mode with every section open.
+void regulate_at_3_bar(Client& c) {
+    c.request({{"class", "set_section"}, {"section", "all"}, {"on", true}});
+    c.request({{"class", "set_pressure"}, {"bar", 3.0}});
+    c.request({{"class", "set_mode"}, {"mode", "pressure"}});
+}
+
+// The loop kept its period over `window` and the pressure stayed at 3 bar. The tests run the
+// daemon without SCHED_FIFO on a shared machine, where a few missed periods happen with or
+// without a fault; a fault that held up the loop would show as many hundreds.
+void expect_control_unharmed(Client& c, std::chrono::milliseconds window) {
+    const json a = c.request({{"class", "status"}});
+    std::this_thread::sleep_for(window);
+    const json b = c.request({{"class", "status"}});
+    const double cycles = b["rt"]["cycles"].get<double>() - a["rt"]["cycles"].get<double>();
+    const double missed = b["rt"]["overruns"].get<double>() - a["rt"]["overruns"].get<double>();
+    const double expected = static_cast<double>(window.count());
+    std::printf("control during the fault: %.0f periods in %.0f ms, %.0f missed\n", cycles,
+                expected, missed);
+    EXPECT_GT(cycles, 0.9 * expected) << "the loop did not keep its 1 ms period";
+    EXPECT_LT(missed, 0.15 * expected) << "missed periods";
+    EXPECT_TRUE(b["regulating"].get<bool>());
+    EXPECT_NEAR(b["pressure_bar"].get<double>(), 3.0, 0.15) << b.dump();
+}
+
+std::string me() {
+    const passwd* pw = ::getpwuid(::geteuid());
+    return pw != nullptr ? pw->pw_name : std::to_string(::geteuid());
+}
+}  // namespace
+
+TEST(HistoryE2E, KillMinus9LosesAtMostASecondAndTheSettingsComeBack) {
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    std::int64_t killed_ms = 0;
+    {
+        DaemonProcess d("", {}, {}, db);
+        Client c(d.socket());
+        regulate_at_3_bar(c);
+        c.request({{"class", "set_rate"}, {"lha", 180}});
+        c.request({{"class", "set_gains"}, {"E", 1.2}, {"a", 8}, {"hhat", 0.05}});
+        c.request({{"class", "job"}, {"action", "start"}, {"name", "Top field"}});
+        std::this_thread::sleep_for(2500ms);
+        killed_ms = now_ms();
+        EXPECT_EQ(d.stop(SIGKILL), 128 + SIGKILL);
+    }
+    {
+        h::Db check(db, SQLITE_OPEN_READONLY);
+        EXPECT_EQ(check.scalar_text("PRAGMA integrity_check"), "ok");
+        const std::int64_t last = check.scalar_int("SELECT max(t_ms) FROM samples");
+        EXPECT_LE(killed_ms - last, 1000)
+            << "the newest sample is " << (killed_ms - last) << " ms older than the kill";
+        EXPECT_GT(check.scalar_int("SELECT count(*) FROM samples"), 150);
+        EXPECT_EQ(check.scalar_text("SELECT actor FROM events WHERE kind = 'setpoint'"), me());
+    }
+    DaemonProcess d2("", {}, {}, db);
+    Client c(d2.socket());
+    const json st = c.request({{"class", "status"}});
+    EXPECT_EQ(st["mode"], "off");  // always, whatever it was
+    EXPECT_EQ(st["pressure_setpoint_bar"], 3.0);
+    EXPECT_EQ(st["target_rate_lha"], 180.0);
+    EXPECT_EQ(st["gains"]["E"], 1.2);
+    EXPECT_EQ(st["gains"]["a"], 8.0);
+    EXPECT_EQ(st["gains"]["hhat"], 0.05);
+    ASSERT_TRUE(st.contains("job")) << st.dump();
+    EXPECT_EQ(st["job"]["name"], "Top field");
+    EXPECT_TRUE(st["history"]["ok"].get<bool>());
+    EXPECT_NE(d2.log().find("restored from the history: set-point 3 bar"), std::string::npos)
+        << d2.log();
+    fs::remove_all(dir);
+}
+
+TEST(HistoryE2E, AFullDiskNeverCostsACycle) {
+    // Every sample stored (1 kHz), a file size limit of 160 KiB, and 2 s of backlog: the file
+    // fills within seconds, then rows are dropped and counted while control goes on.
+    const std::string cfg = config_with(
+        {{"sample_hz = 100", "sample_hz = 1000"}, {"max_backlog_s = 600", "max_backlog_s = 2"}});
+    DaemonProcess d(cfg, {}, {}, "", {"prlimit", "--fsize=163840", "--"});
+    Client c(d.socket());
+    regulate_at_3_bar(c);
+    json st;
+    ASSERT_TRUE(wait_for(
+        [&] {
+            st = c.request({{"class", "status"}});
+            return has_alarm(st, "history_failing");
+        },
+        20s))
+        << st.dump();
+    expect_control_unharmed(c, 2000ms);
+    ASSERT_TRUE(wait_for(
+        [&] {
+            st = c.request({{"class", "status"}});
+            return st["history"]["rows_dropped"].get<double>() > 0;
+        },
+        10s))
+        << st.dump();
+    EXPECT_FALSE(st["history"]["ok"].get<bool>());
+    std::string message;
+    for (const auto& a : st["alarms"])
+        if (a["code"] == "history_failing") message = a["message"];
+    EXPECT_NE(message.find("rows lost so far"), std::string::npos) << message;
+    EXPECT_LE(fs::file_size(d.db()), 163840u);
+    EXPECT_EQ(d.stop(SIGTERM), 0) << d.log();  // and it still stops cleanly
+}
+
+TEST(HistoryE2E, TheFileHeldInBeginExclusiveDelaysRowsButLosesNone) {
+    DaemonProcess d;
+    Client c(d.socket());
+    regulate_at_3_bar(c);
+    std::this_thread::sleep_for(1000ms);
+    // A technician's sqlite3 shell takes the file and keeps it for 3 s.
+    FILE* shell = ::popen(("sqlite3 " + d.db() + " >/dev/null 2>&1").c_str(), "w");
+    ASSERT_NE(shell, nullptr);
+    std::fputs("BEGIN EXCLUSIVE;\nSELECT count(*) FROM samples;\n", shell);
+    std::fflush(shell);
+    const std::int64_t locked_from = now_ms();
+    json st;
+    ASSERT_TRUE(wait_for(
+        [&] {
+            st = c.request({{"class", "status"}});
+            return has_alarm(st, "history_failing");
+        },
+        5s))
+        << st.dump();
+    expect_control_unharmed(c, 2000ms);
+    std::fputs("COMMIT;\n.quit\n", shell);
+    ::pclose(shell);
+    const std::int64_t locked_to = now_ms();
+    ASSERT_TRUE(wait_for(
+        [&] {
+            st = c.request({{"class", "status"}});
+            return !has_alarm(st, "history_failing");
+        },
+        5s))
+        << st.dump();
+    EXPECT_EQ(st["history"]["rows_dropped"], 0);
+    std::this_thread::sleep_for(1000ms);
+    // Every 10 ms of the locked time is there: the writer caught up.
+    h::Db check(d.db(), SQLITE_OPEN_READONLY);
+    h::Stmt gaps(check,
+                 "SELECT max(d) FROM (SELECT t_ms - lag(t_ms) OVER (ORDER BY t_ms) AS d FROM "
+                 "samples WHERE t_ms BETWEEN ?1 AND ?2)");
+    gaps.bind(1, locked_from).bind(2, locked_to);
+    ASSERT_TRUE(gaps.step());
+    EXPECT_LE(gaps.int64(0), 60) << "a gap of " << gaps.int64(0) << " ms in the samples";
+    EXPECT_GT(check.scalar_int("SELECT count(*) FROM alarms WHERE code = 'history_failing' AND "
+                               "cleared_ms IS NOT NULL"),
+              0);
+}
+
+TEST(HistoryE2E, ACorruptFileAtStartUpIsSetAsideWithAnAlarm) {
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    {
+        std::ofstream f(db, std::ios::binary);
+        for (int i = 0; i < 2000; ++i)
+            f << "garbage after a power cut ";
+    }
+    DaemonProcess d("", {}, {}, db);
+    Client c(d.socket());
+    const json st = c.request({{"class", "status"}});
+    EXPECT_TRUE(has_alarm(st, "history_reset")) << st.dump();
+    EXPECT_TRUE(st["history"]["ok"].get<bool>());
+    bool aside = false;
+    for (const auto& e : fs::directory_iterator(dir))
+        aside = aside || e.path().filename().string().rfind("history.db.corrupt-", 0) == 0;
+    EXPECT_TRUE(aside);
+    regulate_at_3_bar(c);
+    expect_control_unharmed(c, 1500ms);
+    d.stop();
+    fs::remove_all(dir);
+}
+
+TEST(HistoryE2E, ExportThroughTheDaemonEqualsTheFileAndTheDashboardGetsItsSeries) {
+    DaemonProcess d;
+    Client c(d.socket());
+    regulate_at_3_bar(c);
+    std::this_thread::sleep_for(2500ms);
+    const std::string to = h::iso_ms(now_ms() - 1000);  // committed by now
+    const std::string ctl = SPRAYD_BIN_DIR "/sprayctl";
+    std::string via_daemon, via_file, err;
+    for (const char* table : {"samples", "events"}) {
+        ASSERT_EQ(sprayd::test::run_command(
+                      {ctl, "--socket", d.socket(), "export", "--table", table, "--to", to},
+                      &via_daemon, &err, d.dir()),
+                  0)
+            << err;
+        ASSERT_EQ(
+            sprayd::test::run_command({ctl, "export", "--db", d.db(), "--table", table, "--to", to},
+                                      &via_file, &err, d.dir()),
+            0)
+            << err;
+        EXPECT_EQ(via_daemon, via_file) << table;
+        EXPECT_GT(std::count(via_file.begin(), via_file.end(), '\n'), 3) << table;
+    }
+    // 1 s means as JSON, through the daemon.
+    ASSERT_EQ(sprayd::test::run_command({ctl, "--socket", d.socket(), "export", "--table",
+                                         "samples", "--every", "1s", "--format", "json"},
+                                        &via_daemon, &err, d.dir()),
+              0)
+        << err;
+    const json buckets = json::parse(via_daemon);
+    ASSERT_GE(buckets.size(), 2u);
+    EXPECT_NEAR(buckets[1]["samples"].get<double>(), 100, 2);  // 100 Hz
+    // The dashboard's request.
+    const json r = c.request({{"class", "history"}, {"span_s", 10}, {"points", 50}});
+    ASSERT_EQ(r["class"], "history") << r.dump();
+    EXPECT_EQ(r["every_s"], 0.2);
+    EXPECT_EQ(r["t"].size(), r["pressure_bar"].size());
+    EXPECT_GE(r["t"].size(), 5u);
+    bool saw = false;
+    for (const auto& e : r["events"])
+        saw = saw || (e["kind"] == "setpoint" && e["new"] == "3" && e["actor"] == me());
+    EXPECT_TRUE(saw) << r["events"].dump();
+    // Bad requests say what is allowed.
+    const json bad = c.request({{"class", "export"}, {"table", "gains"}});
+    EXPECT_EQ(bad["code"], "bad_value");
+    EXPECT_NE(bad["message"].get<std::string>().find("samples, events, alarms, jobs"),
+              std::string::npos);
+}
