@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "config/toml_reader.hpp"
+#include "history_command.hpp"
 #include "micro.hpp"
 #include "rt_command.hpp"
 #include "sim_command.hpp"
@@ -26,6 +27,8 @@ int main(int argc, char** argv) {
     sprayd::bench::add_sim_command(app, sim);
     sprayd::bench::RtOptions rt;
     sprayd::bench::add_rt_command(app, rt);
+    sprayd::bench::HistoryOptions history;
+    sprayd::bench::add_history_command(app, history);
     app.add_subcommand("micro",
                        "Google Benchmark micro figures: simulator real-time factor, controller "
                        "step cost (options after it go to Google Benchmark, e.g. "
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
         if (app.got_subcommand("sim")) return sprayd::bench::run_sim(sim);
         if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
+        if (app.got_subcommand("history")) return sprayd::bench::run_history(history);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     } catch (const sprayd::config::ConfigError& e) {
