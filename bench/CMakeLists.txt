@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-add_executable(spraybench spraybench.cpp sim_command.cpp micro.cpp rt_command.cpp)
+add_executable(spraybench spraybench.cpp sim_command.cpp control_command.cpp micro.cpp rt_command.cpp)
 target_link_libraries(spraybench PRIVATE sprayd_common sprayd_client CLI11::CLI11 benchmark::benchmark
                                          sprayd_warnings)
 install(TARGETS spraybench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "config/toml_reader.hpp"
+#include "control_command.hpp"
 #include "micro.hpp"
 #include "rt_command.hpp"
 #include "sim_command.hpp"
@@ -24,6 +25,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     sprayd::bench::SimOptions sim;
     sprayd::bench::add_sim_command(app, sim);
+    sprayd::bench::ControlOptions control;
+    sprayd::bench::add_control_command(app, control);
     sprayd::bench::RtOptions rt;
     sprayd::bench::add_rt_command(app, rt);
     app.add_subcommand("micro",
@@ -33,6 +36,7 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
         if (app.got_subcommand("sim")) return sprayd::bench::run_sim(sim);
+        if (app.got_subcommand("control")) return sprayd::bench::run_control(control);
         if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);

@@ -9,6 +9,9 @@ add_library(sprayd_common STATIC
   model/reduced_model.cpp
   control/paper_smc.cpp
   control/sprayd_controller.cpp
+  control/pid.cpp
+  control/valvecal.cpp
+  control/oracle.cpp
   control/stability.cpp
   control/registry.cpp
   control/supervisor.cpp
@@ -21,6 +24,7 @@ add_library(sprayd_common STATIC
   sim/closed_loop.cpp
   sim/metrics.cpp
   sim/scenario.cpp
+  sim/control_benchmark.cpp
 )
 target_include_directories(sprayd_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sprayd_common

@@ -25,10 +25,21 @@ void read_model_settings(TableReader& root, ModelSettings& s) {
         s.controller = name;
     auto smc = ctl.table("paper-smc");
     control::read_paper_smc_params(smc, s.controllers.paper_smc);
+    auto tuned = ctl.table("paper-smc-tuned");
+    control::read_paper_smc_params(tuned, s.controllers.paper_smc_tuned);
+    auto pid = ctl.table("pid");
+    control::read_pid_params(pid, s.controllers.pid);
+    auto valvecal = ctl.table("valvecal");
+    control::read_valvecal_params(valvecal, s.controllers.valvecal);
     auto own = ctl.table("sprayd");
     control::read_sprayd_params(own, s.controllers.sprayd);
     ctl.finish();
-    s.controllers.sprayd.design = s.controllers.paper_smc.design;  // one [design] for all
+    // One [design] for all.
+    const model::ReducedParams& shared = s.controllers.paper_smc.design;
+    s.controllers.paper_smc_tuned.design = shared;
+    s.controllers.pid.design = shared;
+    s.controllers.valvecal.design = shared;
+    s.controllers.sprayd.design = shared;
 }
 
 ModelSettings load_model_settings(const std::string& file) {

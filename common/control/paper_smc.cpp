@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "model/reduced_model.hpp"
 
@@ -21,7 +22,8 @@ void read_paper_smc_params(config::TableReader& t, PaperSmcParams& p) {
     t.finish();
 }
 
-PaperSmc::PaperSmc(const PaperSmcParams& p, double dt_s) : p_(p), dt_s_(dt_s) {
+PaperSmc::PaperSmc(const PaperSmcParams& p, double dt_s, std::string name)
+    : p_(p), dt_s_(dt_s), name_(std::move(name)) {
     const double hmax = std::max(p.hhat_max_s, p.hhat_s);
     history_.assign(static_cast<std::size_t>(std::ceil(hmax / dt_s)) + 2, 0.0);
     delay_steps_ = static_cast<std::size_t>(std::lround(p.hhat_s / dt_s));

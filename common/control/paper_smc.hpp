@@ -34,10 +34,12 @@ void read_paper_smc_params(config::TableReader& t, PaperSmcParams& p);
 
 class PaperSmc final : public Controller {
   public:
-    /// `dt_s` is the control period; the history for h-hat is sized from it here.
-    explicit PaperSmc(const PaperSmcParams& p, double dt_s = 0.001);
+    /// `dt_s` is the control period; the history for h-hat is sized from it here. `name` is what
+    /// the registry lists it as: the same law serves "paper-smc" (section VIII's gains) and
+    /// "paper-smc-tuned" (E from the delay analysis).
+    explicit PaperSmc(const PaperSmcParams& p, double dt_s = 0.001, std::string name = "paper-smc");
 
-    std::string_view name() const override { return "paper-smc"; }
+    std::string_view name() const override { return name_; }
     void reset(double pressure_pa) override;
     double update(const ControlInput& in) override;
     ControllerTelemetry telemetry() const override;
@@ -56,6 +58,7 @@ class PaperSmc final : public Controller {
 
     PaperSmcParams p_;
     double dt_s_;
+    std::string name_;
     std::vector<double> history_;  // x1-hat at each period, a ring; sized in the constructor
     std::size_t head_ = 0;
     std::size_t delay_steps_ = 0;

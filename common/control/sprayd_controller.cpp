@@ -17,6 +17,10 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("bias_rate_moving", p.bias_rate_moving, 0.0, 500.0, "1/s");
     t.number("in_flight_deg", p.in_flight_deg, 0.0, 5.0, "deg");
     t.number("section_holdoff_s", p.section_holdoff_s, 0.0, 5.0, "s");
+    t.number("speed_learning", p.speed_learning, 0.0, 1.0);
+    t.number("learn_min_deg", p.learn_min_deg, 0.0, 10.0, "deg");
+    t.number("speed_scale_min", p.speed_scale_min, 0.1, 1.0);
+    t.number("speed_scale_max", p.speed_scale_max, 1.0, 10.0);
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
     if (p.restart_pct < p.tolerance_pct)
         t.problem("restart_pct", "is " + config::format_number(p.restart_pct) +
@@ -70,6 +74,7 @@ void SpraydController::start_at(double angle_deg) {
     moving_ = false;
     quiet_s_ = 0.0;
     trusted_ = false;
+    move_pending_ = false;
 }
 
 void SpraydController::reset(double pressure_pa) {
@@ -128,7 +133,10 @@ double SpraydController::update(const ControlInput& in) {
     const double restart = dp_dx > 0.0 ? p_.restart_pct * pa_per_pct / dp_dx : 0.0;
     // The bias has learnt the boom once the innovation has stayed small for a while.
     quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt : 0.0;
-    if (quiet_s_ >= quiet_needed_s_) trusted_ = true;
+    if (quiet_s_ >= quiet_needed_s_) {
+        trusted_ = true;
+        learn_speed();
+    }
     if (!trusted_) {
         // Just started (perhaps on a transient: sections opening as regulation begins): hold
         // the valve until the bias has learnt where the boom says it is.
@@ -143,6 +151,13 @@ double SpraydController::update(const ControlInput& in) {
         const bool new_target = std::abs(x_d_ - target_acted_) > restart;
         if (new_target || quiet_s_ >= quiet_needed_s_) {
             moving_ = true;
+            if (!move_pending_) {
+                // Remember where this move starts, to learn the valve's speed when it is seen.
+                move_pending_ = true;
+                move_from_deg_ = xhat_;
+                move_bias_deg_ = bias_;
+                move_nozzles_ = in.nozzles_open;
+            }
             target_acted_ = x_d_;
         }
     }
@@ -158,10 +173,26 @@ double SpraydController::update(const ControlInput& in) {
     return u;
 }
 
+void SpraydController::learn_speed() {
+    // The boom now shows the valve at rest: what the move really did is the predicted travel
+    // plus what the bias had to learn. Their ratio is the valve's speed against the model (K_m
+    // and the dead zone together); later moves are predicted with it. Only moves long enough to
+    // tell, with the same nozzles throughout (a new map also moves the bias).
+    if (!move_pending_ || moving_) return;
+    move_pending_ = false;
+    if (p_.speed_learning <= 0.0 || move_nozzles_ != last_nozzles_) return;
+    const double predicted = xhat_ - move_from_deg_;
+    if (std::abs(predicted) < p_.learn_min_deg) return;
+    const double ratio = std::clamp((predicted + bias_ - move_bias_deg_) / predicted, 0.5, 2.0);
+    speed_scale_ = std::clamp(speed_scale_ * std::pow(ratio, p_.speed_learning), p_.speed_scale_min,
+                              p_.speed_scale_max);
+}
+
 void SpraydController::advance(double u, double dt) {
-    // The prediction under the voltage applied: (16)-(17), the mount's delay, the lag.
+    // The prediction under the voltage applied: (16)-(17) with the learnt speed, the mount's
+    // delay, the lag.
     const auto& d = p_.design;
-    const double v = d.km_deg_per_vs * model::dead_zone(u, d.c0_v, d.c1_v);
+    const double v = speed_scale_ * d.km_deg_per_vs * model::dead_zone(u, d.c0_v, d.c1_v);
     xhat_ += dt * v;
     t_s_ += dt;
     delay_.push(t_s_, xhat_, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));

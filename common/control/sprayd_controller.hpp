@@ -39,6 +39,10 @@ struct SpraydParams {
     double bias_rate_moving = 0.5;   // 1/s, while the boom still shows a move
     double in_flight_deg = 0.01;     // "at rest": less than this still in the delay and lag
     double section_holdoff_s = 0.3;  // bias frozen this long after a section switch
+    double speed_learning = 1.0;     // share of a move's measured speed error learnt (0: off)
+    double learn_min_deg = 0.1;      // moves shorter than this teach nothing
+    double speed_scale_min = 0.4;    // the learnt speed stays within these factors of the
+    double speed_scale_max = 2.5;    // model's K_m (16)
     double u_max_v = 14.0;
 };
 
@@ -54,12 +58,15 @@ class SpraydController final : public Controller {
     ControllerTelemetry telemetry() const override;
 
     double bias_deg() const { return bias_; }
+    /// The valve's speed learnt from completed moves, as a factor on the model's.
+    double speed_scale() const { return speed_scale_; }
 
   private:
     model::ReducedParams map_for(int nozzles_open, int nozzles_total) const;
     double mean_push(std::vector<double>& ring, double& sum, double v);
     void start_at(double angle_deg);
     void advance(double u, double dt);
+    void learn_speed();
 
     SpraydParams p_;
     double dt_s_;
@@ -80,6 +87,11 @@ class SpraydController final : public Controller {
     double quiet_needed_s_ = 0;
     bool trusted_ = false;  // the bias has agreed with the boom once since the start
     double lag_gain_ = 1.0;
+    double speed_scale_ = 1.0;   // learnt; kept across reset(): it is the valve's, not the run's
+    bool move_pending_ = false;  // a move whose outcome the boom has not shown yet
+    double move_from_deg_ = 0.0;
+    double move_bias_deg_ = 0.0;
+    int move_nozzles_ = -1;
     double t_s_ = 0;
 };
 

@@ -1,0 +1,179 @@
+#include "control_command.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string_view>
+
+#include "control/registry.hpp"
+#include "sim/control_benchmark.hpp"
+
+namespace sprayd::bench {
+
+namespace {
+
+bool ends_with(std::string_view s, std::string_view tail) {
+    return s.size() >= tail.size() && s.substr(s.size() - tail.size()) == tail;
+}
+
+std::string cell(const std::optional<double>& v, std::string_view name) {
+    if (!v) return ends_with(name, "_s") ? "never" : "-";
+    char buf[64];
+    if (ends_with(name, "_s"))
+        std::snprintf(buf, sizeof buf, "%.3f", *v);
+    else if (ends_with(name, "_pct"))
+        std::snprintf(buf, sizeof buf, "%+.2f", *v);
+    else if (ends_with(name, "_per_s"))
+        std::snprintf(buf, sizeof buf, "%.2f", *v);
+    else if (ends_with(name, "_bar_s") || ends_with(name, "_ha"))
+        std::snprintf(buf, sizeof buf, "%.4f", *v);
+    else
+        std::snprintf(buf, sizeof buf, "%g", *v);
+    return buf;
+}
+
+// The fixed figures first, then the scenario's own, in the order the benchmark gives them.
+std::vector<sim::NamedMetric> figures(const sim::BenchmarkResult& r) {
+    std::vector<sim::NamedMetric> f = {{"settle_s", r.settle_s},
+                                       {"overshoot_pct", r.overshoot_pct},
+                                       {"steady_state_error_pct", r.steady_state_error_pct},
+                                       {"reversals_per_s", r.reversals_per_s},
+                                       {"iae_bar_s", r.iae_bar_s}};
+    f.insert(f.end(), r.extra.begin(), r.extra.end());
+    return f;
+}
+
+void print_table(std::string_view scenario, const std::vector<sim::BenchmarkResult>& results) {
+    std::printf("\n### %.*s\n\n| controller |", static_cast<int>(scenario.size()), scenario.data());
+    const auto head = figures(results.front());
+    for (const auto& m : head)
+        std::printf(" %s |", m.name.c_str());
+    std::printf("\n| --- |");
+    for (std::size_t i = 0; i < head.size(); ++i)
+        std::printf(" ---: |");
+    std::printf("\n");
+    for (const auto& r : results) {
+        std::printf("| %s |", r.controller.c_str());
+        for (const auto& m : figures(r))
+            std::printf(" %s |", cell(m.value, m.name).c_str());
+        std::printf("\n");
+    }
+}
+
+nlohmann::ordered_json to_json(std::string_view scenario,
+                               const std::vector<sim::BenchmarkResult>& rs) {
+    nlohmann::ordered_json out = {{"scenario", scenario},
+                                  {"results", nlohmann::ordered_json::array()}};
+    for (const auto& r : rs) {
+        nlohmann::ordered_json e = {{"controller", r.controller}};
+        for (const auto& m : figures(r)) {
+            // "iae" is in bar s (the field name); a figure that never happened is null.
+            const std::string key = m.name == "iae_bar_s" ? "iae" : m.name;
+            e[key] = m.value ? nlohmann::ordered_json(*m.value) : nlohmann::ordered_json(nullptr);
+        }
+        out["results"].push_back(e);
+    }
+    return out;
+}
+
+void write_trace(const std::filesystem::path& file, const std::vector<sim::TracePoint>& tr) {
+    std::ofstream out(file);
+    if (!out) throw std::runtime_error("cannot write the trace " + file.string());
+    out << "t,setpoint_bar,pressure_bar,valve_deg,voltage_v,nozzles_open,speed_kmh,rate_lha\n";
+    char buf[160];
+    for (const auto& p : tr) {
+        std::snprintf(buf, sizeof buf, "%.3f,%.4f,%.5f,%.4f,%.3f,%d,%.3f,%.2f\n", p.t_s,
+                      p.setpoint_bar, p.pressure_bar, p.valve_deg, p.voltage_v, p.nozzles_open,
+                      p.speed_kmh, p.rate_lha);
+        out << buf;
+    }
+}
+
+}  // namespace
+
+void add_control_command(CLI::App& app, ControlOptions& opt) {
+    std::vector<std::string> scenarios, controllers;
+    for (auto s : sim::control_scenario_names())
+        scenarios.emplace_back(s);
+    for (auto c : control::benchmark_controller_names())
+        controllers.emplace_back(c);
+    auto* c = app.add_subcommand(
+        "control",
+        "Control quality on the evaluation model (ripple, both delays, dead zone): every "
+        "controller on the same scenarios with the same seed, as a markdown table (or JSON). "
+        "Scenarios: step (2 -> 3 -> 2 bar), sections (a 6-section boom switching at 3 bar), "
+        "field (rate mode over a field run), robust (step over a grid of K_m, dead zone and "
+        "delays).");
+    c->add_option("--scenario", opt.scenarios, "Scenarios to run (default: all)")
+        ->check(CLI::IsMember(scenarios));
+    c->add_option("--controller", opt.controllers, "Controllers to compare (default: all)")
+        ->check(CLI::IsMember(controllers));
+    c->add_option("--seed", opt.seed, "Seed of the sensor noise, the same for every controller")
+        ->capture_default_str();
+    c->add_flag("--quick", opt.quick,
+                "Short holds, a short field run and the corners of the robust grid (seconds, "
+                "for tests)");
+    c->add_flag("--json", opt.json,
+                "One JSON object per scenario and line: {\"scenario\", \"results\": [...]}");
+    c->add_flag("--detail", opt.detail,
+                "robust: also print every grid point's settle times, one line per point");
+    c->add_option("--trace-dir", opt.trace_dir,
+                  "Also write every run (but robust) as CSV to DIR/SCENARIO_CONTROLLER.csv, "
+                  "one row per 5 ms, for scripts/plots");
+}
+
+int run_control(const ControlOptions& opt) {
+    std::vector<std::string> scenarios = opt.scenarios, controllers = opt.controllers;
+    if (scenarios.empty())
+        for (auto s : sim::control_scenario_names())
+            scenarios.emplace_back(s);
+    if (controllers.empty())
+        for (auto c : control::benchmark_controller_names())
+            controllers.emplace_back(c);
+    if (!opt.trace_dir.empty()) std::filesystem::create_directories(opt.trace_dir);
+
+    sim::BenchmarkOptions bo;
+    bo.quick = opt.quick;
+    bo.seed = opt.seed;
+    const auto start = std::chrono::steady_clock::now();
+    if (!opt.json)
+        std::printf("spraybench control: evaluation model, seed %lld%s\n",
+                    static_cast<long long>(opt.seed), opt.quick ? ", quick" : "");
+    for (const auto& s : scenarios) {
+        std::vector<sim::BenchmarkResult> results;
+        for (const auto& c : controllers) {
+            std::vector<sim::TracePoint> trace;
+            const bool traced = !opt.trace_dir.empty() && s != "robust";
+            results.push_back(sim::run_control_scenario(s, c, bo, traced ? &trace : nullptr, 5));
+            if (traced)
+                write_trace(std::filesystem::path(opt.trace_dir) / (s + "_" + c + ".csv"), trace);
+        }
+        if (opt.detail && s == "robust") {
+            std::printf(
+                "\ncontroller km_scale deadzone_scale delay_closing_s delay_opening_s "
+                "settle_up_s settle_down_s error_pct\n");
+            for (const auto& c : controllers)
+                for (const auto& g : sim::robust_grid(opt.quick)) {
+                    const auto one = sim::run_robust_point(g, c, bo);
+                    std::printf("%s %.1f %.1f %.2f %.2f %s %s %+.2f\n", c.c_str(), g.km_scale,
+                                g.deadzone_scale, g.delay_closing_s, g.delay_opening_s,
+                                cell(one.extra[0].value, "_s").c_str(),
+                                cell(one.extra[1].value, "_s").c_str(), one.steady_state_error_pct);
+                }
+        }
+        if (opt.json)
+            std::printf("%s\n", to_json(s, results).dump().c_str());
+        else
+            print_table(s, results);
+        std::fflush(stdout);
+    }
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "spraybench control: %.1f s\n", secs);
+    return 0;
+}
+
+}  // namespace sprayd::bench

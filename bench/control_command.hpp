@@ -1,0 +1,25 @@
+// `spraybench control`: the control-quality benchmark (SPEC.md section 10), every controller on
+// the same scenarios with the same seed, as a markdown table or JSON.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sprayd::bench {
+
+struct ControlOptions {
+    std::vector<std::string> scenarios;    // empty: all
+    std::vector<std::string> controllers;  // empty: all
+    std::int64_t seed = 1;
+    bool quick = false;
+    bool json = false;
+    bool detail = false;
+    std::string trace_dir;
+};
+
+void add_control_command(CLI::App& app, ControlOptions& opt);
+int run_control(const ControlOptions& opt);
+
+}  // namespace sprayd::bench

@@ -1,0 +1,150 @@
+// The control benchmark's controllers on the evaluation model: each one's honest figure on the
+// step, sprayd ahead of the paper, and a bumpless switch between them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "control/registry.hpp"
+#include "control/supervisor.hpp"
+#include "model/evaluation_model.hpp"
+#include "sim/control_benchmark.hpp"
+
+using namespace sprayd;
+
+namespace {
+double settle_or_inf(const std::optional<double>& v) {
+    return v ? *v : std::numeric_limits<double>::infinity();
+}
+sim::BenchmarkResult run(std::string_view scenario, std::string_view controller,
+                         bool quick = false) {
+    sim::BenchmarkOptions o;
+    o.quick = quick;
+    return sim::run_control_scenario(scenario, controller, o);
+}
+}  // namespace
+
+TEST(ControlBenchmark, EachControllerOnTheStepWithinItsOwnBound) {
+    // 2 -> 3 -> 2 bar, 5 s holds. The bounds are what each design can honestly do here, with a
+    // margin for the noise seed; docs/BENCHMARKS.md has the measured figures.
+    const auto oracle = run("step", "oracle");
+    ASSERT_TRUE(oracle.settle_s);
+    EXPECT_LT(*oracle.settle_s, 0.6);  // the 0.23 s delay and the hydraulics: the limit
+
+    const auto sprayd = run("step", "sprayd");
+    ASSERT_TRUE(sprayd.settle_s);
+    EXPECT_LE(*sprayd.settle_s, 1.5 * *oracle.settle_s);  // SPEC.md section 10
+    EXPECT_LT(std::abs(sprayd.steady_state_error_pct), 0.5);
+    EXPECT_EQ(sprayd.reversals_per_s, 0.0);
+
+    // The paper's gains are beyond Theorem 2's bound for the 0.23 s delay: it oscillates.
+    const auto paper = run("step", "paper-smc");
+    EXPECT_FALSE(paper.settle_s);
+    EXPECT_GT(paper.overshoot_pct, 100.0);
+
+    const auto tuned = run("step", "paper-smc-tuned");
+    EXPECT_LT(settle_or_inf(tuned.settle_s), 0.8);
+    EXPECT_GT(tuned.reversals_per_s, 100.0);  // its sign term switches every period
+
+    // The PID hunts in the dead zone before it gets there; the console's pulses are slow.
+    EXPECT_LT(settle_or_inf(run("step", "pid").settle_s), 4.0);
+    EXPECT_LT(settle_or_inf(run("step", "valvecal").settle_s), 2.5);
+}
+
+TEST(ControlBenchmark, SpraydAheadOfThePaperOnStepAndSections) {
+    for (auto scenario : {"step", "sections"}) {
+        const auto mine = run(scenario, "sprayd", true);
+        ASSERT_TRUE(mine.settle_s) << scenario;
+        for (auto other : {"paper-smc", "paper-smc-tuned"}) {
+            const auto theirs = run(scenario, other, true);
+            EXPECT_LT(*mine.settle_s, settle_or_inf(theirs.settle_s)) << scenario << " " << other;
+            EXPECT_LT(mine.iae_bar_s, theirs.iae_bar_s) << scenario << " " << other;
+        }
+    }
+}
+
+TEST(ControlBenchmark, SpraydKeepsSettlingOnTheGridCorners) {
+    const auto r = run("robust", "sprayd", true);
+    ASSERT_EQ(r.extra[0].name, "settled_points");
+    EXPECT_EQ(r.extra[0].value, r.extra[1].value);  // every corner settles
+    ASSERT_TRUE(r.settle_s);
+    EXPECT_LT(*r.settle_s, 2.0);
+}
+
+TEST(ControlBenchmark, FieldRunReportsTheSprayedArea) {
+    const auto r = run("field", "sprayd", true);
+    double within5 = -1, within10 = -1;
+    for (const auto& m : r.extra) {
+        if (m.name == "area_within_5_pct") within5 = *m.value;
+        if (m.name == "area_within_10_pct") within10 = *m.value;
+    }
+    EXPECT_GT(within5, 50.0);
+    EXPECT_GE(within10, within5);
+    EXPECT_LE(within10, 100.0);
+}
+
+TEST(ControlBenchmark, UnknownScenarioIsNamed) {
+    sim::BenchmarkOptions o;
+    try {
+        sim::run_control_scenario("hills", "sprayd", o);
+        FAIL();
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("step, sections, field, robust"), std::string::npos);
+    }
+}
+
+TEST(ControllerRegistry, SelectableControllersAndTheBenchmarkOnlyOracle) {
+    control::ControllerSettings s;
+    for (auto n : control::controller_names()) {
+        auto c = control::make_controller(n, s, 0.001);
+        EXPECT_EQ(c->name(), n);
+    }
+    EXPECT_EQ(control::controller_names().front(), "sprayd");  // the daemon's default
+    // The oracle reads the plant itself: not without one.
+    EXPECT_THROW(control::make_controller("oracle", s, 0.001), std::invalid_argument);
+    model::EvaluationModel plant{model::PlantParams{}};
+    s.oracle_plant = &plant;
+    EXPECT_EQ(control::make_controller("oracle", s, 0.001)->name(), "oracle");
+}
+
+TEST(ControllerRegistry, SwitchingIsBumpless) {
+    // Regulating 3 bar with sprayd, the operator switches to each other controller (as the
+    // socket's set_controller does through the supervisor): the valve must not jump and the
+    // pressure stays at the set-point while the new controller takes over.
+    for (auto name : control::controller_names()) {
+        if (name == "sprayd" || name == "paper-smc") continue;  // paper-smc: E = 7 is unstable
+        model::EvaluationModel plant{model::PlantParams{}};
+        plant.reset_steady(plant.steady_angle_deg(3e5));
+        control::ControllerSettings s;
+        auto first = control::make_controller("sprayd", s, 0.001);
+        auto second = control::make_controller(name, s, 0.001);
+        control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
+                                rate::NozzleRating{});
+        sup.set_controller(first.get());
+        sup.set_pressure_setpoint(3.0);
+        sup.set_sections(0b111111);
+        sup.set_mode(control::Mode::pressure);
+        double before = 0.0, worst_jump = 0.0, mean_after = 0.0;
+        int n_after = 0;
+        for (int k = 0; k < 4000; ++k) {
+            if (k == 2000) {
+                before = plant.valve_deg();
+                sup.set_controller(second.get());
+            }
+            control::SupervisorInput in;
+            in.t_s = k * 0.001;
+            in.pressure_pa = plant.measured_pressure_pa();
+            in.nozzles_total = 48;
+            in.nozzles_for_sections = 48;
+            const auto out = sup.step(in);
+            plant.step(out.voltage_v, 0.001);
+            if (k >= 2000) {
+                worst_jump = std::max(worst_jump, std::abs(plant.valve_deg() - before));
+                mean_after += plant.measured_pressure_pa();
+                ++n_after;
+            }
+        }
+        EXPECT_LT(worst_jump, 0.1) << name;  // 0.1 deg: 2 % of 3 bar
+        EXPECT_NEAR(mean_after / n_after / 3e5, 1.0, 0.02) << name;
+    }
+}
