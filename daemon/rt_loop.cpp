@@ -187,8 +187,11 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
             sup_.jog(c.i == 1 ? 1 : -1, c.a, t_s);
             break;
         case K::set_gains:
+            // The gains the operator tunes (status.gains) are paper-smc's; paper-smc-tuned is a
+            // baseline with its own fixed, configured gains.
             for (auto& ctl : controllers_)
-                if (auto* p = dynamic_cast<control::PaperSmc*>(ctl.get()))
+                if (auto* p = dynamic_cast<control::PaperSmc*>(ctl.get());
+                    p != nullptr && ctl->name() == "paper-smc")
                     p->set_gains(c.a, c.b, c.c);
             break;
         case K::set_speed:
