@@ -285,3 +285,18 @@ TEST(HistoryE2E, ExportThroughTheDaemonEqualsTheFileAndTheDashboardGetsItsSeries
     EXPECT_NE(bad["message"].get<std::string>().find("samples, events, alarms, jobs"),
               std::string::npos);
 }
+
+TEST(HistoryE2E, HistoryOffMeansNoFileAndAClearRefusal) {
+    DaemonProcess d(
+        config_with({{"[history]                              # the SQLite history "
+                      "(docs/HISTORY.md); it never holds up control\nenabled = true",
+                      "[history]\nenabled = false"}}));
+    Client c(d.socket());
+    const json st = c.request({{"class", "status"}});
+    EXPECT_FALSE(st.contains("history"));
+    EXPECT_FALSE(has_alarm(st, "history_failing"));
+    const json r = c.request({{"class", "export"}, {"table", "samples"}});
+    EXPECT_EQ(r["code"], "no_history");
+    EXPECT_NE(r["message"].get<std::string>().find("enabled = false"), std::string::npos);
+    EXPECT_FALSE(fs::exists(d.db()));
+}
