@@ -95,10 +95,15 @@ std::optional<std::string> Client::read_line(double timeout_s) {
     }
 }
 
-json Client::request(json req) {
+long Client::send_request(json req) {
     const long id = next_id_++;
     req["id"] = id;
     send_line(protocol::to_line(req));
+    return id;
+}
+
+json Client::request(json req) {
+    const long id = send_request(std::move(req));
     // One deadline for the reply, however many other lines (watch frames) come first.
     using clock = std::chrono::steady_clock;
     const auto deadline = clock::now() + std::chrono::duration_cast<clock::duration>(

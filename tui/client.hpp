@@ -31,7 +31,12 @@ class Client {
     /// Throws ConnectError when the daemon goes away or does not answer in time.
     nlohmann::json request(nlohmann::json req);
 
-    /// The next message from the daemon (watch frames, alarms), or nullopt after `timeout_s`.
+    /// Sends `req` with a fresh id and returns that id at once; the reply arrives later through
+    /// next_message(), for a client (spraytop) that must not wait. Throws ConnectError.
+    long send_request(nlohmann::json req);
+
+    /// The next message from the daemon (watch frames, alarms), or nullopt after `timeout_s`
+    /// (0: only what has already arrived, without waiting).
     std::optional<nlohmann::json> next_message(double timeout_s);
 
     int fd() const { return fd_; }

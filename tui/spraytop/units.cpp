@@ -1,0 +1,69 @@
+#include "units.hpp"
+
+#include <cstdarg>
+#include <cstdio>
+
+namespace sprayd::spraytop {
+
+namespace {
+constexpr double kPsiPerBar = 14.503773773;
+constexpr double kKmhPerMph = 1.609344;
+constexpr double kLhaPerGalAc = 9.353958;  // US gallons per acre
+}  // namespace
+
+std::string format(const char* fmt, ...) {
+    char buffer[512];
+    va_list args;
+    va_start(args, fmt);
+    const int n = std::vsnprintf(buffer, sizeof buffer, fmt, args);
+    va_end(args);
+    if (n < 0) return {};
+    return std::string(buffer, static_cast<std::size_t>(n) < sizeof buffer
+                                   ? static_cast<std::size_t>(n)
+                                   : sizeof buffer - 1);
+}
+
+const char* Units::pressure_unit() const {
+    return system_ == UnitSystem::metric ? "bar" : "psi";
+}
+double Units::pressure_from_bar(double bar) const {
+    return system_ == UnitSystem::metric ? bar : bar * kPsiPerBar;
+}
+double Units::pressure_to_bar(double shown) const {
+    return system_ == UnitSystem::metric ? shown : shown / kPsiPerBar;
+}
+int Units::pressure_decimals() const {
+    return system_ == UnitSystem::metric ? 2 : 1;
+}
+
+const char* Units::speed_unit() const {
+    return system_ == UnitSystem::metric ? "km/h" : "mph";
+}
+double Units::speed_from_kmh(double kmh) const {
+    return system_ == UnitSystem::metric ? kmh : kmh / kKmhPerMph;
+}
+
+const char* Units::rate_unit() const {
+    return system_ == UnitSystem::metric ? "L/ha" : "gal/ac";
+}
+double Units::rate_from_lha(double lha) const {
+    return system_ == UnitSystem::metric ? lha : lha / kLhaPerGalAc;
+}
+double Units::rate_to_lha(double shown) const {
+    return system_ == UnitSystem::metric ? shown : shown * kLhaPerGalAc;
+}
+int Units::rate_decimals() const {
+    return system_ == UnitSystem::metric ? 0 : 1;
+}
+
+std::string Units::pressure_text(double bar) const {
+    return format("%.*f %s", pressure_decimals(), pressure_from_bar(bar), pressure_unit());
+}
+std::string Units::speed_text(double kmh) const {
+    return format("%.1f %s", speed_from_kmh(kmh), speed_unit());
+}
+std::string Units::rate_text(double lha) const {
+    return format("%.*f %s", rate_decimals(), rate_from_lha(lha), rate_unit());
+}
+
+}  // namespace sprayd::spraytop

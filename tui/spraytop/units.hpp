@@ -1,0 +1,41 @@
+// What the operator reads and types: bar or psi, km/h or mph, L/ha or US gal/ac. The wire is
+// always metric (bar, km/h, L/ha); conversion happens only here, at the screen's edge.
+#pragma once
+
+#include <string>
+
+namespace sprayd::spraytop {
+
+enum class UnitSystem { metric, imperial };
+
+class Units {
+  public:
+    explicit Units(UnitSystem system = UnitSystem::metric) : system_(system) {}
+    UnitSystem system() const { return system_; }
+
+    const char* pressure_unit() const;
+    double pressure_from_bar(double bar) const;
+    double pressure_to_bar(double shown) const;
+    int pressure_decimals() const;  // bar 2 (0.01 bar), psi 1 (0.1 psi): about the same step
+
+    const char* speed_unit() const;
+    double speed_from_kmh(double kmh) const;
+
+    const char* rate_unit() const;
+    double rate_from_lha(double lha) const;
+    double rate_to_lha(double shown) const;
+    int rate_decimals() const;
+
+    /// "3.00 bar", "43.5 psi"
+    std::string pressure_text(double bar) const;
+    std::string speed_text(double kmh) const;
+    std::string rate_text(double lha) const;
+
+  private:
+    UnitSystem system_;
+};
+
+/// printf-style formatting into a std::string.
+std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+
+}  // namespace sprayd::spraytop
