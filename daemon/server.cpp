@@ -538,8 +538,9 @@ void Server::tick() {
             return;
         }
         if (e.kind == RtEvent::Kind::sections_by_scenario) {
-            record("sections", "scenario", history::sections_label(intent_.sections),
-                   history::sections_label(e.value), std::nullopt, wall_ms(e.t_s));
+            if (e.value != intent_.sections)
+                record("sections", "scenario", history::sections_label(intent_.sections),
+                       history::sections_label(e.value), std::nullopt, wall_ms(e.t_s));
             intent_.sections = e.value;
             log::info("scenario switched sections to mask " + std::to_string(e.value));
             return;
@@ -716,7 +717,7 @@ json Server::handle(Session& s, const json& req) {
         if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
         record("setpoint", s.peer().user, config::format_number(intent_.setpoint_bar),
-               config::format_number(bar), "bar");
+               config::format_number(bar));
         remember("setpoint_bar", config::format_number(bar));
         intent_.setpoint_bar = bar;
         log::info("pressure set-point " + config::format_number(bar) + " bar by " + s.peer().user);
@@ -728,7 +729,7 @@ json Server::handle(Session& s, const json& req) {
         if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
         record("rate", s.peer().user, config::format_number(intent_.rate_lha),
-               config::format_number(lha), "L/ha");
+               config::format_number(lha));
         remember("rate_lha", config::format_number(lha));
         intent_.rate_lha = lha;
         log::info("target rate " + config::format_number(lha) + " L/ha by " + s.peer().user);
@@ -739,7 +740,7 @@ json Server::handle(Session& s, const json& req) {
         if (!need_number(req, "kmh", 0.0, 60.0, "km/h", kmh, err, id)) return err;
         if (!push({RtCommand::Kind::set_speed, 0, kmh, 0, 0}))
             return protocol::error(id, Error::busy, "the control loop is busy; try again");
-        record("speed", s.peer().user, std::nullopt, config::format_number(kmh), "km/h, typed");
+        record("speed", s.peer().user, std::nullopt, config::format_number(kmh), "typed");
         log::info("typed speed " + config::format_number(kmh) + " km/h by " + s.peer().user);
         return with_id({{"class", cls}, {"ok", true}, {"speed_kmh", kmh}});
     }
@@ -804,7 +805,7 @@ json Server::handle(Session& s, const json& req) {
             if (!push({RtCommand::Kind::set_rate, 0, lha, 0, 0}))
                 return protocol::error(id, Error::busy, "the control loop is busy; try again");
             record("rate", s.peer().user, config::format_number(intent_.rate_lha),
-                   config::format_number(lha), "L/ha, nudge " + dir);
+                   config::format_number(lha), "nudge " + dir);
             remember("rate_lha", config::format_number(lha));
             intent_.rate_lha = lha;
             log::info("nudge " + dir + ": target rate " + config::format_number(lha) + " L/ha by " +
@@ -818,7 +819,7 @@ json Server::handle(Session& s, const json& req) {
             if (!push({RtCommand::Kind::set_pressure, 0, bar, 0, 0}))
                 return protocol::error(id, Error::busy, "the control loop is busy; try again");
             record("setpoint", s.peer().user, config::format_number(intent_.setpoint_bar),
-                   config::format_number(bar), "bar, nudge " + dir);
+                   config::format_number(bar), "nudge " + dir);
             remember("setpoint_bar", config::format_number(bar));
             intent_.setpoint_bar = bar;
             log::info("nudge " + dir + ": pressure set-point " + config::format_number(bar) +
