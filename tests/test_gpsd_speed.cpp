@@ -276,6 +276,10 @@ TEST(GpsdSpeedSource, FallbackCanThenGpsdThenFixedAndBack) {
     EXPECT_NEAR(last.speed_kmh, 9.0, 0.004);
     EXPECT_FALSE(sup.alarm(control::Alarm::speed_fallback));
     ASSERT_TRUE(wait_for([&] { return gps.fixes() > 0; }, 10s)) << "gpsd gave no fix";
+    // From here on every change counts (before the first frame, the loop may have started on
+    // the typed speed for a few periods).
+    drain();
+    sources.clear();
 
     frames = false;  // the tractor ECU goes quiet: the GPS stands in
     ASSERT_TRUE(wait_for([&] { return source_is(speed::Source::gpsd); }, 3s));
