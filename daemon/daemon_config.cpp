@@ -117,6 +117,8 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
         t.number("signal_timeout_s", s.signal_timeout_s, 0.002, 0.04,
                  "s (alarms must come within 50 ms)");
         t.number("stuck_s", s.stuck_s, 0.0, 60.0, "s");
+        t.number("off_target_pct", s.off_target_pct, 1.0, 100.0, "%");
+        t.number("off_target_s", s.off_target_s, 0.0, 600.0, "s");
         t.number("debounce_s", s.debounce_s, 0.0, 0.04, "s (alarms must come within 50 ms)");
         if (s.signal_timeout_s + s.debounce_s > 0.04)
             t.problem("signal_timeout_s",

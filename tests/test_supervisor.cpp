@@ -267,3 +267,35 @@ TEST(Supervisor, OutOfRangeWithReadingsOnlyEveryFewPeriods) {
         }
     }
 }
+
+TEST(Supervisor, OffTargetWhenThePressureStaysFarFromTheSetPoint) {
+    Rig r;  // readings that wobble, as a real transducer's do (a frozen one would be "stuck")
+    r.sup.set_sections(0x3F);
+    r.sup.set_pressure_setpoint(3.0);
+    r.sup.set_mode(Mode::pressure);
+    // 2.8 bar is 6.7 % off: inside the 10 % band, never an alarm.
+    for (int k = 0; k < 8000; ++k)
+        r.step(2.8 + 1e-4 * (k % 2));
+    EXPECT_FALSE(r.sup.alarm(Alarm::off_target));
+    // 2.0 bar is 33 % off: the alarm after 5 s, not before.
+    for (int k = 0; k < 4900; ++k)
+        r.step(2.0 + 1e-4 * (k % 2));
+    EXPECT_FALSE(r.sup.alarm(Alarm::off_target));
+    for (int k = 0; k < 300; ++k)
+        r.step(2.0 + 1e-4 * (k % 2));
+    EXPECT_TRUE(r.sup.alarm(Alarm::off_target));
+    EXPECT_EQ(alarm_code(Alarm::off_target), "off_target");
+    // Back to 2.8 bar: still more than half the band off, so it stays ...
+    for (int k = 0; k < 1000; ++k)
+        r.step(2.8 + 1e-4 * (k % 2));
+    EXPECT_TRUE(r.sup.alarm(Alarm::off_target));
+    // ... and clears within 5 % of the set-point.
+    for (int k = 0; k < 1000; ++k)
+        r.step(2.95 + 1e-4 * (k % 2));
+    EXPECT_FALSE(r.sup.alarm(Alarm::off_target));
+    // Not regulating (off): no alarm, however far.
+    r.sup.set_mode(Mode::off);
+    for (int k = 0; k < 8000; ++k)
+        r.step(1.0 + 1e-4 * (k % 2));
+    EXPECT_FALSE(r.sup.alarm(Alarm::off_target));
+}

@@ -41,6 +41,8 @@ std::string_view alarm_code(Alarm a) {
             return "too_slow";
         case Alarm::speed_fallback:
             return "speed_fallback";
+        case Alarm::off_target:
+            return "off_target";
         case Alarm::count:
             break;
     }
@@ -69,6 +71,9 @@ std::string_view alarm_message(Alarm a) {
             return "The preferred speed source is lost: the speed comes from the next one in "
                    "the configured order (see speed_source), or there is none and rate mode "
                    "holds the valve.";
+        case Alarm::off_target:
+            return "Pressure off target: regulating, it has stayed far from the set-point for "
+                   "seconds. Check for blocked nozzles or filters, the pump and the valve.";
         case Alarm::count:
             break;
     }
@@ -232,6 +237,20 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
         out.regulating = true;
     } else if (mode_ == Mode::manual && t < jog_until_s_) {
         u = jog_dir_ * reg_.jog_voltage_v;
+    }
+    // Off target: the pressure (through a 0.1 s lag, against the pump ripple) stays too far from
+    // a set-point the controller is working on.
+    const double lag = 1.0 - std::exp(-in.dt_s / 0.1);
+    off_filt_bar_ = off_filt_bar_ < 0.0 ? bar : off_filt_bar_ + lag * (bar - off_filt_bar_);
+    const double sp_bar = out.setpoint_pa * 1e-5;
+    const double off = sp_bar > 0.0 ? std::abs(off_filt_bar_ - sp_bar) / sp_bar * 100.0 : 0.0;
+    if (out.regulating && safe_.off_target_s > 0.0 && off > safe_.off_target_pct) {
+        if (off_since_s_ < 0.0) off_since_s_ = t;
+        if (t - off_since_s_ >= safe_.off_target_s) raise(Alarm::off_target, true, t);
+    } else {
+        off_since_s_ = -1.0;
+        // Cleared once back within half the band, or when not regulating.
+        if (!out.regulating || off < 0.5 * safe_.off_target_pct) raise(Alarm::off_target, false, t);
     }
     was_regulating_ = out.regulating;
     last_voltage_ = u;

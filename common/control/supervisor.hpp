@@ -26,6 +26,7 @@ enum class Alarm : std::uint8_t {
     too_fast,               // rate mode: the nozzles cannot give the rate at this speed
     too_slow,
     speed_fallback,  // the preferred speed source is lost: another one (or none) is used
+    off_target,      // regulating, but the pressure stays far from the set-point
     count
 };
 inline constexpr std::size_t kAlarmCount = static_cast<std::size_t>(Alarm::count);
@@ -42,6 +43,10 @@ struct SafetyParams {
     double signal_timeout_s = 0.02;       // no fresh reading this long: lost
     double stuck_s = 1.0;                 // unchanged this long while driven: stuck (0: off)
     double debounce_s = 0.01;             // a fault must last this long to count
+    // Regulating, yet further than this from the set-point for this long: something the
+    // controller cannot fix (blocked nozzles, a worn pump, a seized valve). 0 s: off.
+    double off_target_pct = 10.0;
+    double off_target_s = 5.0;
 };
 
 struct RegulationParams {
@@ -122,7 +127,9 @@ class Supervisor {
     int jog_dir_ = 0;
     double last_voltage_ = 0.0;
     double v_filt_kmh_ = 0.0;
-    double rate_sp_bar_ = -1.0;  // the rate-limited rate-mode set-point; < 0: not yet set
+    double rate_sp_bar_ = -1.0;   // the rate-limited rate-mode set-point; < 0: not yet set
+    double off_filt_bar_ = -1.0;  // the pressure through a 0.1 s lag, for off_target
+    double off_since_s_ = -1.0;
     double area_m2_ = 0.0;
     double volume_l_ = 0.0;
 
