@@ -13,6 +13,7 @@
 #include "can/j1939.hpp"
 #include "can_speed_source.hpp"
 #include "control/registry.hpp"
+#include "loop_rig.hpp"
 #include "replay_speed_source.hpp"
 #include "rt_loop.hpp"
 #include "sim_plant_io.hpp"
@@ -86,17 +87,10 @@ TEST(CanSpeedSource, TakesOnlyItsOwnForwardFrames) {
 
 TEST(CanSpeedSource, FallbackToTheTypedSpeedWhenFramesStopAndBack) {
     Pair p;
-    sim::Scenario sc;
-    SimPlantIo io(sc, 6, 8, 2.0);
-    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
-                            rate::NozzleRating{});
-    control::ControllerSettings s;
-    std::vector<std::unique_ptr<control::Controller>> cs;
-    cs.push_back(control::make_controller("sprayd", s, 0.001));
-    RtOptions o;
-    o.realtime = false;
     speed::SelectorParams sp{{{speed::Source::can, 0.3}, {speed::Source::fixed, 1e9}}, 5.0};
-    RtLoop rt(o, io, sup, std::move(cs), 0, sp);
+    test::LoopRig rig({}, sp);
+    RtLoop& rt = *rig.loop;
+    const control::Supervisor& sup = rig.sup;
     rt.set_can_speed(p.src.get());
     rt.push_command({RtCommand::Kind::set_speed, 0, 4.0, 0, 0});
     std::vector<std::uint8_t> sources;

@@ -21,6 +21,7 @@
 #include "control/registry.hpp"
 #include "daemon_process.hpp"
 #include "gpsd_speed_source.hpp"
+#include "loop_rig.hpp"
 #include "rt_loop.hpp"
 #include "sim_plant_io.hpp"
 
@@ -230,18 +231,11 @@ TEST(GpsdSpeedSource, FallbackCanThenGpsdThenFixedAndBack) {
     CanSpeedSource can(sv[0], cc);
     const int peer = sv[1];
 
-    sim::Scenario sc;
-    SimPlantIo io(sc, 6, 8, 2.0);
-    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
-                            rate::NozzleRating{});
-    control::ControllerSettings s;
-    std::vector<std::unique_ptr<control::Controller>> cs;
-    cs.push_back(control::make_controller("sprayd", s, 0.001));
-    RtOptions o;
-    o.realtime = false;
     speed::SelectorParams sp;
     sp.order = {{speed::Source::can, 0.3}, {speed::Source::gpsd, 1.5}, {speed::Source::fixed, 1e9}};
-    RtLoop rt(o, io, sup, std::move(cs), 0, sp);
+    test::LoopRig rig({}, sp);
+    RtLoop& rt = *rig.loop;
+    const control::Supervisor& sup = rig.sup;
     rt.set_can_speed(&can);
     rt.set_gpsd_speed(&gps);
     rt.push_command({RtCommand::Kind::set_speed, 0, 4.0, 0, 0});

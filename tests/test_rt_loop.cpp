@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "control/registry.hpp"
+#include "loop_rig.hpp"
 #include "rt_loop.hpp"
 #include "sim_plant_io.hpp"
 
@@ -166,15 +167,9 @@ TEST(RtLoop, SpeedFallsBackToTheTypedSpeedAndRecovers) {
     sim::Scenario sc;
     sc.speed = {{0.0, 8.0}};
     sc.faults = {{1.0, 1.0, sim::FaultKind::speed_lost}};
-    SimPlantIo io(sc, 6, 8, 2.0);
-    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
-                            rate::NozzleRating{});
-    control::ControllerSettings s;
-    std::vector<std::unique_ptr<control::Controller>> cs;
-    cs.push_back(control::make_controller("sprayd", s, 0.001));
-    RtOptions o;
-    o.realtime = false;
-    RtLoop rt(o, io, sup, std::move(cs), 0, RtLoop::sim_speed());
+    test::LoopRig rig(sc);
+    RtLoop& rt = *rig.loop;
+    const control::Supervisor& sup = rig.sup;
     rt.push_command({RtCommand::Kind::set_speed, 0, 5.0, 0, 0});
     std::vector<RtEvent> events;
     auto run = [&](int ms) {
@@ -228,15 +223,11 @@ struct NozzleSpy final : control::Controller {
 TEST(RtLoop, SectionsReachThePlantAndTheControllerInTheSamePeriod) {
     sim::Scenario sc;
     sc.speed = {{0.0, 8.0}};
-    SimPlantIo io(sc, 6, 8, 2.0);
-    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
-                            rate::NozzleRating{});
-    std::vector<std::unique_ptr<control::Controller>> cs;
-    cs.push_back(std::make_unique<NozzleSpy>());
-    auto* spy = static_cast<NozzleSpy*>(cs.back().get());
-    RtOptions o;
-    o.realtime = false;
-    RtLoop rt(o, io, sup, std::move(cs), 0);
+    auto owned = std::make_unique<NozzleSpy>();
+    auto* spy = owned.get();
+    test::LoopRig rig(sc, RtLoop::sim_speed(), std::move(owned));
+    RtLoop& rt = *rig.loop;
+    const SimPlantIo& io = rig.io;
     using K = RtCommand::Kind;
     rt.push_command({K::set_sections, 0x3F, 0, 0, 0});
     rt.push_command({K::set_pressure, 0, 3.0, 0, 0});

@@ -6,16 +6,13 @@
 #include <string>
 
 #include "client.hpp"
+#include "usage_error.hpp"
 
 namespace sprayd::tui {
 
 using nlohmann::json;
 
 namespace {
-
-struct Usage : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
 
 double parse_number(const std::string& s, const std::string& what) {
     std::size_t used = 0;

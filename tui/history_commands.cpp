@@ -14,15 +14,13 @@
 #include "client.hpp"
 #include "history/export.hpp"
 #include "history/schema.hpp"
+#include "usage_error.hpp"
 
 namespace sprayd::tui {
 
 using nlohmann::json;
 
 namespace {
-struct Usage : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
 
 // "1s", "500ms", "2min", "1h", or a bare number of seconds.
 std::int64_t parse_every_ms(const std::string& s) {

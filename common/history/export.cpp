@@ -194,6 +194,7 @@ bool Cursor::next(json& row) {
         done_ = true;
         return false;
     }
+    row_t_ms_ = st_.int64(0);
     switch (q_.table) {
         case Table::samples:
             row = json::array({iso_ms(st_.int64(0)), st_.real(1), st_.real(2), st_.real(3),
@@ -228,6 +229,7 @@ bool Cursor::next(json& row) {
 bool Cursor::next_bucket(json& row) {
     auto emit = [&](const Bucket& b) {
         const double n = b.n;
+        row_t_ms_ = b.t_ms;
         row = json::array(
             {iso_ms(b.t_ms), static_cast<std::int64_t>(std::llround(n)),
              round_to(b.p_sum / n, 1e-4), round_to(b.p_min, 1e-4), round_to(b.p_max, 1e-4),
@@ -363,7 +365,6 @@ std::unique_ptr<RowWriter> make_writer(std::string_view format, std::ostream& ou
 Series recent_series(Db& db, std::int64_t to_ms, std::int64_t span_ms, int points) {
     Series s;
     const std::int64_t every = std::max<std::int64_t>(1, span_ms / std::max(1, points));
-    s.every_s = static_cast<double>(every) / 1000.0;
     Query q;
     q.table = Table::samples;
     q.from_ms = to_ms - span_ms;
@@ -376,9 +377,7 @@ Series recent_series(Db& db, std::int64_t to_ms, std::int64_t span_ms, int point
     Cursor c(db, q);
     json row;
     while (c.next(row)) {
-        const auto t = parse_time_ms(row[0].get<std::string>());
-        if (!t) continue;
-        s.t.push_back(round_to(static_cast<double>(*t - to_ms) / 1000.0, 0.001));
+        s.t.push_back(round_to(static_cast<double>(c.row_time_ms() - to_ms) / 1000.0, 0.001));
         s.pressure_bar.push_back(row[2].get<double>());
         s.setpoint_bar.push_back(row[5].get<double>());
     }

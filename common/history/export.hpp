@@ -44,6 +44,8 @@ class Cursor {
     bool next(nlohmann::json& row);
     /// The number of stored rows the query reads (for progress), counted once.
     std::int64_t source_rows();
+    /// The time of the row next() returned last (an interval's start when downsampling), ms.
+    std::int64_t row_time_ms() const { return row_t_ms_; }
 
   private:
     bool next_bucket(nlohmann::json& row);
@@ -62,6 +64,7 @@ class Cursor {
         std::int64_t mode = 0, sections = 0;
     } bucket_;
     bool have_bucket_ = false, done_ = false;
+    std::int64_t row_t_ms_ = 0;
 };
 
 /// The open sections of a mask, as people number them: "1 2 3 5" (empty: all closed).

@@ -28,28 +28,7 @@ CREATE TABLE samples(
   sections INTEGER NOT NULL,
   target_rate_lha REAL NOT NULL,
   actual_rate_lha REAL NOT NULL);
-CREATE TABLE samples_1s(
-  t_ms INTEGER PRIMARY KEY,
-  n INTEGER NOT NULL,
-  pressure_mean REAL NOT NULL, pressure_min REAL NOT NULL, pressure_max REAL NOT NULL,
-  setpoint_mean REAL NOT NULL,
-  speed_mean REAL NOT NULL, speed_min REAL NOT NULL, speed_max REAL NOT NULL,
-  valve_deg_mean REAL NOT NULL,
-  voltage_mean REAL NOT NULL, voltage_min REAL NOT NULL, voltage_max REAL NOT NULL,
-  target_rate_mean REAL NOT NULL,
-  actual_rate_mean REAL NOT NULL, actual_rate_min REAL NOT NULL, actual_rate_max REAL NOT NULL,
-  mode INTEGER NOT NULL, sections INTEGER NOT NULL);
-CREATE TABLE samples_1m(
-  t_ms INTEGER PRIMARY KEY,
-  n INTEGER NOT NULL,
-  pressure_mean REAL NOT NULL, pressure_min REAL NOT NULL, pressure_max REAL NOT NULL,
-  setpoint_mean REAL NOT NULL,
-  speed_mean REAL NOT NULL, speed_min REAL NOT NULL, speed_max REAL NOT NULL,
-  valve_deg_mean REAL NOT NULL,
-  voltage_mean REAL NOT NULL, voltage_min REAL NOT NULL, voltage_max REAL NOT NULL,
-  target_rate_mean REAL NOT NULL,
-  actual_rate_mean REAL NOT NULL, actual_rate_min REAL NOT NULL, actual_rate_max REAL NOT NULL,
-  mode INTEGER NOT NULL, sections INTEGER NOT NULL);
+%AGGREGATES%
 CREATE TABLE events(
   id INTEGER PRIMARY KEY,
   t_ms INTEGER NOT NULL,
@@ -78,7 +57,28 @@ CREATE INDEX jobs_time ON jobs(started_ms);
 CREATE TABLE state(key TEXT PRIMARY KEY, value TEXT NOT NULL, t_ms INTEGER NOT NULL);
 )sql";
 
-const char* const kMigrations[] = {kV1};
+// The 1 s and 1 min aggregates have the same columns.
+constexpr const char* kAggregateColumns = R"sql((
+  t_ms INTEGER PRIMARY KEY,
+  n INTEGER NOT NULL,
+  pressure_mean REAL NOT NULL, pressure_min REAL NOT NULL, pressure_max REAL NOT NULL,
+  setpoint_mean REAL NOT NULL,
+  speed_mean REAL NOT NULL, speed_min REAL NOT NULL, speed_max REAL NOT NULL,
+  valve_deg_mean REAL NOT NULL,
+  voltage_mean REAL NOT NULL, voltage_min REAL NOT NULL, voltage_max REAL NOT NULL,
+  target_rate_mean REAL NOT NULL,
+  actual_rate_mean REAL NOT NULL, actual_rate_min REAL NOT NULL, actual_rate_max REAL NOT NULL,
+  mode INTEGER NOT NULL, sections INTEGER NOT NULL);)sql";
+
+std::string migration(int from_version) {
+    std::string sql = from_version == 0 ? kV1 : "";
+    const auto at = sql.find("%AGGREGATES%");
+    if (at != std::string::npos)
+        sql.replace(at, 12,
+                    std::string("CREATE TABLE samples_1s") + kAggregateColumns +
+                        "\nCREATE TABLE samples_1m" + kAggregateColumns);
+    return sql;
+}
 
 std::string utc_stamp() {
     const std::time_t now = std::time(nullptr);
@@ -103,7 +103,7 @@ void migrate(Db& db) {
     for (auto v = version; v < kSchemaVersion; ++v) {
         db.exec("BEGIN IMMEDIATE");
         try {
-            db.exec(kMigrations[v]);
+            db.exec(migration(static_cast<int>(v)));
             db.exec("PRAGMA user_version = " + std::to_string(v + 1));
             db.exec("COMMIT");
         } catch (...) {

@@ -144,40 +144,34 @@ void Writer::add_samples(const std::vector<SampleRow>& rows) {
     }
 }
 
-void Writer::add_event(EventRow e) {
+void Writer::push(Op op) {
     std::lock_guard lk(m_);
-    in_ops_.emplace_back(std::move(e));
+    in_ops_.push_back(std::move(op));
     ++handed_in_;
+}
+
+void Writer::add_event(EventRow e) {
+    push(std::move(e));
 }
 
 void Writer::alarm_raised(const std::string& code, std::int64_t t_ms, const std::string& message) {
-    std::lock_guard lk(m_);
-    in_ops_.emplace_back(AlarmUp{code, message, t_ms});
-    ++handed_in_;
+    push(AlarmUp{code, message, t_ms});
 }
 
 void Writer::alarm_cleared(const std::string& code, std::int64_t t_ms) {
-    std::lock_guard lk(m_);
-    in_ops_.emplace_back(AlarmDown{code, t_ms});
-    ++handed_in_;
+    push(AlarmDown{code, t_ms});
 }
 
 void Writer::set_state(const std::string& key, const std::string& value, std::int64_t t_ms) {
-    std::lock_guard lk(m_);
-    in_ops_.emplace_back(StateSet{key, value, t_ms});
-    ++handed_in_;
+    push(StateSet{key, value, t_ms});
 }
 
 void Writer::job_start(const std::string& name, std::int64_t t_ms) {
-    std::lock_guard lk(m_);
-    in_ops_.emplace_back(JobStart{name, t_ms});
-    ++handed_in_;
+    push(JobStart{name, t_ms});
 }
 
 void Writer::job_stop(std::int64_t t_ms) {
-    std::lock_guard lk(m_);
-    in_ops_.emplace_back(JobStop{t_ms});
-    ++handed_in_;
+    push(JobStop{t_ms});
 }
 
 WriterStatus Writer::status() const {

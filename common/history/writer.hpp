@@ -140,6 +140,7 @@ class Writer {
         double area = 0, volume = 0;
     };
 
+    void push(Op op);  // into the inbox
     void run();
     bool commit_batch(bool final);
     void prepare();
