@@ -8,6 +8,7 @@
 #include <optional>
 #include <string_view>
 
+#include "config/settings.hpp"
 #include "control/registry.hpp"
 #include "sim/control_benchmark.hpp"
 
@@ -120,6 +121,11 @@ void add_control_command(CLI::App& app, ControlOptions& opt) {
                 "One JSON object per scenario and line: {\"scenario\", \"results\": [...]}");
     c->add_flag("--detail", opt.detail,
                 "robust: also print every grid point's settle times, one line per point");
+    c->add_option("--config", opt.config,
+                  "A sprayd.toml: its [plant] tables are the true plant every controller runs on "
+                  "(robust and population perturb it), its [design] and [controller.*] tables "
+                  "the controllers' design and gains")
+        ->check(CLI::ExistingFile);
     c->add_option("--trace-dir", opt.trace_dir,
                   "Also write every run (but robust) as CSV to DIR/SCENARIO_CONTROLLER.csv, "
                   "one row per 5 ms, for scripts/plots");
@@ -138,9 +144,15 @@ int run_control(const ControlOptions& opt) {
     sim::BenchmarkOptions bo;
     bo.quick = opt.quick;
     bo.seed = opt.seed;
+    if (!opt.config.empty()) {
+        const config::ModelSettings ms = config::load_model_settings(opt.config);
+        bo.plant = ms.plant;
+        bo.controllers = ms.controllers;
+    }
     const auto start = std::chrono::steady_clock::now();
     if (!opt.json)
-        std::printf("spraybench control: evaluation model, seed %lld%s\n",
+        std::printf("spraybench control: evaluation model%s%s, seed %lld%s\n",
+                    opt.config.empty() ? "" : " from ", opt.config.c_str(),
                     static_cast<long long>(opt.seed), opt.quick ? ", quick" : "");
     for (const auto& s : scenarios) {
         std::vector<sim::BenchmarkResult> results;

@@ -17,6 +17,7 @@ struct ControlOptions {
     bool json = false;
     bool detail = false;
     std::string trace_dir;
+    std::string config;  // a sprayd.toml: the true plant from [plant], the design and gains
 };
 
 void add_control_command(CLI::App& app, ControlOptions& opt);

@@ -101,10 +101,17 @@ int run_sim(const SimOptions& opt) {
     const double dt = 0.001;
 
     std::unique_ptr<model::Plant> plant;
-    if (opt.plant == "full")
-        plant = std::make_unique<model::EvaluationModel>(ms.plant);
-    else
+    if (opt.plant == "full") {
+        auto full = std::make_unique<model::EvaluationModel>(ms.plant);
+        ms.controllers.oracle_plant = full.get();  // the oracle reads the plant it runs on
+        plant = std::move(full);
+    } else {
+        if (opt.controller == "oracle" && !open_loop)
+            throw CLI::ValidationError("--controller",
+                                       "the oracle reads the evaluation model's valve; use it "
+                                       "with --plant full");
         plant = std::make_unique<model::ReducedModel>(smc.design, dt);
+    }
     if (opt.nozzles >= 0) plant->set_nozzles_open(opt.nozzles);
 
     double start_deg = plant->steady_angle_deg(st.from_bar * kPa);

@@ -9,3 +9,16 @@ set_tests_properties(bench.control_once PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPR
 add_test(NAME bench.control_table COMMAND ${SPRAYBENCH} control --quick --scenario step --controller sprayd --controller oracle)
 set_tests_properties(bench.control_table PROPERTIES PASS_REGULAR_EXPRESSION
   "### step.*\\| controller \\| settle_s \\|.*\\| sprayd \\| 0\\.[0-9]+ \\|.*\\| oracle \\| 0\\.[0-9]+ \\|")
+
+# Any plant from a file: the true plant of every controller from [plant], the design unchanged.
+# With 0.32 s delays (0.23 / 0.15 s in Table II) even the oracle settles 2 -> 3 bar later than
+# its 0.525 s on the Table II plant.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/slow_mount.toml
+  "[plant.valve]\ndelay_closing_s = 0.32\ndelay_opening_s = 0.32\n")
+add_test(NAME bench.control_config COMMAND ${SPRAYBENCH} control --quick --scenario step --controller oracle
+  --json --config ${CMAKE_CURRENT_BINARY_DIR}/slow_mount.toml)
+set_tests_properties(bench.control_config PROPERTIES PASS_REGULAR_EXPRESSION
+  "\"settle_up_s\":(0\\.[6-9]|[1-9])")
+add_test(NAME cli.sim_oracle COMMAND ${SPRAYBENCH} sim --controller oracle --step 2:3 --duration 3 --every 100000)
+set_tests_properties(cli.sim_oracle PROPERTIES PASS_REGULAR_EXPRESSION
+  "oracle on the full model, 2 -> 3 bar at t = 1 s: settled \\(\\+-2 %, 50 ms mean\\) 0\\.5")

@@ -3,7 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <unistd.h>
+
+#include "config/settings.hpp"
 
 #include "control/registry.hpp"
 #include "control/supervisor.hpp"
@@ -81,6 +86,32 @@ TEST(ControlBenchmark, FieldRunReportsTheSprayedArea) {
     EXPECT_GT(within5, 50.0);
     EXPECT_GE(within10, within5);
     EXPECT_LE(within10, 100.0);
+}
+
+TEST(ControlBenchmark, TheTruePlantComesFromTheFile) {
+    // A sprayd.toml with a slower mount (0.32 s both ways) and a valve at half the speed: every
+    // controller runs on that plant, still designed on Table II.
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("sprayd_bench_plant_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const auto file = dir / "sprayd.toml";
+    std::ofstream(file) << "[plant.valve]\ndelay_closing_s = 0.32\ndelay_opening_s = 0.32\n"
+                           "[plant.motor]\nviscous_nm_s_per_rad = 6.6\n";
+    const config::ModelSettings ms = config::load_model_settings(file.string());
+    std::filesystem::remove_all(dir);
+    sim::BenchmarkOptions o;
+    o.quick = true;
+    o.plant = ms.plant;
+    o.controllers = ms.controllers;
+    EXPECT_EQ(o.controllers.sprayd.design.delay_closing_s, 0.23);  // the design is Table II's
+
+    const auto nominal = run("step", "oracle", true);
+    const auto slow = sim::run_control_scenario("step", "oracle", o);
+    ASSERT_TRUE(nominal.settle_s);
+    ASSERT_TRUE(slow.settle_s);
+    // 0.09 s more delay up, 0.17 s down, and half the valve speed: later, both ways.
+    EXPECT_GT(*slow.extra[0].value, *nominal.extra[0].value + 0.08);
+    EXPECT_GT(*slow.extra[1].value, *nominal.extra[1].value + 0.15);
 }
 
 TEST(ControlBenchmark, UnknownScenarioIsNamed) {

@@ -17,8 +17,7 @@ namespace {
 
 constexpr double kDt = 0.001;
 constexpr double kPa = 1e5;
-constexpr int kSections = 6;
-constexpr int kNozzlesPerSection = 8;  // 48 nozzles: the plant's default boom
+constexpr int kSections = 6;  // the plant's nozzles in 6 equal sections (48: 8 each)
 constexpr std::uint32_t kAllSections = (1u << kSections) - 1u;
 constexpr double kBand = 0.02;         // settled: within +-2 % ...
 constexpr double kWindowS = 0.05;      // ... on a 50 ms mean
@@ -34,6 +33,7 @@ struct Drive {
     std::vector<std::pair<double, double>> setpoints;  // (t, bar), pressure mode, in time order
     Scenario course;  // speed and sections over time (rate mode, section switching)
     std::uint32_t initial_sections = kAllSections;
+    double rate_lha = kRateTarget;  // rate mode's target
 };
 
 // The recorded run, every period.
@@ -41,6 +41,8 @@ struct Record {
     std::vector<double> t, sp, p, p_true, u, speed, valve;
     std::vector<int> nozzles;
     std::vector<char> regulating;
+    rate::NozzleRating rating;  // the plant's nozzles, as the supervisor rates them
+    double rate_lha = kRateTarget;
 };
 
 Drive step_drive(bool quick) {
@@ -96,8 +98,10 @@ Drive field_drive(bool quick) {
     return d;
 }
 
-int nozzles_for(std::uint32_t mask) {
-    return std::popcount(mask & kAllSections) * kNozzlesPerSection;
+// Open nozzles with the sections of `mask` open, on a boom of `total` nozzles.
+int nozzles_for(std::uint32_t mask, int total) {
+    return static_cast<int>(
+        std::lround(std::popcount(mask & kAllSections) * static_cast<double>(total) / kSections));
 }
 
 double setpoint_at(const Drive& d, double t) {
@@ -112,9 +116,10 @@ double setpoint_at(const Drive& d, double t) {
 Record run_drive(const Drive& d, std::string_view controller, const model::PlantParams& params,
                  const control::ControllerSettings& settings) {
     model::EvaluationModel plant(params);
-    plant.set_nozzles_open(nozzles_for(kAllSections));
+    const int total = params.nozzle.count;
+    plant.set_nozzles_open(nozzles_for(kAllSections, total));
     const double start_deg = plant.steady_angle_deg(d.initial_bar * kPa);
-    plant.set_nozzles_open(nozzles_for(d.initial_sections));
+    plant.set_nozzles_open(nozzles_for(d.initial_sections, total));
     plant.reset_steady(start_deg);
 
     control::ControllerSettings s = settings;
@@ -126,12 +131,14 @@ Record run_drive(const Drive& d, std::string_view controller, const model::Plant
     rating.pressure_bar = params.nozzle.pressure_bar;
     control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{}, rating);
     sup.set_controller(ctl.get());
-    sup.set_rate(kRateTarget);
+    sup.set_rate(d.rate_lha);
     sup.set_pressure_setpoint(setpoint_at(d, 0.0));
     sup.set_sections(d.initial_sections);
     sup.set_mode(d.mode);
 
     Record r;
+    r.rating = rating;
+    r.rate_lha = d.rate_lha;
     const auto steps = static_cast<std::size_t>(std::llround(d.duration_s / kDt));
     for (auto* v : {&r.t, &r.sp, &r.p, &r.p_true, &r.u, &r.speed, &r.valve})
         v->reserve(steps);
@@ -150,9 +157,9 @@ Record run_drive(const Drive& d, std::string_view controller, const model::Plant
         in.speed_kmh = speed;
         in.speed_valid = d.mode == control::Mode::rate;
         in.nozzles_total = plant.nozzles_total();
-        in.nozzles_for_sections = nozzles_for(sup.sections());
+        in.nozzles_for_sections = nozzles_for(sup.sections(), total);
         const control::SupervisorOutput out = sup.step(in);
-        plant.set_nozzles_open(nozzles_for(out.sections));
+        plant.set_nozzles_open(nozzles_for(out.sections, total));
 
         r.t.push_back(t);
         r.sp.push_back(out.setpoint_pa);
@@ -368,14 +375,14 @@ BenchmarkResult evaluate(const Record& r, std::string_view scenario, std::string
         res.extra.push_back({"unrecovered", static_cast<double>(never)});
     }
     if (scenario == "field") {
-        rate::NozzleRating rating;
+        const rate::NozzleRating& rating = r.rating;
         double area = 0.0, in5 = 0.0, in10 = 0.0;
         for (std::size_t k = 0; k < r.t.size(); ++k) {
             if (r.nozzles[k] == 0 || r.speed[k] <= 0.0) continue;
             const double da = r.speed[k] / 3.6 * r.nozzles[k] * rating.spacing_m * kDt;
             const double q =
                 rate::rate_for_pressure_lha(rating, std::max(0.0, r.p_true[k]) / kPa, r.speed[k]);
-            const double dev = std::abs(q / kRateTarget - 1.0);
+            const double dev = std::abs(q / r.rate_lha - 1.0);
             area += da;
             if (dev <= 0.05) in5 += da;
             if (dev <= 0.10) in10 += da;
@@ -396,10 +403,9 @@ Drive drive_for(std::string_view scenario, bool quick) {
 }
 
 TracePoint trace_point(const Record& r, std::size_t k) {
-    rate::NozzleRating rating;
     const double rate =
         r.nozzles[k] > 0 && r.speed[k] > 0.0
-            ? rate::rate_for_pressure_lha(rating, std::max(0.0, r.p_true[k]) / kPa, r.speed[k])
+            ? rate::rate_for_pressure_lha(r.rating, std::max(0.0, r.p_true[k]) / kPa, r.speed[k])
             : 0.0;
     return {r.t[k], r.sp[k] / kPa, r.p[k] / kPa, r.valve[k],
             r.u[k], r.nozzles[k],  r.speed[k],   rate};
