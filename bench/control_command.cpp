@@ -1,6 +1,7 @@
 #include "control_command.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "config/settings.hpp"
 #include "control/registry.hpp"
 #include "sim/control_benchmark.hpp"
+#include "sim/metrics.hpp"
 
 namespace sprayd::bench {
 
@@ -27,6 +29,8 @@ std::string cell(const std::optional<double>& v, std::string_view name) {
         std::snprintf(buf, sizeof buf, "%.3f", *v);
     else if (ends_with(name, "_pct"))
         std::snprintf(buf, sizeof buf, "%+.2f", *v);
+    else if (name.find("ratio") != std::string_view::npos)
+        std::snprintf(buf, sizeof buf, "%.2f", *v);
     else if (ends_with(name, "_per_s"))
         std::snprintf(buf, sizeof buf, "%.2f", *v);
     else if (ends_with(name, "_bar_s") || ends_with(name, "_ha"))
@@ -80,6 +84,58 @@ nlohmann::ordered_json to_json(std::string_view scenario,
     return out;
 }
 
+std::string ratio_cell(const std::optional<double>& settle_s,
+                       const std::optional<double>& oracle_s) {
+    const auto r = sim::settle_ratio(settle_s, oracle_s);
+    if (!r) return "-";
+    if (!std::isfinite(*r)) return "never";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", *r);
+    return buf;
+}
+
+std::string error_cell(const std::optional<double>& e) {
+    if (!e) return "-";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%+.1f%s", *e, sim::stuck(e) ? "!" : "");
+    return buf;
+}
+
+// One line per plant and controller: the plant's factors, then each step's settle time as a
+// ratio to the oracle's, each step's and ramp's error 10 s after ("!": stuck), the ramps'
+// tracking errors and the field's area within +-5 %.
+void print_population_detail(const sim::PopulationDetail& d) {
+    std::printf("\nplant km coulomb stiction_ratio delay_closing_s delay_opening_s gas_volume_l "
+                "pump_rpm nozzle_flow sections noise controller");
+    for (const auto& st : sim::population_steps())
+        std::printf(" ratio_%g-%g", st.from_bar, st.to_bar);
+    for (const auto& st : sim::population_steps())
+        std::printf(" err10_%g-%g", st.from_bar, st.to_bar);
+    for (const auto& rp : sim::population_ramps())
+        std::printf(" ramp_%g-%g@%g err10", rp.from_bar, rp.to_bar, rp.bar_per_s);
+    std::printf(" area5_pct reversals_per_s\n");
+    const std::size_t oracle = d.controllers.size() - 1;
+    for (std::size_t p = 0; p < d.plants.size(); ++p) {
+        const auto& pl = d.plants[p];
+        for (std::size_t c = 0; c < d.controllers.size(); ++c) {
+            const auto& r = d.runs[p][c];
+            std::printf("%d %.2f %.2f %.2f %.3f %.3f %.2f %.0f %.2f %d %.2f %s", pl.index,
+                        pl.km_scale, pl.coulomb_scale, pl.stiction_ratio, pl.delay_closing_s,
+                        pl.delay_opening_s, pl.gas_volume_l, pl.pump_rpm, pl.nozzle_flow_scale,
+                        pl.sections_open, pl.noise_scale, r.controller.c_str());
+            for (std::size_t i = 0; i < r.settle_s.size(); ++i)
+                std::printf(" %s", ratio_cell(r.settle_s[i], d.runs[p][oracle].settle_s[i]).c_str());
+            for (const auto& e : r.step_error_pct)
+                std::printf(" %s", error_cell(e).c_str());
+            for (std::size_t i = 0; i < r.ramp_error_pct.size(); ++i)
+                std::printf(" %.2f %s", r.ramp_error_pct[i],
+                            error_cell(r.ramp_end_error_pct[i]).c_str());
+            std::printf(" %.1f %.2f\n", r.area_within_5_pct,
+                        r.quiet_s > 0.0 ? r.reversals / r.quiet_s : 0.0);
+        }
+    }
+}
+
 void write_trace(const std::filesystem::path& file, const std::vector<sim::TracePoint>& tr) {
     std::ofstream out(file);
     if (!out) throw std::runtime_error("cannot write the trace " + file.string());
@@ -107,20 +163,32 @@ void add_control_command(CLI::App& app, ControlOptions& opt) {
         "controller on the same scenarios with the same seed, as a markdown table (or JSON). "
         "Scenarios: step (2 -> 3 -> 2 bar), sections (a 6-section boom switching at 3 bar), "
         "field (rate mode over a field run), robust (step over a grid of K_m, dead zone and "
-        "delays).");
-    c->add_option("--scenario", opt.scenarios, "Scenarios to run (default: all)")
+        "delays), population (random plants over the range of real sprayers: steps, ramps and "
+        "the field run on each, against the oracle on the same plant).");
+    c->add_option("--scenario", opt.scenarios,
+                  "Scenarios to run (default: step, sections, field, robust)")
         ->check(CLI::IsMember(scenarios));
     c->add_option("--controller", opt.controllers, "Controllers to compare (default: all)")
         ->check(CLI::IsMember(controllers));
-    c->add_option("--seed", opt.seed, "Seed of the sensor noise, the same for every controller")
+    c->add_option("--seed", opt.seed,
+                  "Seed of the sensor noise (population: and of the plants), the same for every "
+                  "controller")
         ->capture_default_str();
+    c->add_option("--plants", opt.plants, "population: how many plants to draw")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    c->add_option("--jobs", opt.jobs,
+                  "population: worker threads (default: one per core; the figures do not "
+                  "depend on it)")
+        ->check(CLI::Range(1, 256));
     c->add_flag("--quick", opt.quick,
                 "Short holds, a short field run and the corners of the robust grid (seconds, "
                 "for tests)");
     c->add_flag("--json", opt.json,
                 "One JSON object per scenario and line: {\"scenario\", \"results\": [...]}");
     c->add_flag("--detail", opt.detail,
-                "robust: also print every grid point's settle times, one line per point");
+                "robust: also print every grid point's settle times, one line per point; "
+                "population: every plant and every controller's run on it");
     c->add_option("--config", opt.config,
                   "A sprayd.toml: its [plant] tables are the true plant every controller runs on "
                   "(robust and population perturb it), its [design] and [controller.*] tables "
@@ -135,7 +203,7 @@ int run_control(const ControlOptions& opt) {
     std::vector<std::string> scenarios = opt.scenarios, controllers = opt.controllers;
     if (scenarios.empty())
         for (auto s : sim::control_scenario_names())
-            scenarios.emplace_back(s);
+            if (s != "population") scenarios.emplace_back(s);
     if (controllers.empty())
         for (auto c : control::benchmark_controller_names())
             controllers.emplace_back(c);
@@ -144,6 +212,8 @@ int run_control(const ControlOptions& opt) {
     sim::BenchmarkOptions bo;
     bo.quick = opt.quick;
     bo.seed = opt.seed;
+    bo.plants = opt.plants;
+    bo.jobs = opt.jobs;
     if (!opt.config.empty()) {
         const config::ModelSettings ms = config::load_model_settings(opt.config);
         bo.plant = ms.plant;
@@ -156,7 +226,12 @@ int run_control(const ControlOptions& opt) {
                     static_cast<long long>(opt.seed), opt.quick ? ", quick" : "");
     for (const auto& s : scenarios) {
         std::vector<sim::BenchmarkResult> results;
-        for (const auto& c : controllers) {
+        if (s == "population") {
+            sim::PopulationDetail detail;
+            results = sim::run_population(controllers, bo, &detail);
+            if (opt.detail) print_population_detail(detail);
+        }
+        for (const auto& c : s == "population" ? std::vector<std::string>{} : controllers) {
             std::vector<sim::TracePoint> trace;
             const bool traced = !opt.trace_dir.empty() && s != "robust";
             results.push_back(sim::run_control_scenario(s, c, bo, traced ? &trace : nullptr, 5));

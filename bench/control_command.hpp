@@ -17,7 +17,9 @@ struct ControlOptions {
     bool json = false;
     bool detail = false;
     std::string trace_dir;
-    std::string config;  // a sprayd.toml: the true plant from [plant], the design and gains
+    std::string config;
+    int plants = 100;  // population
+    int jobs = 0;      // population: threads, 0 = one per core  // a sprayd.toml: the true plant from [plant], the design and gains
 };
 
 void add_control_command(CLI::App& app, ControlOptions& opt);

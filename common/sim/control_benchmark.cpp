@@ -1,14 +1,21 @@
 #include "sim/control_benchmark.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <numeric>
+#include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "control/supervisor.hpp"
 #include "model/evaluation_model.hpp"
 #include "rate/rate.hpp"
+#include "sim/metrics.hpp"
 #include "sim/scenario.hpp"
 
 namespace sprayd::sim {
@@ -31,8 +38,10 @@ struct Drive {
     double duration_s = 10.0;
     double initial_bar = 2.0;  // the plant starts at rest where all nozzles read this
     std::vector<std::pair<double, double>> setpoints;  // (t, bar), pressure mode, in time order
-    Scenario course;  // speed and sections over time (rate mode, section switching)
+    bool ramped = false;  // the set-point is linear between the points (else it steps at each)
+    Scenario course;      // speed and sections over time (rate mode, section switching)
     std::uint32_t initial_sections = kAllSections;
+    std::uint32_t steady_sections = kAllSections;  // where the plant starts at rest
     double rate_lha = kRateTarget;  // rate mode's target
 };
 
@@ -106,8 +115,17 @@ int nozzles_for(std::uint32_t mask, int total) {
 
 double setpoint_at(const Drive& d, double t) {
     double bar = d.setpoints.empty() ? d.initial_bar : d.setpoints.front().second;
-    for (const auto& [ts, b] : d.setpoints)
-        if (t >= ts) bar = b;
+    for (std::size_t i = 0; i < d.setpoints.size(); ++i) {
+        const auto& [ts, b] = d.setpoints[i];
+        if (t < ts) {
+            if (d.ramped && i > 0) {
+                const auto& [t0, b0] = d.setpoints[i - 1];
+                bar = b0 + (b - b0) * (t - t0) / (ts - t0);
+            }
+            break;
+        }
+        bar = b;
+    }
     return bar;
 }
 
@@ -117,7 +135,7 @@ Record run_drive(const Drive& d, std::string_view controller, const model::Plant
                  const control::ControllerSettings& settings) {
     model::EvaluationModel plant(params);
     const int total = params.nozzle.count;
-    plant.set_nozzles_open(nozzles_for(kAllSections, total));
+    plant.set_nozzles_open(nozzles_for(d.steady_sections, total));
     const double start_deg = plant.steady_angle_deg(d.initial_bar * kPa);
     plant.set_nozzles_open(nozzles_for(d.initial_sections, total));
     plant.reset_steady(start_deg);
@@ -399,7 +417,7 @@ Drive drive_for(std::string_view scenario, bool quick) {
     if (scenario == "sections") return sections_drive(quick);
     if (scenario == "field") return field_drive(quick);
     throw std::invalid_argument("unknown scenario \"" + std::string(scenario) +
-                                "\"; known scenarios: step, sections, field, robust");
+                                "\"; known scenarios: step, sections, field, robust, population");
 }
 
 TracePoint trace_point(const Record& r, std::size_t k) {
@@ -414,7 +432,7 @@ TracePoint trace_point(const Record& r, std::size_t k) {
 }  // namespace
 
 std::vector<std::string_view> control_scenario_names() {
-    return {"step", "sections", "field", "robust"};
+    return {"step", "sections", "field", "robust", "population"};
 }
 
 std::vector<RobustPoint> robust_grid(bool quick) {
@@ -444,6 +462,8 @@ BenchmarkResult run_robust_point(const RobustPoint& g, std::string_view controll
 BenchmarkResult run_control_scenario(std::string_view scenario, std::string_view controller,
                                      const BenchmarkOptions& options,
                                      std::vector<TracePoint>* trace, int trace_every) {
+    if (scenario == "population")
+        return run_population({std::string(controller)}, options).front();
     model::PlantParams plant = options.plant;
     plant.sensor.seed = options.seed;
     if (scenario != "robust") {
@@ -492,6 +512,373 @@ BenchmarkResult run_control_scenario(std::string_view scenario, std::string_view
     res.extra.push_back(
         {"settle_median_s", std::isfinite(median) ? std::optional(median) : std::nullopt});
     return res;
+}
+
+// ---------------------------------------------------------------------------------------------
+// population
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+constexpr double kHoldS = kStuckAfterS;  // every step and ramp end is held this long
+constexpr double kLeadS = 1.0;           // at rest at the first set-point before the change
+constexpr double kQuietS = 2.0;          // reversals count where nothing changed this long
+
+std::uint32_t lowest_sections(int n) {
+    return (1u << static_cast<unsigned>(std::clamp(n, 0, kSections))) - 1u;
+}
+
+// A pair of steps, there and back (or one step when `back` is false), at rest before the first.
+Drive pair_drive(const PopulationStep& st, bool back, std::uint32_t sections) {
+    Drive d;
+    d.initial_bar = st.from_bar;
+    d.setpoints = {{0.0, st.from_bar}, {kLeadS, st.to_bar}};
+    if (back) d.setpoints.push_back({kLeadS + kHoldS, st.from_bar});
+    d.duration_s = kLeadS + (back ? 2.0 : 1.0) * kHoldS;
+    d.initial_sections = d.steady_sections = sections;
+    return d;
+}
+
+// A ramp down and the ramp back up at the same rate, each end held for kHoldS.
+Drive ramp_drive(const PopulationRamp& down, std::uint32_t sections) {
+    Drive d;
+    d.ramped = true;
+    d.initial_bar = down.from_bar;
+    const double ramp_s = std::abs(down.to_bar - down.from_bar) / down.bar_per_s;
+    const double t1 = kLeadS + ramp_s, t2 = t1 + kHoldS, t3 = t2 + ramp_s;
+    d.setpoints = {{0.0, down.from_bar}, {kLeadS, down.from_bar}, {t1, down.to_bar},
+                   {t2, down.to_bar},    {t3, down.from_bar}};
+    d.duration_s = t3 + kHoldS;
+    d.initial_sections = d.steady_sections = sections;
+    return d;
+}
+
+Trace trace_of(const Record& r) {
+    return {r.t, r.p, r.sp};
+}
+
+// One pump ripple period of the plant (its base harmonic is at twice the rotation): the judge's
+// mean takes a whole period, whatever the pump, so that no ripple is counted as an error.
+double ripple_window_s(const model::PlantParams& p) {
+    return 60.0 / (2.0 * p.pump.speed_rpm);
+}
+
+// Motor reversals while regulating where neither the set-point nor the nozzles have changed
+// for kQuietS (a set-point that still follows the speed through its filter is a change).
+void count_quiet_reversals(const Record& r, PopulationRun& run) {
+    double last_change_t = 0.0, last_u = 0.0;
+    for (std::size_t k = 0; k < r.t.size(); ++k) {
+        if (k > 0 && (r.nozzles[k] != r.nozzles[k - 1] ||
+                      std::abs(r.sp[k] - r.sp[k - 1]) > 1e-5 * std::abs(r.sp[k - 1])))
+            last_change_t = r.t[k];
+        if (r.regulating[k] && r.t[k] - last_change_t >= kQuietS) {
+            run.quiet_s += kDt;
+            if (r.u[k] * last_u < 0.0) run.reversals += 1.0;
+        }
+        if (r.u[k] != 0.0) last_u = r.u[k];
+    }
+}
+
+double iae_bar_s(const Record& r, double window_s) {
+    const auto mm = moving_mean(r.p, static_cast<std::size_t>(std::lround(window_s / kDt)));
+    double iae = 0.0;
+    for (std::size_t k = 0; k < r.t.size(); ++k)
+        if (r.regulating[k] && r.t[k] >= kLeadS) iae += std::abs(mm[k] - r.sp[k]) / kPa * kDt;
+    return iae;
+}
+
+PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view controller,
+                                   const BenchmarkOptions& options) {
+    const model::PlantParams params = population_params(pp, options.plant);
+    const double window_s = ripple_window_s(params);
+    const std::uint32_t sections = lowest_sections(pp.sections_open);
+    PopulationRun run;
+    run.controller = std::string(controller);
+
+    // Steps: the pairs there and back in one run each (2 <-> 3, 1 <-> 5), the small ones alone.
+    const auto steps = population_steps();
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+        const bool pair = i + 1 < steps.size() && steps[i + 1].from_bar == steps[i].to_bar &&
+                          steps[i + 1].to_bar == steps[i].from_bar;
+        const Record r = run_drive(pair_drive(steps[i], pair, sections), controller, params,
+                                   options.controllers);
+        const Trace tr = trace_of(r);
+        for (std::size_t j = 0; j < (pair ? 2u : 1u); ++j) {
+            const PopulationStep& st = steps[i + j];
+            const double t0 = kLeadS + static_cast<double>(j) * kHoldS;
+            const StepFigures f = step_figures(tr, t0, t0 + kHoldS, st.from_bar * kPa,
+                                               st.to_bar * kPa, kBand, window_s);
+            run.settle_s.push_back(f.settle_s);
+            run.overshoot_pct.push_back(f.overshoot_pct);
+            run.step_error_pct.push_back(error_after_pct(tr, t0, st.to_bar * kPa));
+        }
+        count_quiet_reversals(r, run);
+        run.iae_bar_s += iae_bar_s(r, window_s);
+        if (pair) ++i;
+    }
+
+    // Ramps: down and back up at each rate in one run.
+    const auto ramps = population_ramps();
+    for (std::size_t i = 0; i < ramps.size(); i += 2) {
+        const Drive d = ramp_drive(ramps[i], sections);
+        const Record r = run_drive(d, controller, params, options.controllers);
+        const Trace tr = trace_of(r);
+        for (std::size_t j = 0; j < 2; ++j) {
+            const double t0 = d.setpoints[1 + 2 * j].first, t1 = d.setpoints[2 + 2 * j].first;
+            run.ramp_error_pct.push_back(tracking_error_pct(tr, t0, t1, window_s));
+            run.ramp_end_error_pct.push_back(
+                error_after_pct(tr, t1, d.setpoints[2 + 2 * j].second * kPa));
+        }
+        count_quiet_reversals(r, run);
+        run.iae_bar_s += iae_bar_s(r, window_s);
+    }
+
+    // The field run in rate mode on the whole boom, at a rate the nozzles are sized for.
+    Drive field = field_drive(options.quick);
+    field.rate_lha = kRateTarget * pp.nozzle_flow_scale;
+    const Record r = run_drive(field, controller, params, options.controllers);
+    const BenchmarkResult fr = evaluate(r, "field", controller);
+    for (const auto& m : fr.extra) {
+        if (m.name == "area_within_5_pct") run.area_within_5_pct = m.value.value_or(0.0);
+        if (m.name == "area_within_10_pct") run.area_within_10_pct = m.value.value_or(0.0);
+    }
+    count_quiet_reversals(r, run);
+    return run;
+}
+
+double median_of(std::vector<double> v) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+std::optional<double> finite(double v) {
+    return std::isfinite(v) ? std::optional(v) : std::nullopt;
+}
+
+// sprayd at least as good as `other` on step `i`: it settled no later, or neither settled and
+// it ended no further off.
+bool at_least_as_good(const PopulationRun& mine, const PopulationRun& other, std::size_t i) {
+    if (mine.settle_s[i])
+        return !other.settle_s[i] || *mine.settle_s[i] <= *other.settle_s[i];
+    if (other.settle_s[i]) return false;
+    const double e_mine = mine.step_error_pct[i] ? std::abs(*mine.step_error_pct[i]) : 1e9;
+    const double e_other = other.step_error_pct[i] ? std::abs(*other.step_error_pct[i]) : 1e9;
+    return e_mine <= e_other;
+}
+
+}  // namespace
+
+std::vector<PopulationStep> population_steps() {
+    return {{2.0, 3.0}, {3.0, 2.0}, {1.0, 5.0}, {5.0, 1.0}, {2.0, 2.1}, {0.8, 1.0}};
+}
+
+std::vector<PopulationRamp> population_ramps() {
+    // In pairs: down, then back up at the same rate (one run each pair).
+    return {{4.0, 1.5, 1.0}, {1.5, 4.0, 1.0}, {4.0, 1.5, 0.25}, {1.5, 4.0, 0.25}};
+}
+
+std::vector<PopulationPlant> population_plants(int n, std::int64_t seed) {
+    std::vector<PopulationPlant> plants;
+    for (int i = 0; i < n; ++i) {
+        // Each plant from its own stream: plant i is the same whatever n and the threads.
+        std::seed_seq seq{static_cast<std::uint64_t>(seed), static_cast<std::uint64_t>(i)};
+        std::mt19937_64 rng(seq);
+        auto uniform = [&rng](double lo, double hi) {
+            return std::uniform_real_distribution<double>(lo, hi)(rng);
+        };
+        PopulationPlant p;
+        p.index = i;
+        p.km_scale = uniform(0.5, 2.0);
+        p.coulomb_scale = uniform(0.5, 2.0);
+        p.stiction_ratio = uniform(1.0, 2.0);
+        p.delay_closing_s = uniform(0.08, 0.32);
+        p.delay_opening_s = uniform(0.08, 0.32);
+        p.gas_volume_l = uniform(0.2, 2.0);
+        p.pump_rpm = uniform(450.0, 1000.0);
+        p.nozzle_flow_scale = uniform(0.5, 1.5);
+        p.sections_open = std::uniform_int_distribution<int>(1, kSections)(rng);
+        p.noise_scale = uniform(1.0, 5.0);
+        p.noise_seed = std::uniform_int_distribution<std::int64_t>(0, 2147483647)(rng);
+        plants.push_back(p);
+    }
+    return plants;
+}
+
+model::PlantParams population_params(const PopulationPlant& pp, const model::PlantParams& nominal) {
+    // K_m through C and F_c with F_s, as the robust grid perturbs them; then F_s from F_c.
+    model::PlantParams p = model::perturbed(nominal, pp.km_scale, pp.coulomb_scale);
+    p.motor.stiction_nm = p.motor.coulomb_nm * pp.stiction_ratio;
+    p.valve.delay_closing_s = pp.delay_closing_s;
+    p.valve.delay_opening_s = pp.delay_opening_s;
+    p.accumulator.gas_volume_l = pp.gas_volume_l;
+    p.pump.speed_rpm = pp.pump_rpm;
+    p.nozzle.flow_lpm *= pp.nozzle_flow_scale;
+    p.sensor.noise_bar *= pp.noise_scale;
+    p.sensor.seed = pp.noise_seed;
+    return p;
+}
+
+std::vector<BenchmarkResult> run_population(const std::vector<std::string>& controllers,
+                                            const BenchmarkOptions& options,
+                                            PopulationDetail* detail) {
+    PopulationDetail d;
+    d.plants = population_plants(options.plants, options.seed);
+    for (const auto& c : controllers)
+        if (c != "oracle") d.controllers.push_back(c);
+    d.controllers.emplace_back("oracle");
+    {
+        // An unknown name fails here, before any thread starts.
+        model::EvaluationModel probe(options.plant);
+        control::ControllerSettings s = options.controllers;
+        s.oracle_plant = &probe;
+        for (const auto& c : d.controllers)
+            (void)control::make_controller(c, s, kDt);
+    }
+    d.runs.assign(d.plants.size(), {});
+
+    // A pool over the plants: each worker takes the next plant and runs every controller on it.
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const auto jobs = static_cast<std::size_t>(options.jobs > 0 ? static_cast<unsigned>(options.jobs)
+                                                               : cores);
+    std::atomic<std::size_t> next{0};
+    std::exception_ptr failure;
+    std::mutex failure_mutex;
+    auto work = [&] {
+        for (std::size_t i = next++; i < d.plants.size(); i = next++) {
+            try {
+                std::vector<PopulationRun> runs;
+                for (const auto& c : d.controllers)
+                    runs.push_back(run_population_plant(d.plants[i], c, options));
+                d.runs[i] = std::move(runs);
+            } catch (...) {
+                const std::lock_guard lock(failure_mutex);
+                if (!failure) failure = std::current_exception();
+            }
+        }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t j = 1; j < std::min(jobs, d.plants.size()); ++j)
+        pool.emplace_back(work);
+    work();
+    for (auto& t : pool)
+        t.join();
+    if (failure) std::rethrow_exception(failure);
+
+    auto results = summarize_population(d, controllers);
+    if (detail != nullptr) *detail = std::move(d);
+    return results;
+}
+
+std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
+                                                  const std::vector<std::string>& controllers) {
+    auto index_of = [&d](std::string_view name) -> std::optional<std::size_t> {
+        for (std::size_t c = 0; c < d.controllers.size(); ++c)
+            if (d.controllers[c] == name) return c;
+        return std::nullopt;
+    };
+    const std::size_t oracle = *index_of("oracle");
+    std::vector<std::size_t> baselines;
+    for (std::size_t c = 0; c < d.controllers.size(); ++c)
+        if (d.controllers[c] != "sprayd" && d.controllers[c] != "oracle") baselines.push_back(c);
+
+    std::vector<BenchmarkResult> out;
+    for (const auto& name : controllers) {
+        const std::size_t c = *index_of(name);
+        BenchmarkResult res;
+        res.controller = name;
+        int cells = 0, settled = 0, stuck_runs = 0, no_yardstick = 0, good_cells = 0;
+        int good_plants = 0;
+        std::vector<double> ratios, ramp_errors, reversal_rates;
+        double worst_settle = 0.0, area5 = 0.0, area10 = 0.0, iae = 0.0;
+        double area5_min = std::numeric_limits<double>::infinity();
+        bool all_settled = true;
+        const bool compare = name == "sprayd" && !baselines.empty();
+        for (const auto& runs : d.runs) {
+            const PopulationRun& r = runs[c];
+            for (std::size_t i = 0; i < r.settle_s.size(); ++i) {
+                ++cells;
+                if (r.settle_s[i]) {
+                    ++settled;
+                    worst_settle = std::max(worst_settle, *r.settle_s[i]);
+                } else {
+                    all_settled = false;
+                }
+                res.overshoot_pct = std::max(res.overshoot_pct, r.overshoot_pct[i]);
+                const auto ratio = settle_ratio(r.settle_s[i], runs[oracle].settle_s[i]);
+                if (ratio)
+                    ratios.push_back(*ratio);
+                else
+                    ++no_yardstick;
+                if (compare) {
+                    bool good = true;
+                    for (auto b : baselines)
+                        good = good && at_least_as_good(r, runs[b], i);
+                    good_cells += good ? 1 : 0;
+                }
+            }
+            std::vector<std::optional<double>> after = r.step_error_pct;
+            after.insert(after.end(), r.ramp_end_error_pct.begin(), r.ramp_end_error_pct.end());
+            for (const auto& e : after) {
+                stuck_runs += stuck(e) ? 1 : 0;
+                if (e && std::abs(*e) > std::abs(res.steady_state_error_pct))
+                    res.steady_state_error_pct = *e;
+            }
+            ramp_errors.insert(ramp_errors.end(), r.ramp_error_pct.begin(), r.ramp_error_pct.end());
+            reversal_rates.push_back(r.quiet_s > 0.0 ? r.reversals / r.quiet_s : 0.0);
+            area5 += r.area_within_5_pct;
+            area10 += r.area_within_10_pct;
+            area5_min = std::min(area5_min, r.area_within_5_pct);
+            iae += r.iae_bar_s;
+            if (compare) {
+                double best = 0.0;
+                for (auto b : baselines)
+                    best = std::max(best, runs[b].area_within_5_pct);
+                good_plants += r.area_within_5_pct >= best ? 1 : 0;
+            }
+        }
+        const auto plants = static_cast<double>(d.runs.size());
+        const double worst_ratio =
+            ratios.empty() ? std::numeric_limits<double>::quiet_NaN()
+                           : *std::max_element(ratios.begin(), ratios.end());
+        if (all_settled && cells > 0) res.settle_s = worst_settle;
+        res.reversals_per_s =
+            reversal_rates.empty()
+                ? 0.0
+                : std::accumulate(reversal_rates.begin(), reversal_rates.end(), 0.0) / plants;
+        res.iae_bar_s = plants > 0 ? iae / plants : 0.0;
+        auto pct = [](int n, int of) {
+            return of > 0 ? std::optional(100.0 * n / of) : std::nullopt;
+        };
+        res.extra = {
+            {"plants", plants},
+            {"step_cells", static_cast<double>(cells)},
+            {"settled_pct", pct(settled, cells)},
+            {"settle_ratio_median", finite(median_of(ratios))},
+            {"settle_ratio_worst", finite(worst_ratio)},
+            {"stuck_runs", static_cast<double>(stuck_runs)},
+            {"ramp_error_median_pct", finite(median_of(ramp_errors))},
+            {"ramp_error_worst_pct",
+             ramp_errors.empty()
+                 ? std::nullopt
+                 : std::optional(*std::max_element(ramp_errors.begin(), ramp_errors.end()))},
+            {"area_within_5_pct", plants > 0 ? std::optional(area5 / plants) : std::nullopt},
+            {"area_within_5_worst_pct", finite(area5_min)},
+            {"area_within_10_pct", plants > 0 ? std::optional(area10 / plants) : std::nullopt},
+            {"reversals_worst_per_s",
+             reversal_rates.empty() ? std::nullopt
+                                    : std::optional(*std::max_element(reversal_rates.begin(),
+                                                                      reversal_rates.end()))},
+            {"cells_at_least_baselines_pct",
+             compare ? pct(good_cells, cells) : std::optional<double>()},
+            {"plants_area_5_at_least_best_baseline_pct",
+             compare ? pct(good_plants, static_cast<int>(d.runs.size()))
+                     : std::optional<double>()},
+            {"cells_without_oracle", static_cast<double>(no_yardstick)},
+        };
+        out.push_back(std::move(res));
+    }
+    return out;
 }
 
 }  // namespace sprayd::sim
