@@ -22,3 +22,10 @@ set_tests_properties(bench.control_config PROPERTIES PASS_REGULAR_EXPRESSION
 add_test(NAME cli.sim_oracle COMMAND ${SPRAYBENCH} sim --controller oracle --step 2:3 --duration 3 --every 100000)
 set_tests_properties(cli.sim_oracle PROPERTIES PASS_REGULAR_EXPRESSION
   "oracle on the full model, 2 -> 3 bar at t = 1 s: settled \\(\\+-2 %, 50 ms mean\\) 0\\.5")
+
+# The population once, tiny: two plants, the short field, sprayd and a baseline against the
+# oracle, whose ratio to itself must be 1.
+add_test(NAME bench.control_population COMMAND ${SPRAYBENCH} control --scenario population --plants 2 --quick
+  --controller sprayd --controller pid --controller oracle --json)
+set_tests_properties(bench.control_population PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION
+  "^\\{\"scenario\":\"population\",\"results\":\\[\\{\"controller\":\"sprayd\",\"settle_s\":[^,]+,.*\"settled_pct\":[^,]+,\"settle_ratio_median\":[^,]+,\"settle_ratio_worst\":[^,]+,\"stuck_runs\":[0-9.]+,.*\"cells_at_least_baselines_pct\":[0-9.]+,\"plants_area_5_at_least_best_baseline_pct\":[0-9.]+.*\\{\"controller\":\"pid\".*\"cells_at_least_baselines_pct\":null.*\\{\"controller\":\"oracle\".*\"settled_pct\":100\\.0,\"settle_ratio_median\":1\\.0,\"settle_ratio_worst\":1\\.0,\"stuck_runs\":0\\.0,")

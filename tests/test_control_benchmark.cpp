@@ -179,3 +179,106 @@ TEST(ControllerRegistry, SwitchingIsBumpless) {
         EXPECT_NEAR(mean_after / n_after / 3e5, 1.0, 0.02) << name;
     }
 }
+
+namespace {
+std::optional<double> figure(const sim::BenchmarkResult& r, std::string_view name) {
+    for (const auto& m : r.extra)
+        if (m.name == name) return m.value;
+    ADD_FAILURE() << "no figure " << name;
+    return std::nullopt;
+}
+}  // namespace
+
+TEST(PopulationBenchmark, PlantsStayInTheirRangesAndDependOnlyOnSeedAndIndex) {
+    const auto plants = sim::population_plants(400, 7);
+    auto check = [&](auto get, double lo, double hi, const char* what) {
+        double mn = 1e9, mx = -1e9;
+        for (const auto& p : plants) {
+            mn = std::min(mn, static_cast<double>(get(p)));
+            mx = std::max(mx, static_cast<double>(get(p)));
+        }
+        EXPECT_GE(mn, lo) << what;
+        EXPECT_LE(mx, hi) << what;
+        // 400 uniform draws reach within 3 % of both ends of the range.
+        EXPECT_LT(mn, lo + 0.03 * (hi - lo)) << what;
+        EXPECT_GT(mx, hi - 0.03 * (hi - lo)) << what;
+    };
+    check([](const auto& p) { return p.km_scale; }, 0.5, 2.0, "K_m");
+    check([](const auto& p) { return p.coulomb_scale; }, 0.5, 2.0, "F_c");
+    check([](const auto& p) { return p.stiction_ratio; }, 1.0, 2.0, "F_s / F_c");
+    check([](const auto& p) { return p.delay_closing_s; }, 0.08, 0.32, "closing delay");
+    check([](const auto& p) { return p.delay_opening_s; }, 0.08, 0.32, "opening delay");
+    check([](const auto& p) { return p.gas_volume_l; }, 0.2, 2.0, "accumulator");
+    check([](const auto& p) { return p.pump_rpm; }, 450.0, 1000.0, "pump");
+    check([](const auto& p) { return p.nozzle_flow_scale; }, 0.5, 1.5, "nozzle flow");
+    check([](const auto& p) { return p.sections_open; }, 1, 6, "sections");
+    check([](const auto& p) { return p.noise_scale; }, 1.0, 5.0, "noise");
+
+    // Plant 3 is the same plant however many are drawn; another seed draws another one.
+    const auto few = sim::population_plants(4, 7);
+    EXPECT_EQ(few[3].km_scale, plants[3].km_scale);
+    EXPECT_EQ(few[3].noise_seed, plants[3].noise_seed);
+    EXPECT_NE(sim::population_plants(4, 8)[3].km_scale, plants[3].km_scale);
+}
+
+TEST(PopulationBenchmark, EachFactorScalesItsOwnPlantParameter) {
+    sim::PopulationPlant pp;
+    pp.km_scale = 1.7;
+    pp.coulomb_scale = 0.6;
+    pp.stiction_ratio = 1.5;
+    pp.delay_closing_s = 0.31;
+    pp.delay_opening_s = 0.09;
+    pp.gas_volume_l = 1.9;
+    pp.pump_rpm = 540.0;
+    pp.nozzle_flow_scale = 0.7;
+    pp.noise_scale = 4.0;
+    const model::PlantParams nominal;
+    const model::PlantParams p = sim::population_params(pp, nominal);
+    const auto r0 = model::reduce(nominal, 48), r = model::reduce(p, 48);
+    EXPECT_NEAR(r.km_deg_per_vs, 1.7 * r0.km_deg_per_vs, 1e-9);  // (16)
+    EXPECT_NEAR(r.c0_v, 0.6 * 2.72, 1e-9);                       // (17)
+    EXPECT_NEAR(r.c1_v, 1.5 * 0.6 * 2.72, 1e-9);
+    EXPECT_EQ(p.valve.delay_closing_s, 0.31);
+    EXPECT_EQ(p.valve.delay_opening_s, 0.09);
+    EXPECT_EQ(p.accumulator.gas_volume_l, 1.9);
+    EXPECT_EQ(p.pump.speed_rpm, 540.0);
+    EXPECT_EQ(p.pump.mean_flow_lpm, nominal.pump.mean_flow_lpm);
+    EXPECT_NEAR(p.nozzle.flow_lpm, 0.7 * 1.58, 1e-12);
+    EXPECT_NEAR(p.sensor.noise_bar, 4.0 * 0.002, 1e-12);
+}
+
+TEST(PopulationBenchmark, TheOracleIsItsOwnYardstickWhateverTheThreads) {
+    // Two plants, short field: every figure is there, the oracle's ratio to itself is 1 on every
+    // cell, and the threads change nothing.
+    sim::BenchmarkOptions o;
+    o.quick = true;
+    o.plants = 2;
+    o.jobs = 2;
+    sim::PopulationDetail detail;
+    const auto one = sim::run_population({"pid", "oracle"}, o, &detail);
+    o.jobs = 1;
+    const auto two = sim::run_population({"oracle"}, o);
+    ASSERT_EQ(one.size(), 2u);
+    ASSERT_EQ(two.size(), 1u);
+    ASSERT_EQ(one[1].extra.size(), two[0].extra.size());
+    for (std::size_t i = 0; i < one[1].extra.size(); ++i)
+        EXPECT_EQ(one[1].extra[i].value, two[0].extra[i].value) << one[1].extra[i].name;
+    EXPECT_EQ(one[1].iae_bar_s, two[0].iae_bar_s);
+    ASSERT_EQ(detail.runs.size(), 2u);
+    ASSERT_EQ(detail.runs[0].size(), 2u);
+    EXPECT_EQ(detail.runs[0][0].settle_s.size(), sim::population_steps().size());
+    EXPECT_EQ(detail.runs[0][0].ramp_error_pct.size(), sim::population_ramps().size());
+
+    const auto& oracle = one[1];
+    EXPECT_EQ(oracle.controller, "oracle");
+    EXPECT_EQ(figure(oracle, "step_cells"), 12.0);
+    EXPECT_EQ(figure(oracle, "settled_pct"), 100.0);
+    EXPECT_EQ(figure(oracle, "settle_ratio_median"), 1.0);
+    EXPECT_EQ(figure(oracle, "settle_ratio_worst"), 1.0);
+    EXPECT_EQ(figure(oracle, "stuck_runs"), 0.0);
+    EXPECT_EQ(figure(oracle, "cells_without_oracle"), 0.0);
+    // Comparisons with the baselines are sprayd's alone.
+    EXPECT_FALSE(figure(oracle, "cells_at_least_baselines_pct"));
+    // The oracle regulates the field: most of the area within +-10 %.
+    EXPECT_GT(*figure(oracle, "area_within_10_pct"), 60.0);
+}
