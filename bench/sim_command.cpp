@@ -42,6 +42,28 @@ Step parse_step(const std::string& s) {
         throw CLI::ValidationError("--step", "\"" + s + "\" is not A:B in bar (e.g. 2:3)");
     }
 }
+struct Pulse {
+    double voltage_v;
+    double duration_s;
+};
+
+Pulse parse_pulse(const std::string& s) {
+    const auto colon = s.find(':');
+    std::size_t used = 0;
+    try {
+        if (colon == std::string::npos) throw std::invalid_argument("");
+        const std::string a = s.substr(0, colon), b = s.substr(colon + 1);
+        const double v = std::stod(a, &used);
+        if (used != a.size()) throw std::invalid_argument("");
+        const double ms = std::stod(b, &used);
+        if (used != b.size() || ms < 0.0 || std::abs(v) > 48.0) throw std::invalid_argument("");
+        return {v, ms * 1e-3};
+    } catch (const std::logic_error&) {
+        throw CLI::ValidationError("--pulse", "\"" + s +
+                                                  "\" is not V:MS (volts within +-48, then "
+                                                  "milliseconds, e.g. 14:134 or -14:54)");
+    }
+}
 }  // namespace
 
 void add_sim_command(CLI::App& app, SimOptions& opt) {
@@ -62,7 +84,13 @@ void add_sim_command(CLI::App& app, SimOptions& opt) {
     auto* volt = sim->add_option("--voltage", opt.voltage_v,
                                  "No controller: V volts on the motor from t = 1 s (open loop)")
                      ->check(CLI::Range(-48.0, 48.0));
+    auto* pulse = sim->add_option("--pulse", opt.pulses,
+                                  "No controller: V:MS, V volts for MS ms, one after the other "
+                                  "from t = 1 s, then 0 V (repeat it for a sequence); the "
+                                  "summary gives the settle time at B of --step A:B");
     hold->excludes(volt);
+    pulse->excludes(hold);
+    pulse->excludes(volt);
     sim->add_option("--initial-deg", opt.initial_deg, "Starting valve angle, degrees")
         ->check(CLI::Range(-360.0, 360.0));
     sim->add_option("--duration", opt.duration_s, "Length of the run, s")
@@ -97,7 +125,10 @@ int run_sim(const SimOptions& opt) {
     const Step st = parse_step(opt.step);
     if (st.from_bar < 0.0 || st.to_bar < 0.0 || st.from_bar > 10.0 || st.to_bar > 10.0)
         throw CLI::ValidationError("--step", "pressures must be between 0 and 10 bar");
-    const bool open_loop = opt.hold_deg || opt.voltage_v;
+    const bool open_loop = opt.hold_deg || opt.voltage_v || !opt.pulses.empty();
+    std::vector<Pulse> pulses;
+    for (const auto& p : opt.pulses)
+        pulses.push_back(parse_pulse(p));
     const double dt = 0.001;
 
     std::unique_ptr<model::Plant> plant;
@@ -131,6 +162,15 @@ int run_sim(const SimOptions& opt) {
     prof.setpoint_pa = [st](double t) { return (t < 1.0 ? st.from_bar : st.to_bar) * kPa; };
     const double v = opt.voltage_v.value_or(0.0);
     prof.voltage_v = [v](double t) { return t < 1.0 ? 0.0 : v; };
+    if (!pulses.empty())
+        prof.voltage_v = [pulses](double t) {
+            double start = 1.0;
+            for (const auto& p : pulses) {
+                if (t >= start && t < start + p.duration_s) return p.voltage_v;
+                start += p.duration_s;
+            }
+            return 0.0;
+        };
     if (open_loop)
         prof.setpoint_pa = [](double) { return std::numeric_limits<double>::quiet_NaN(); };
 
@@ -157,6 +197,17 @@ int run_sim(const SimOptions& opt) {
             std::fprintf(stderr,
                          "open loop on the %s model: mean pressure over the last 0.5 s %.4f bar\n",
                          opt.plant.c_str(), last / kPa);
+            if (!pulses.empty()) {
+                const auto ts = sim::settle_time(tr, 1.0, st.to_bar * kPa);
+                if (ts)
+                    std::fprintf(stderr,
+                                 "the pulses settle at %.3g bar (+-2 %%, 50 ms mean) %.3f s after "
+                                 "t = 1 s; valve at rest at %.3f deg\n",
+                                 st.to_bar, *ts - 1.0, plant->valve_deg());
+                else
+                    std::fprintf(stderr, "the pulses do not settle at %.3g bar by t = %.3g s\n",
+                                 st.to_bar, t_end);
+            }
         } else {
             const auto ts = sim::settle_time(tr, 1.0, st.to_bar * kPa);
             std::fprintf(stderr, "%s on the %s model, %.3g -> %.3g bar at t = 1 s: ",

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace sprayd::bench {
 
@@ -13,6 +14,7 @@ struct SimOptions {
     std::string step = "2:3";
     std::optional<double> hold_deg;
     std::optional<double> voltage_v;
+    std::vector<std::string> pulses;  // V:MS each, in order
     std::optional<double> initial_deg;
     std::optional<double> E, a, hhat;
     double duration_s = 3.0;

@@ -29,3 +29,11 @@ add_test(NAME bench.control_population COMMAND ${SPRAYBENCH} control --scenario 
   --controller sprayd --controller pid --controller oracle --json)
 set_tests_properties(bench.control_population PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION
   "^\\{\"scenario\":\"population\",\"results\":\\[\\{\"controller\":\"sprayd\",\"settle_s\":[^,]+,.*\"settled_pct\":[^,]+,\"settle_ratio_median\":[^,]+,\"settle_ratio_worst\":[^,]+,\"stuck_runs\":[0-9.]+,.*\"cells_at_least_baselines_pct\":[0-9.]+,\"plants_area_5_at_least_best_baseline_pct\":[0-9.]+.*\\{\"controller\":\"pid\".*\"cells_at_least_baselines_pct\":null.*\\{\"controller\":\"oracle\".*\"settled_pct\":100\\.0,\"settle_ratio_median\":1\\.0,\"settle_ratio_worst\":1\\.0,\"stuck_runs\":0\\.0,")
+
+# The oracle is the limit only for moves without a reversal: one overshoot-and-return pulse
+# (14 V for 134 ms, -14 V for 54 ms) settles 2 -> 3 bar well before the oracle's 0.525 s.
+add_test(NAME cli.sim_pulse COMMAND ${SPRAYBENCH} sim --pulse 14:134 --pulse -14:54 --step 2:3 --duration 4 --every 100000)
+set_tests_properties(cli.sim_pulse PROPERTIES PASS_REGULAR_EXPRESSION
+  "the pulses settle at 3 bar \\(\\+-2 %, 50 ms mean\\) 0\\.3[0-9]+ s after t = 1 s")
+add_test(NAME cli.sim_bad_pulse COMMAND ${SPRAYBENCH} sim --pulse 14)
+set_tests_properties(cli.sim_bad_pulse PROPERTIES PASS_REGULAR_EXPRESSION "V:MS")

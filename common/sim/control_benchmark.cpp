@@ -160,6 +160,8 @@ Record run_drive(const Drive& d, std::string_view controller, const model::Plant
     const auto steps = static_cast<std::size_t>(std::llround(d.duration_s / kDt));
     for (auto* v : {&r.t, &r.sp, &r.p, &r.p_true, &r.u, &r.speed, &r.valve})
         v->reserve(steps);
+    r.nozzles.reserve(steps);
+    r.regulating.reserve(steps);
     std::size_t next_switch = 0;
     for (std::size_t k = 0; k < steps; ++k) {
         const double t = static_cast<double>(k) * kDt;
