@@ -177,6 +177,10 @@ void add_control_command(CLI::App& app, ControlOptions& opt) {
     c->add_option("--plants", opt.plants, "population: how many plants to draw")
         ->check(CLI::Range(1, 100000))
         ->capture_default_str();
+    c->add_option("--plant", opt.plant,
+                  "population: only plant I of the draw (the same plant as in the full run, "
+                  "numbered from 0 as --detail prints them)")
+        ->check(CLI::Range(0, 99999));
     c->add_option("--jobs", opt.jobs,
                   "population: worker threads (default: one per core; the figures do not "
                   "depend on it)")
@@ -196,7 +200,8 @@ void add_control_command(CLI::App& app, ControlOptions& opt) {
         ->check(CLI::ExistingFile);
     c->add_option("--trace-dir", opt.trace_dir,
                   "Also write every run (but robust) as CSV to DIR/SCENARIO_CONTROLLER.csv, "
-                  "one row per 5 ms, for scripts/plots");
+                  "one row per 5 ms, for scripts/plots (population: "
+                  "DIR/population_PLANT_CONTROLLER_RUN.csv; use it with --plant)");
 }
 
 int run_control(const ControlOptions& opt) {
@@ -213,7 +218,9 @@ int run_control(const ControlOptions& opt) {
     bo.quick = opt.quick;
     bo.seed = opt.seed;
     bo.plants = opt.plants;
+    bo.only_plant = opt.plant;
     bo.jobs = opt.jobs;
+    if (!opt.trace_dir.empty()) bo.trace_every = 5;
     if (!opt.config.empty()) {
         const config::ModelSettings ms = config::load_model_settings(opt.config);
         bo.plant = ms.plant;
@@ -230,6 +237,15 @@ int run_control(const ControlOptions& opt) {
             sim::PopulationDetail detail;
             results = sim::run_population(controllers, bo, &detail);
             if (opt.detail) print_population_detail(detail);
+            if (!opt.trace_dir.empty())
+                for (std::size_t p = 0; p < detail.plants.size(); ++p)
+                    for (const auto& run : detail.runs[p])
+                        for (const auto& [name, trace] : run.traces)
+                            write_trace(std::filesystem::path(opt.trace_dir) /
+                                            ("population_" +
+                                             std::to_string(detail.plants[p].index) + "_" +
+                                             run.controller + "_" + name + ".csv"),
+                                        trace);
         }
         for (const auto& c : s == "population" ? std::vector<std::string>{} : controllers) {
             std::vector<sim::TracePoint> trace;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <cstdio>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -589,6 +590,21 @@ double iae_bar_s(const Record& r, double window_s) {
     return iae;
 }
 
+std::string bar_name(double bar) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", bar);
+    return buf;
+}
+
+void keep_trace(const Record& r, std::string name, const BenchmarkOptions& options,
+                PopulationRun& run) {
+    if (options.trace_every <= 0) return;
+    std::vector<TracePoint> tr;
+    for (std::size_t k = 0; k < r.t.size(); k += static_cast<std::size_t>(options.trace_every))
+        tr.push_back(trace_point(r, k));
+    run.traces.emplace_back(std::move(name), std::move(tr));
+}
+
 PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view controller,
                                    const BenchmarkOptions& options) {
     const model::PlantParams params = population_params(pp, options.plant);
@@ -616,6 +632,10 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
         }
         count_quiet_reversals(r, run);
         run.iae_bar_s += iae_bar_s(r, window_s);
+        keep_trace(r,
+                   (pair ? "steps_" : "step_") + bar_name(steps[i].from_bar) + "-" +
+                       bar_name(steps[i].to_bar) + (pair ? "-" + bar_name(steps[i].from_bar) : ""),
+                   options, run);
         if (pair) ++i;
     }
 
@@ -633,6 +653,7 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
         }
         count_quiet_reversals(r, run);
         run.iae_bar_s += iae_bar_s(r, window_s);
+        keep_trace(r, "ramps_" + bar_name(ramps[i].bar_per_s) + "bar_s", options, run);
     }
 
     // The field run in rate mode on the whole boom, at a rate the nozzles are sized for.
@@ -645,6 +666,7 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
         if (m.name == "area_within_10_pct") run.area_within_10_pct = m.value.value_or(0.0);
     }
     count_quiet_reversals(r, run);
+    keep_trace(r, "field", options, run);
     return run;
 }
 
@@ -725,7 +747,10 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
                                             const BenchmarkOptions& options,
                                             PopulationDetail* detail) {
     PopulationDetail d;
-    d.plants = population_plants(options.plants, options.seed);
+    if (options.only_plant >= 0)
+        d.plants = {population_plants(options.only_plant + 1, options.seed).back()};
+    else
+        d.plants = population_plants(options.plants, options.seed);
     for (const auto& c : controllers)
         if (c != "oracle") d.controllers.push_back(c);
     d.controllers.emplace_back("oracle");

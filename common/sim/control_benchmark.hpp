@@ -20,6 +20,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "control/registry.hpp"
@@ -32,8 +33,10 @@ struct BenchmarkOptions {
     std::int64_t seed = 1;     // sensor noise (population: also the plants), same for everyone
     model::PlantParams plant;  // the nominal plant
     control::ControllerSettings controllers;
-    int plants = 100;  // population: how many plants
-    int jobs = 0;      // population: worker threads (0: one per core)
+    int plants = 100;     // population: how many plants
+    int only_plant = -1;  // population: plant I of the draw alone (-1: plants 0 .. plants-1)
+    int jobs = 0;         // population: worker threads (0: one per core)
+    int trace_every = 0;  // population: > 0 keeps every N-th period of each run (for plots)
 };
 
 /// A scenario's own figure; nullopt where it is "never" (a settle time that did not happen).
@@ -137,6 +140,8 @@ struct PopulationRun {
     double iae_bar_s = 0.0;  // steps and ramps
     double area_within_5_pct = 0.0;  // the field run
     double area_within_10_pct = 0.0;
+    /// With BenchmarkOptions::trace_every: each run by name (steps_2-3-2, ramps_1bar_s, field...).
+    std::vector<std::pair<std::string, std::vector<TracePoint>>> traces;
 };
 
 /// Every controller (and the oracle, always: it is the yardstick) on every plant.
