@@ -531,27 +531,24 @@ std::uint32_t lowest_sections(int n) {
     return (1u << static_cast<unsigned>(std::clamp(n, 0, kSections))) - 1u;
 }
 
-// A pair of steps, there and back (or one step when `back` is false), at rest before the first.
-Drive pair_drive(const PopulationStep& st, bool back, std::uint32_t sections) {
+// One step, at rest at its first set-point for kLeadS, then held kHoldS.
+Drive step_drive_from_rest(const PopulationStep& st, std::uint32_t sections) {
     Drive d;
     d.initial_bar = st.from_bar;
     d.setpoints = {{0.0, st.from_bar}, {kLeadS, st.to_bar}};
-    if (back) d.setpoints.push_back({kLeadS + kHoldS, st.from_bar});
-    d.duration_s = kLeadS + (back ? 2.0 : 1.0) * kHoldS;
+    d.duration_s = kLeadS + kHoldS;
     d.initial_sections = d.steady_sections = sections;
     return d;
 }
 
-// A ramp down and the ramp back up at the same rate, each end held for kHoldS.
-Drive ramp_drive(const PopulationRamp& down, std::uint32_t sections) {
+// One ramp, at rest at its first set-point for kLeadS, its end held kHoldS.
+Drive ramp_drive_from_rest(const PopulationRamp& rp, std::uint32_t sections) {
     Drive d;
     d.ramped = true;
-    d.initial_bar = down.from_bar;
-    const double ramp_s = std::abs(down.to_bar - down.from_bar) / down.bar_per_s;
-    const double t1 = kLeadS + ramp_s, t2 = t1 + kHoldS, t3 = t2 + ramp_s;
-    d.setpoints = {{0.0, down.from_bar}, {kLeadS, down.from_bar}, {t1, down.to_bar},
-                   {t2, down.to_bar},    {t3, down.from_bar}};
-    d.duration_s = t3 + kHoldS;
+    d.initial_bar = rp.from_bar;
+    const double t1 = kLeadS + std::abs(rp.to_bar - rp.from_bar) / rp.bar_per_s;
+    d.setpoints = {{0.0, rp.from_bar}, {kLeadS, rp.from_bar}, {t1, rp.to_bar}};
+    d.duration_s = t1 + kHoldS;
     d.initial_sections = d.steady_sections = sections;
     return d;
 }
@@ -613,47 +610,33 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
     PopulationRun run;
     run.controller = std::string(controller);
 
-    // Steps: the pairs there and back in one run each (2 <-> 3, 1 <-> 5), the small ones alone.
-    const auto steps = population_steps();
-    for (std::size_t i = 0; i < steps.size(); ++i) {
-        const bool pair = i + 1 < steps.size() && steps[i + 1].from_bar == steps[i].to_bar &&
-                          steps[i + 1].to_bar == steps[i].from_bar;
-        const Record r = run_drive(pair_drive(steps[i], pair, sections), controller, params,
+    // Every step and every ramp on its own, from rest: one does not start where another failed.
+    for (const auto& st : population_steps()) {
+        const Record r = run_drive(step_drive_from_rest(st, sections), controller, params,
                                    options.controllers);
         const Trace tr = trace_of(r);
-        for (std::size_t j = 0; j < (pair ? 2u : 1u); ++j) {
-            const PopulationStep& st = steps[i + j];
-            const double t0 = kLeadS + static_cast<double>(j) * kHoldS;
-            const StepFigures f = step_figures(tr, t0, t0 + kHoldS, st.from_bar * kPa,
-                                               st.to_bar * kPa, kBand, window_s);
-            run.settle_s.push_back(f.settle_s);
-            run.overshoot_pct.push_back(f.overshoot_pct);
-            run.step_error_pct.push_back(error_after_pct(tr, t0, st.to_bar * kPa));
-        }
+        const StepFigures f = step_figures(tr, kLeadS, kLeadS + kHoldS, st.from_bar * kPa,
+                                           st.to_bar * kPa, kBand, window_s);
+        run.settle_s.push_back(f.settle_s);
+        run.overshoot_pct.push_back(f.overshoot_pct);
+        run.step_error_pct.push_back(error_after_pct(tr, kLeadS, st.to_bar * kPa));
+        count_quiet_reversals(r, run);
+        run.iae_bar_s += iae_bar_s(r, window_s);
+        keep_trace(r, "step_" + bar_name(st.from_bar) + "-" + bar_name(st.to_bar), options, run);
+    }
+    for (const auto& rp : population_ramps()) {
+        const Drive d = ramp_drive_from_rest(rp, sections);
+        const Record r = run_drive(d, controller, params, options.controllers);
+        const Trace tr = trace_of(r);
+        const double t_end = d.setpoints.back().first;
+        run.ramp_error_pct.push_back(tracking_error_pct(tr, kLeadS, t_end, window_s));
+        run.ramp_end_error_pct.push_back(error_after_pct(tr, t_end, rp.to_bar * kPa));
         count_quiet_reversals(r, run);
         run.iae_bar_s += iae_bar_s(r, window_s);
         keep_trace(r,
-                   (pair ? "steps_" : "step_") + bar_name(steps[i].from_bar) + "-" +
-                       bar_name(steps[i].to_bar) + (pair ? "-" + bar_name(steps[i].from_bar) : ""),
+                   "ramp_" + bar_name(rp.from_bar) + "-" + bar_name(rp.to_bar) + "_" +
+                       bar_name(rp.bar_per_s) + "bar_s",
                    options, run);
-        if (pair) ++i;
-    }
-
-    // Ramps: down and back up at each rate in one run.
-    const auto ramps = population_ramps();
-    for (std::size_t i = 0; i < ramps.size(); i += 2) {
-        const Drive d = ramp_drive(ramps[i], sections);
-        const Record r = run_drive(d, controller, params, options.controllers);
-        const Trace tr = trace_of(r);
-        for (std::size_t j = 0; j < 2; ++j) {
-            const double t0 = d.setpoints[1 + 2 * j].first, t1 = d.setpoints[2 + 2 * j].first;
-            run.ramp_error_pct.push_back(tracking_error_pct(tr, t0, t1, window_s));
-            run.ramp_end_error_pct.push_back(
-                error_after_pct(tr, t1, d.setpoints[2 + 2 * j].second * kPa));
-        }
-        count_quiet_reversals(r, run);
-        run.iae_bar_s += iae_bar_s(r, window_s);
-        keep_trace(r, "ramps_" + bar_name(ramps[i].bar_per_s) + "bar_s", options, run);
     }
 
     // The field run in rate mode on the whole boom, at a rate the nozzles are sized for.
@@ -698,7 +681,6 @@ std::vector<PopulationStep> population_steps() {
 }
 
 std::vector<PopulationRamp> population_ramps() {
-    // In pairs: down, then back up at the same rate (one run each pair).
     return {{4.0, 1.5, 1.0}, {1.5, 4.0, 1.0}, {4.0, 1.5, 0.25}, {1.5, 4.0, 0.25}};
 }
 

@@ -140,7 +140,7 @@ struct PopulationRun {
     double iae_bar_s = 0.0;  // steps and ramps
     double area_within_5_pct = 0.0;  // the field run
     double area_within_10_pct = 0.0;
-    /// With BenchmarkOptions::trace_every: each run by name (steps_2-3-2, ramps_1bar_s, field...).
+    /// With BenchmarkOptions::trace_every: each run by name (step_2-3, ramp_4-1.5_1bar_s, field).
     std::vector<std::pair<std::string, std::vector<TracePoint>>> traces;
 };
 
