@@ -105,8 +105,9 @@ std::string error_cell(const std::optional<double>& e) {
 // ratio to the oracle's, each step's and ramp's error 10 s after ("!": stuck), the ramps'
 // tracking errors and the field's area within +-5 %.
 void print_population_detail(const sim::PopulationDetail& d) {
-    std::printf("\nplant km coulomb stiction_ratio delay_closing_s delay_opening_s gas_volume_l "
-                "pump_rpm nozzle_flow sections noise controller");
+    std::printf(
+        "\nplant km coulomb stiction_ratio delay_closing_s delay_opening_s gas_volume_l "
+        "pump_rpm nozzle_flow sections noise controller");
     for (const auto& st : sim::population_steps())
         std::printf(" ratio_%g-%g", st.from_bar, st.to_bar);
     for (const auto& st : sim::population_steps())
@@ -124,7 +125,8 @@ void print_population_detail(const sim::PopulationDetail& d) {
                         pl.delay_opening_s, pl.gas_volume_l, pl.pump_rpm, pl.nozzle_flow_scale,
                         pl.sections_open, pl.noise_scale, r.controller.c_str());
             for (std::size_t i = 0; i < r.settle_s.size(); ++i)
-                std::printf(" %s", ratio_cell(r.settle_s[i], d.runs[p][oracle].settle_s[i]).c_str());
+                std::printf(" %s",
+                            ratio_cell(r.settle_s[i], d.runs[p][oracle].settle_s[i]).c_str());
             for (const auto& e : r.step_error_pct)
                 std::printf(" %s", error_cell(e).c_str());
             for (std::size_t i = 0; i < r.ramp_error_pct.size(); ++i)
@@ -187,7 +189,7 @@ void add_control_command(CLI::App& app, ControlOptions& opt) {
         ->check(CLI::Range(1, 256));
     c->add_flag("--quick", opt.quick,
                 "Short holds, a short field run and the corners of the robust grid (seconds, "
-                "for tests)");
+                "for tests; population: the short field run only)");
     c->add_flag("--json", opt.json,
                 "One JSON object per scenario and line: {\"scenario\", \"results\": [...]}");
     c->add_flag("--detail", opt.detail,
@@ -241,11 +243,11 @@ int run_control(const ControlOptions& opt) {
                 for (std::size_t p = 0; p < detail.plants.size(); ++p)
                     for (const auto& run : detail.runs[p])
                         for (const auto& [name, trace] : run.traces)
-                            write_trace(std::filesystem::path(opt.trace_dir) /
-                                            ("population_" +
-                                             std::to_string(detail.plants[p].index) + "_" +
-                                             run.controller + "_" + name + ".csv"),
-                                        trace);
+                            write_trace(
+                                std::filesystem::path(opt.trace_dir) /
+                                    ("population_" + std::to_string(detail.plants[p].index) + "_" +
+                                     run.controller + "_" + name + ".csv"),
+                                trace);
         }
         for (const auto& c : s == "population" ? std::vector<std::string>{} : controllers) {
             std::vector<sim::TracePoint> trace;

@@ -20,7 +20,8 @@ struct ControlOptions {
     std::string config;
     int plants = 100;  // population
     int plant = -1;    // population: one plant of the draw alone
-    int jobs = 0;      // population: threads, 0 = one per core  // a sprayd.toml: the true plant from [plant], the design and gains
+    int jobs = 0;  // population: threads, 0 = one per core  // a sprayd.toml: the true plant from
+                   // [plant], the design and gains
 };
 
 void add_control_command(CLI::App& app, ControlOptions& opt);

@@ -1,15 +1,14 @@
 // The control benchmark's controllers on the evaluation model: each one's honest figure on the
 // step, sprayd ahead of the paper, and a bumpless switch between them.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <unistd.h>
 
 #include "config/settings.hpp"
-
 #include "control/registry.hpp"
 #include "control/supervisor.hpp"
 #include "model/evaluation_model.hpp"

@@ -60,9 +60,8 @@ TEST(Metrics, StepFiguresSettleWithinTheHoldOnly) {
 
     // Inside, then out again at 5 s (a stall after a good start): it settles only when it is
     // back, and overshoot counts what went beyond.
-    const Trace leaves = synthetic(12.0, [](double t) {
-        return t < 5.0 ? 3.0 : (t < 6.0 ? 3.3 : 3.0);
-    });
+    const Trace leaves =
+        synthetic(12.0, [](double t) { return t < 5.0 ? 3.0 : (t < 6.0 ? 3.3 : 3.0); });
     const auto g = step_figures(leaves, 1.0, 11.0, 2e5, 3e5);
     ASSERT_TRUE(g.settle_s);
     EXPECT_NEAR(*g.settle_s, 5.04, 0.002);  // the 50 ms mean back under 3.06 bar
@@ -95,7 +94,7 @@ TEST(Metrics, SettleRatioToTheOracle) {
     EXPECT_DOUBLE_EQ(*settle_ratio(0.6, 0.5), 1.2);
     EXPECT_DOUBLE_EQ(*settle_ratio(0.5, 0.5), 1.0);
     EXPECT_TRUE(std::isinf(*settle_ratio(std::nullopt, 0.5)));  // never settled
-    EXPECT_FALSE(settle_ratio(0.6, std::nullopt));                // no yardstick
+    EXPECT_FALSE(settle_ratio(0.6, std::nullopt));              // no yardstick
 }
 
 TEST(Metrics, TrackingErrorOfARamp) {

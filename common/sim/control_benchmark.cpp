@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -43,7 +43,7 @@ struct Drive {
     Scenario course;      // speed and sections over time (rate mode, section switching)
     std::uint32_t initial_sections = kAllSections;
     std::uint32_t steady_sections = kAllSections;  // where the plant starts at rest
-    double rate_lha = kRateTarget;  // rate mode's target
+    double rate_lha = kRateTarget;                 // rate mode's target
 };
 
 // The recorded run, every period.
@@ -465,8 +465,7 @@ BenchmarkResult run_robust_point(const RobustPoint& g, std::string_view controll
 BenchmarkResult run_control_scenario(std::string_view scenario, std::string_view controller,
                                      const BenchmarkOptions& options,
                                      std::vector<TracePoint>* trace, int trace_every) {
-    if (scenario == "population")
-        return run_population({std::string(controller)}, options).front();
+    if (scenario == "population") return run_population({std::string(controller)}, options).front();
     model::PlantParams plant = options.plant;
     plant.sensor.seed = options.seed;
     if (scenario != "robust") {
@@ -612,8 +611,8 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
 
     // Every step and every ramp on its own, from rest: one does not start where another failed.
     for (const auto& st : population_steps()) {
-        const Record r = run_drive(step_drive_from_rest(st, sections), controller, params,
-                                   options.controllers);
+        const Record r =
+            run_drive(step_drive_from_rest(st, sections), controller, params, options.controllers);
         const Trace tr = trace_of(r);
         const StepFigures f = step_figures(tr, kLeadS, kLeadS + kHoldS, st.from_bar * kPa,
                                            st.to_bar * kPa, kBand, window_s);
@@ -666,8 +665,7 @@ std::optional<double> finite(double v) {
 // sprayd at least as good as `other` on step `i`: it settled no later, or neither settled and
 // it ended no further off.
 bool at_least_as_good(const PopulationRun& mine, const PopulationRun& other, std::size_t i) {
-    if (mine.settle_s[i])
-        return !other.settle_s[i] || *mine.settle_s[i] <= *other.settle_s[i];
+    if (mine.settle_s[i]) return !other.settle_s[i] || *mine.settle_s[i] <= *other.settle_s[i];
     if (other.settle_s[i]) return false;
     const double e_mine = mine.step_error_pct[i] ? std::abs(*mine.step_error_pct[i]) : 1e9;
     const double e_other = other.step_error_pct[i] ? std::abs(*other.step_error_pct[i]) : 1e9;
@@ -748,8 +746,8 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
 
     // A pool over the plants: each worker takes the next plant and runs every controller on it.
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    const auto jobs = static_cast<std::size_t>(options.jobs > 0 ? static_cast<unsigned>(options.jobs)
-                                                               : cores);
+    const auto jobs =
+        static_cast<std::size_t>(options.jobs > 0 ? static_cast<unsigned>(options.jobs) : cores);
     std::atomic<std::size_t> next{0};
     std::exception_ptr failure;
     std::mutex failure_mutex;
@@ -847,9 +845,8 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
             }
         }
         const auto plants = static_cast<double>(d.runs.size());
-        const double worst_ratio =
-            ratios.empty() ? std::numeric_limits<double>::quiet_NaN()
-                           : *std::max_element(ratios.begin(), ratios.end());
+        const double worst_ratio = ratios.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                  : *std::max_element(ratios.begin(), ratios.end());
         if (all_settled && cells > 0) res.settle_s = worst_settle;
         res.reversals_per_s =
             reversal_rates.empty()
@@ -875,14 +872,13 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
             {"area_within_5_worst_pct", finite(area5_min)},
             {"area_within_10_pct", plants > 0 ? std::optional(area10 / plants) : std::nullopt},
             {"reversals_worst_per_s",
-             reversal_rates.empty() ? std::nullopt
-                                    : std::optional(*std::max_element(reversal_rates.begin(),
-                                                                      reversal_rates.end()))},
+             reversal_rates.empty()
+                 ? std::nullopt
+                 : std::optional(*std::max_element(reversal_rates.begin(), reversal_rates.end()))},
             {"cells_at_least_baselines_pct",
              compare ? pct(good_cells, cells) : std::optional<double>()},
             {"plants_area_5_at_least_best_baseline_pct",
-             compare ? pct(good_plants, static_cast<int>(d.runs.size()))
-                     : std::optional<double>()},
+             compare ? pct(good_plants, static_cast<int>(d.runs.size())) : std::optional<double>()},
             {"cells_without_oracle", static_cast<double>(no_yardstick)},
         };
         out.push_back(std::move(res));

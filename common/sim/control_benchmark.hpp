@@ -115,7 +115,8 @@ struct PopulationPlant {
 
 /// Plants 0 .. n-1 for `seed`; plant i depends only on (seed, i).
 std::vector<PopulationPlant> population_plants(int n, std::int64_t seed);
-model::PlantParams population_params(const PopulationPlant& plant, const model::PlantParams& nominal);
+model::PlantParams population_params(const PopulationPlant& plant,
+                                     const model::PlantParams& nominal);
 
 /// The population's cells, in order: steps (from, to bar) and ramps (from, to bar, bar/s).
 struct PopulationStep {
@@ -130,14 +131,14 @@ std::vector<PopulationRamp> population_ramps();
 /// One controller on one plant.
 struct PopulationRun {
     std::string controller;
-    std::vector<std::optional<double>> settle_s;        // per step; nullopt: never settled
-    std::vector<double> overshoot_pct;                  // per step
-    std::vector<std::optional<double>> step_error_pct;  // per step, 10 s after it (stuck)
-    std::vector<double> ramp_error_pct;                 // per ramp: tracking error on the way
+    std::vector<std::optional<double>> settle_s;            // per step; nullopt: never settled
+    std::vector<double> overshoot_pct;                      // per step
+    std::vector<std::optional<double>> step_error_pct;      // per step, 10 s after it (stuck)
+    std::vector<double> ramp_error_pct;                     // per ramp: tracking error on the way
     std::vector<std::optional<double>> ramp_end_error_pct;  // per ramp, 10 s after its end
-    double reversals = 0.0;  // motor reversals where nothing has changed for 2 s ...
-    double quiet_s = 0.0;    // ... over this much time (steps, ramps, field)
-    double iae_bar_s = 0.0;  // steps and ramps
+    double reversals = 0.0;          // motor reversals where nothing has changed for 2 s ...
+    double quiet_s = 0.0;            // ... over this much time (steps, ramps, field)
+    double iae_bar_s = 0.0;          // steps and ramps
     double area_within_5_pct = 0.0;  // the field run
     double area_within_10_pct = 0.0;
     /// With BenchmarkOptions::trace_every: each run by name (step_2-3, ramp_4-1.5_1bar_s, field).
@@ -147,7 +148,7 @@ struct PopulationRun {
 /// Every controller (and the oracle, always: it is the yardstick) on every plant.
 struct PopulationDetail {
     std::vector<PopulationPlant> plants;
-    std::vector<std::string> controllers;         // the order of runs[p]; the oracle last
+    std::vector<std::string> controllers;          // the order of runs[p]; the oracle last
     std::vector<std::vector<PopulationRun>> runs;  // [plant][controller]
 };
 

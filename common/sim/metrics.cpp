@@ -62,8 +62,8 @@ double overshoot_pct(const Trace& tr, double t_from, double from_pa, double targ
     return step > 0.0 ? 100.0 * worst / step : 0.0;
 }
 
-StepFigures step_figures(const Trace& tr, double t_step, double t_end, double from_pa,
-                         double to_pa, double band, double window_s) {
+StepFigures step_figures(const Trace& tr, double t_step, double t_end, double from_pa, double to_pa,
+                         double band, double window_s) {
     const auto mm = moving_mean(tr, window_s);
     StepFigures f;
     const double dir = to_pa >= from_pa ? 1.0 : -1.0;

@@ -33,8 +33,8 @@ struct StepFigures {
     std::optional<double> settle_s;
     double overshoot_pct = 0.0;  // beyond the target, % of the step
 };
-StepFigures step_figures(const Trace& tr, double t_step, double t_end, double from_pa,
-                         double to_pa, double band = 0.02, double window_s = 0.05);
+StepFigures step_figures(const Trace& tr, double t_step, double t_end, double from_pa, double to_pa,
+                         double band = 0.02, double window_s = 0.05);
 
 /// A run is stuck when it is still more than 2 % off 10 s after the change (a step, or the end
 /// of a ramp): no settling that slow is regulation.
