@@ -10,6 +10,9 @@ add_library(sprayd_daemon STATIC
   can_plant_io.cpp
   can_speed_source.cpp
   can_socket.cpp
+  lifecycle.cpp
+  speed_sources.cpp
+  systemd_notify.cpp
   replay_speed_source.cpp
   gpsd_speed_source.cpp
   server.cpp
@@ -18,7 +21,7 @@ add_library(sprayd_daemon STATIC
 )
 target_include_directories(sprayd_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sprayd_daemon PUBLIC sprayd_common sprayd_history Boost::boost Threads::Threads
-                                     PRIVATE PkgConfig::LIBGPS sprayd_warnings)
+                                     PRIVATE PkgConfig::LIBGPS PkgConfig::SYSTEMD sprayd_warnings)
 
 add_executable(sprayd main.cpp)
 target_link_libraries(sprayd PRIVATE sprayd_daemon CLI11::CLI11 PkgConfig::SYSTEMD sprayd_warnings)

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <bit>
+#include <cerrno>
 #include <cmath>
 #include <limits>
 
@@ -38,13 +39,22 @@ double CanPlantIo::true_valve_deg() const {
     return std::numeric_limits<double>::quiet_NaN();
 }
 
-void CanPlantIo::read(double, PlantReading& r) {
+PlantStatus CanPlantIo::read(double, PlantReading& r) {
     r.pressure_fresh = false;
+    r.speed_valid = false;
+    r.section_request = false;
+    r.stall_s = 0.0;
+    PlantStatus st;
     can_frame f{};
-    // Drain what arrived; the newest transducer frame wins. Never blocks.
-    for (;;) {
+    // Drain what arrived, never blocking and never more than a bounded number of frames.
+    for (int k = 0; k < kMaxFramesPerRead; ++k) {
         const ssize_t n = ::recv(fd_, &f, sizeof f, MSG_DONTWAIT);
-        if (n < 0) break;  // EAGAIN: nothing more (other errors: the signal goes stale)
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) break;
+        if (n < 0 || n == 0) {
+            st = {n == 0 ? PlantFault::end_of_stream : PlantFault::receive, n == 0 ? 0 : errno};
+            ++receive_failures_;
+            break;
+        }
         if (static_cast<std::size_t>(n) != sizeof f) {
             ++frames_ignored_;  // not a can_frame
             continue;
@@ -58,25 +68,30 @@ void CanPlantIo::read(double, PlantReading& r) {
         }
     }
     r.pressure_pa = last_pa_;
-    r.speed_valid = false;
-    r.section_request = false;
-    r.stall_s = 0.0;
+    return st;
 }
 
-void CanPlantIo::write(double t_s, double, double voltage_v, std::uint32_t sections) {
+PlantStatus CanPlantIo::write(double t_s, double, double voltage_v, std::uint32_t sections) {
+    PlantStatus st;
     const can_frame m = can::encode_motor(voltage_v, layout_);
-    if (::send(fd_, &m, sizeof m, MSG_DONTWAIT | MSG_NOSIGNAL) != sizeof m) ++send_failures_;
+    if (const ssize_t n = ::send(fd_, &m, sizeof m, MSG_DONTWAIT | MSG_NOSIGNAL); n != sizeof m) {
+        ++send_failures_;
+        st = {PlantFault::motor_send, n < 0 ? errno : 0};
+    }
     // Section valves: on every change, and every 100 ms so a restarted node learns them.
     if (layout_.sections_id != 0 &&
         (sections != sent_sections_ || t_s - sections_sent_at_ >= 0.1)) {
         const can_frame s = can::encode_sections(sections, layout_);
-        if (::send(fd_, &s, sizeof s, MSG_DONTWAIT | MSG_NOSIGNAL) == sizeof s) {
+        if (const ssize_t n = ::send(fd_, &s, sizeof s, MSG_DONTWAIT | MSG_NOSIGNAL);
+            n == sizeof s) {
             sent_sections_ = sections;
             sections_sent_at_ = t_s;
         } else {
             ++send_failures_;
+            if (st.ok()) st = {PlantFault::sections_send, n < 0 ? errno : 0};
         }
     }
+    return st;
 }
 
 }  // namespace sprayd::daemon

@@ -24,8 +24,10 @@ class CanPlantIo final : public PlantIo {
     CanPlantIo& operator=(const CanPlantIo&) = delete;
 
     std::string_view name() const override { return "can"; }
-    void read(double t_s, PlantReading& r) override;
-    void write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) override;
+    /// Takes at most kMaxFramesPerRead frames (the newest transducer frame wins); the rest
+    /// wait for the next period.
+    PlantStatus read(double t_s, PlantReading& r) override;
+    PlantStatus write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) override;
     int nozzles_for(std::uint32_t sections) const override;
     int nozzles_total() const override { return sections_ * per_section_; }
     double true_valve_deg() const override;
@@ -33,6 +35,9 @@ class CanPlantIo final : public PlantIo {
     std::uint64_t frames_in() const { return frames_in_; }
     std::uint64_t frames_ignored() const { return frames_ignored_; }
     std::uint64_t send_failures() const { return send_failures_; }
+    std::uint64_t receive_failures() const { return receive_failures_; }
+    // A transducer at 1 kHz puts one frame in a period; 64 leave room for a burst.
+    static constexpr int kMaxFramesPerRead = 64;
 
   private:
     int fd_;
@@ -42,7 +47,7 @@ class CanPlantIo final : public PlantIo {
     double last_pa_ = 0.0;
     std::uint32_t sent_sections_ = 0xFFFFFFFFu;
     double sections_sent_at_ = -1.0;
-    std::uint64_t frames_in_ = 0, frames_ignored_ = 0, send_failures_ = 0;
+    std::uint64_t frames_in_ = 0, frames_ignored_ = 0, send_failures_ = 0, receive_failures_ = 0;
 };
 
 }  // namespace sprayd::daemon

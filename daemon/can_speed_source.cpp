@@ -4,6 +4,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
+
 #include "can/j1939.hpp"
 #include "can_socket.hpp"
 
@@ -46,7 +48,7 @@ int open_socketcan_speed(const CanSpeedConfig& c) {
 }
 
 CanSpeedSource::CanSpeedSource(int fd, const CanSpeedConfig& c)
-    : fd_(fd), pgn_(speed_pgn(c.message)), sa_(c.source_address) {
+    : fd_(fd), cfg_(c), pgn_(speed_pgn(c.message)), sa_(c.source_address) {
     ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK);
 }
 
@@ -56,9 +58,13 @@ CanSpeedSource::~CanSpeedSource() {
 
 void CanSpeedSource::poll(double t_s, speed::Reading& r) {
     can_frame f{};
-    for (;;) {
+    for (int k = 0; k < kMaxFramesPerPoll; ++k) {
         const ssize_t n = ::recv(fd_, &f, sizeof f, MSG_DONTWAIT);
-        if (n < 0) break;
+        if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) break;
+        if (n <= 0) {
+            ++failures_;  // an error, or the end of the stream: the reading goes stale
+            break;
+        }
         // The kernel filter already picks the frames on a CAN socket; a socketpair has none.
         const auto speed =
             static_cast<std::size_t>(n) == sizeof f ? speed_of_frame(f, pgn_, sa_) : std::nullopt;
@@ -70,6 +76,10 @@ void CanSpeedSource::poll(double t_s, speed::Reading& r) {
         // Reverse, error and not available arrive as readings that are not valid.
         r = {t_s, speed->value_or(0.0), speed->has_value()};
     }
+}
+
+std::string CanSpeedSource::describe() const {
+    return cfg_.message + " speed on " + cfg_.interface;
 }
 
 }  // namespace sprayd::daemon

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "speed/selector.hpp"
+#include "speed_source.hpp"
 
 namespace sprayd::daemon {
 
@@ -31,26 +32,33 @@ std::optional<std::optional<double>> speed_of_frame(const can_frame& f, std::uin
 /// source address). Throws std::system_error naming the interface.
 int open_socketcan_speed(const CanSpeedConfig& c);
 
-class CanSpeedSource {
+class CanSpeedSource final : public SpeedSource {
   public:
     /// Takes ownership of `fd` (a CAN_RAW socket, or a test's socketpair end).
     CanSpeedSource(int fd, const CanSpeedConfig& c);
-    ~CanSpeedSource();
+    ~CanSpeedSource() override;
     CanSpeedSource(const CanSpeedSource&) = delete;
     CanSpeedSource& operator=(const CanSpeedSource&) = delete;
 
-    /// Drains the frames that arrived; updates `r` with the newest one of ours (stamped with
-    /// loop time `t_s`). Real-time safe: never blocks, never allocates.
-    void poll(double t_s, speed::Reading& r);
+    /// Drains the frames that arrived (at most kMaxFramesPerPoll); updates `r` with the newest
+    /// one of ours (stamped with loop time `t_s`). Real-time safe: never blocks, never
+    /// allocates. A socket that fails or reaches its end gives no more readings: the source
+    /// goes stale and the selector falls back.
+    void poll(double t_s, speed::Reading& r) override;
+    std::string describe() const override;
+    static constexpr int kMaxFramesPerPoll = 64;
 
     std::uint64_t accepted() const { return accepted_; }
     std::uint64_t ignored() const { return ignored_; }
+    /// Receive errors other than "nothing more", and the end of the stream.
+    std::uint64_t failures() const { return failures_; }
 
   private:
     int fd_;
+    CanSpeedConfig cfg_;
     std::uint32_t pgn_;
     int sa_;
-    std::uint64_t accepted_ = 0, ignored_ = 0;
+    std::uint64_t accepted_ = 0, ignored_ = 0, failures_ = 0;
 };
 
 }  // namespace sprayd::daemon

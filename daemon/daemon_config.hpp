@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "can/plant_frames.hpp"
@@ -72,6 +73,12 @@ GainBound gain_bound(const DaemonConfig& c);
 /// problem (unknown keys included).
 DaemonConfig load_daemon_config(const std::string& file);
 DaemonConfig parse_daemon_config(std::string_view text, std::string_view source);
+
+/// Why `path` cannot be the control socket (too long for a Unix socket address), or nullopt.
+std::optional<std::string> socket_path_problem(const std::string& path);
+
+/// Checks what the command line set over the file (the socket path). Throws config::ConfigError.
+void check_overrides(const DaemonConfig& c);
 
 /// Applies systemd's RUNTIME_DIRECTORY / STATE_DIRECTORY to the default paths.
 void apply_environment_defaults(DaemonConfig& c);

@@ -15,6 +15,10 @@ GpsdSpeedSource::~GpsdSpeedSource() {
     stop();
 }
 
+std::string GpsdSpeedSource::describe() const {
+    return "GPS speed over ground from gpsd at " + cfg_.host + ":" + cfg_.port;
+}
+
 void GpsdSpeedSource::start() {
     if (running_.exchange(true)) return;
     thread_ = std::thread([this] { run(); });

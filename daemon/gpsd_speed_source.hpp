@@ -10,6 +10,7 @@
 
 #include "speed/selector.hpp"
 #include "speed_mailbox.hpp"
+#include "speed_source.hpp"
 
 namespace sprayd::daemon {
 
@@ -18,17 +19,18 @@ struct GpsdConfig {
     std::string port = "2947";
 };
 
-class GpsdSpeedSource {
+class GpsdSpeedSource final : public SpeedSource {
   public:
     explicit GpsdSpeedSource(const GpsdConfig& c);
-    ~GpsdSpeedSource();
+    ~GpsdSpeedSource() override;
     GpsdSpeedSource(const GpsdSpeedSource&) = delete;
     GpsdSpeedSource& operator=(const GpsdSpeedSource&) = delete;
 
-    void start();
-    void stop();
+    void start() override;
+    void stop() override;
     /// Real-time safe: the newest speed, stamped with loop time `t_s` when it is new.
-    void poll(double t_s, speed::Reading& r) { box_.poll(t_s, r); }
+    void poll(double t_s, speed::Reading& r) override { box_.poll(t_s, r); }
+    std::string describe() const override;
 
     /// For status and tests: fixes received with a speed, and whether gpsd is connected now.
     std::uint64_t fixes() const { return fixes_.load(); }

@@ -1,7 +1,12 @@
 // The one logging path: stderr, with syslog priority prefixes that journald understands
 // ("<3>..."), plain when stderr is a terminal. Never called from the real-time thread.
+//
+// A message is always one line: control characters in it (a newline in a job name, an escape
+// sequence) are written as \n, \t, \xHH or \u00HH and a backslash as \\, so that no text a
+// client sent can split an entry or forge one ("\n<6>...").
 #pragma once
 
+#include <string>
 #include <string_view>
 
 namespace sprayd::daemon::log {
@@ -10,5 +15,8 @@ void info(std::string_view msg);
 void notice(std::string_view msg);
 void warning(std::string_view msg);
 void error(std::string_view msg);
+
+/// `msg` as it is written: one line, control characters escaped.
+std::string escape(std::string_view msg);
 
 }  // namespace sprayd::daemon::log

@@ -1,6 +1,7 @@
 // What the real-time loop reads from and writes to the sprayer: one small interface for the
 // simulated sprayer and for the real one on CAN. read(), write() and nozzles_for() must be
-// real-time safe.
+// real-time safe. read() and write() say when they failed, as ros2_control's hardware
+// interfaces do: the loop then stops regulating (daemon/rt_loop.cpp).
 #pragma once
 
 #include <cstdint>
@@ -18,19 +19,52 @@ struct PlantReading {
     double stall_s = 0.0;          // test hook: the loop stalls this long (fault rt_stall)
 };
 
+/// What one read() or write() could not do.
+enum class PlantFault : std::uint8_t {
+    none,
+    receive,        // reading the bus failed (an error other than "nothing more")
+    end_of_stream,  // the bus socket reached its end
+    motor_send,     // the motor driver's frame was not sent
+    sections_send,  // the section valves' frame was not sent
+};
+std::string_view plant_fault_text(PlantFault f);
+
+struct PlantStatus {
+    PlantFault fault = PlantFault::none;
+    int error = 0;  // the errno, 0 where there is none (a short send, the end of the stream)
+    bool ok() const { return fault == PlantFault::none; }
+};
+
 class PlantIo {
   public:
     virtual ~PlantIo() = default;
     virtual std::string_view name() const = 0;
     /// The reading for the period that starts at loop time `t_s`.
-    virtual void read(double t_s, PlantReading& r) = 0;
+    [[nodiscard]] virtual PlantStatus read(double t_s, PlantReading& r) = 0;
     /// Holds `voltage_v` on the motor and `sections` open over the next `dt_s`.
-    virtual void write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) = 0;
+    [[nodiscard]] virtual PlantStatus write(double t_s, double dt_s, double voltage_v,
+                                            std::uint32_t sections) = 0;
     /// Open nozzles when `sections` are open.
     virtual int nozzles_for(std::uint32_t sections) const = 0;
     virtual int nozzles_total() const = 0;
     /// The valve angle where the plant knows it (the simulation), NaN otherwise.
     virtual double true_valve_deg() const = 0;
 };
+
+inline std::string_view plant_fault_text(PlantFault f) {
+    switch (f) {
+        case PlantFault::none:
+            return "none";
+        case PlantFault::receive:
+            return "reading the bus failed";
+        case PlantFault::end_of_stream:
+            return "the bus socket was closed";
+        case PlantFault::motor_send:
+            return "the motor command was not sent";
+        case PlantFault::sections_send:
+            return "the section valves' command was not sent";
+    }
+    return "unknown";
+}
 
 }  // namespace sprayd::daemon

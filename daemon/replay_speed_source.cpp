@@ -9,7 +9,7 @@ namespace sprayd::daemon {
 
 ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConfig& filter,
                                      double time_scale)
-    : filter_(filter), scale_(time_scale > 0.0 ? time_scale : 0.0) {
+    : file_(file), filter_(filter), scale_(time_scale > 0.0 ? time_scale : 0.0) {
     std::ifstream in(file);
     if (!in)
         throw config::ConfigError(file + ": cannot read the candump log", {{file, "cannot read"}});
@@ -28,6 +28,11 @@ ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConf
     const std::uint32_t pgn = speed_pgn(filter_.message);
     for (const auto& f : frames_)
         if (speed_of_frame(f.frame, pgn, filter_.source_address)) ++ours_;
+}
+
+std::string ReplaySpeedSource::describe() const {
+    return "replaying " + file_ + " (" + std::to_string(ours_) + " " + filter_.message +
+           " frames of " + std::to_string(frames_.size()) + ")";
 }
 
 ReplaySpeedSource::~ReplaySpeedSource() {

@@ -4,12 +4,11 @@
 #include <sched.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstring>
 #include <ctime>
-
-#include "control/paper_smc.hpp"
 
 namespace sprayd::daemon {
 
@@ -119,19 +118,21 @@ void RtLoop::start() {
 }
 
 void RtLoop::stop() {
+    stopping_ = true;  // ends a stall (the rt_stall test hook) at once
     if (!running_.exchange(false)) return;
     if (thread_.joinable()) thread_.join();
-    // Safe state: the motor stops (the ball holds by its own friction), sections close.
-    io_.write(last_t_, opt_.period_s, 0.0, 0u);
+    // Safe state: the motor stops (the ball holds by its own friction), sections close. A
+    // failure here is counted; the motor driver's own timeout is what is left.
+    note_plant(io_.write(last_t_, opt_.period_s, 0.0, 0u));
 }
 
 void RtLoop::run() {
-    // Signals are the server thread's business; the loop is never interrupted by them.
+    // Signals are the io thread's business; the loop is never interrupted by one (the faults
+    // that the thread itself causes stay deliverable).
     sigset_t block;
-    sigemptyset(&block);
-    sigaddset(&block, SIGINT);
-    sigaddset(&block, SIGTERM);
-    sigaddset(&block, SIGHUP);
+    sigfillset(&block);
+    for (int sync : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGTRAP, SIGABRT, SIGSYS})
+        sigdelset(&block, sync);
     pthread_sigmask(SIG_BLOCK, &block, nullptr);
     if (opt_.realtime) {
         if (opt_.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) no_mlock_ = true;
@@ -187,12 +188,9 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
             sup_.jog(c.i == 1 ? 1 : -1, c.a, t_s);
             break;
         case K::set_gains:
-            // The gains the operator tunes (status.gains) are paper-smc's; paper-smc-tuned is a
-            // baseline with its own fixed, configured gains.
+            // Every controller that takes the operator's gains gets them, active or not.
             for (auto& ctl : controllers_)
-                if (auto* p = dynamic_cast<control::PaperSmc*>(ctl.get());
-                    p != nullptr && ctl->name() == "paper-smc")
-                    p->set_gains(c.a, c.b, c.c);
+                ctl->set_gains({c.a, c.b, c.c});
             break;
         case K::set_speed:
             speed_readings_[static_cast<std::size_t>(speed::Source::fixed)] = {t_s, c.a, true};
@@ -206,65 +204,94 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
     }
 }
 
+void RtLoop::stall(double s) {
+    // Test hook: the loop hangs, as a stuck driver call would (the watchdog must notice), yet
+    // stop() ends it within 10 ms whatever its length.
+    const auto until = now_ns() + static_cast<std::int64_t>(std::min(s, 1e9) * 1e9);
+    while (!stopping_.load(std::memory_order_relaxed)) {
+        const std::int64_t left = until - now_ns();
+        if (left <= 0) break;
+        const timespec ts = from_ns(std::min<std::int64_t>(left, 10'000'000));
+        nanosleep(&ts, nullptr);
+    }
+}
+
+void RtLoop::note_plant(const PlantStatus& st) {
+    if (st.ok()) return;
+    plant_failures_.fetch_add(1, std::memory_order_relaxed);
+    last_failure_.store(
+        (static_cast<std::uint64_t>(st.fault) << 32) | static_cast<std::uint32_t>(st.error),
+        std::memory_order_relaxed);
+}
+
+void RtLoop::poll_speed(double t_s, const PlantReading& r) {
+    // The newest reading of every source; the selector chooses by the configured order.
+    if (r.speed_valid)
+        speed_readings_[static_cast<std::size_t>(speed::Source::sim)] = {t_s, r.speed_kmh, true};
+    for (std::size_t i = 0; i < speed_sources_.size(); ++i)
+        if (speed_sources_[i] != nullptr) speed_sources_[i]->poll(t_s, speed_readings_[i]);
+}
+
 void RtLoop::cycle(double t_s, double dt_s) {
     RtCommand cmd;
-    while (commands_.pop(cmd))
+    for (std::size_t k = 0; k < kCommandQueue && commands_.pop(cmd); ++k)
         apply(cmd, t_s);
 
     PlantReading r;
-    io_.read(t_s, r);
-    if (r.stall_s > 0.0) {
-        // Test hook: the loop hangs, as a stuck driver call would. The watchdog must notice.
-        const timespec ts = from_ns(static_cast<std::int64_t>(r.stall_s * 1e9));
-        nanosleep(&ts, nullptr);
-    }
+    const PlantStatus read_status = io_.read(t_s, r);
+    note_plant(read_status);
+    if (r.stall_s > 0.0) stall(r.stall_s);
     if (r.section_request) {
         sup_.set_sections(r.sections);
         events_.push(
             RtEvent{RtEvent::Kind::sections_by_scenario, control::Alarm::count, r.sections, t_s});
     }
-    // The speed: the newest reading of every source, chosen by the configured order.
-    if (r.speed_valid)
-        speed_readings_[static_cast<std::size_t>(speed::Source::sim)] = {t_s, r.speed_kmh, true};
-    if (can_speed_ != nullptr)
-        can_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::can)]);
-    if (replay_speed_ != nullptr)
-        replay_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::replay)]);
-    if (gpsd_speed_ != nullptr)
-        gpsd_speed_->poll(t_s, speed_readings_[static_cast<std::size_t>(speed::Source::gpsd)]);
+    poll_speed(t_s, r);
     const speed::Selection sel = speed_.step(t_s, speed_readings_);
-    const std::uint8_t src =
-        sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource;
     if (sel.changed)
-        events_.push(RtEvent{RtEvent::Kind::speed_source_changed, control::Alarm::count, src, t_s});
+        events_.push(RtEvent{
+            RtEvent::Kind::speed_source_changed, control::Alarm::count,
+            sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource, t_s});
 
     const std::uint32_t applied = sup_.mode() == control::Mode::off ? 0u : sup_.sections();
     control::SupervisorInput in;
     in.t_s = t_s;
     in.dt_s = dt_s;
     in.pressure_pa = r.pressure_pa;
-    in.pressure_fresh = r.pressure_fresh;
+    // A plant that cannot be read or commanded is regulated no more than one whose transducer
+    // went silent: no fresh pressure, so pressure_lost comes and the motor is held at 0 V.
+    in.pressure_fresh = r.pressure_fresh && read_status.ok() && !plant_failed_;
     in.speed_kmh = sel.kmh;
     in.speed_valid = sel.has_speed;
     in.speed_fallback = sel.fallback;
     in.nozzles_total = io_.nozzles_total();
     in.nozzles_for_sections = io_.nozzles_for(applied);
     const control::SupervisorOutput out = sup_.step(in);
-    io_.write(t_s, dt_s, out.voltage_v, out.sections);
+    const PlantStatus write_status = io_.write(t_s, dt_s, out.voltage_v, out.sections);
+    note_plant(write_status);
+    plant_failed_ = !read_status.ok() || !write_status.ok();
     last_t_ = t_s;
 
-    const std::uint32_t alarms = sup_.alarms();
-    if (alarms != last_alarms_) {
-        for (std::size_t a = 0; a < control::kAlarmCount; ++a) {
-            const std::uint32_t bit = 1u << a;
-            if ((alarms ^ last_alarms_) & bit)
-                events_.push(RtEvent{
-                    (alarms & bit) ? RtEvent::Kind::alarm_raised : RtEvent::Kind::alarm_cleared,
-                    static_cast<control::Alarm>(a), 0, t_s});
-        }
-        last_alarms_ = alarms;
-    }
+    push_alarm_events(t_s);
+    push_sample(t_s, r, sel, out, in.nozzles_for_sections);
+    heartbeat_.fetch_add(1, std::memory_order_relaxed);
+}
 
+void RtLoop::push_alarm_events(double t_s) {
+    const std::uint32_t alarms = sup_.alarms();
+    if (alarms == last_alarms_) return;
+    for (std::size_t a = 0; a < control::kAlarmCount; ++a) {
+        const std::uint32_t bit = 1u << a;
+        if ((alarms ^ last_alarms_) & bit)
+            events_.push(
+                RtEvent{(alarms & bit) ? RtEvent::Kind::alarm_raised : RtEvent::Kind::alarm_cleared,
+                        static_cast<control::Alarm>(a), 0, t_s});
+    }
+    last_alarms_ = alarms;
+}
+
+void RtLoop::push_sample(double t_s, const PlantReading& r, const speed::Selection& sel,
+                         const control::SupervisorOutput& out, int nozzles_open) {
     RtSample s;
     s.cycle = cycle_;
     s.t_s = t_s;
@@ -272,26 +299,24 @@ void RtLoop::cycle(double t_s, double dt_s) {
     s.setpoint_pa = out.setpoint_pa;
     s.speed_kmh = sel.kmh;
     s.speed_valid = sel.has_speed;
-    s.speed_source = src;
+    s.speed_source = sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource;
     s.speed_filtered_kmh = out.speed_filtered_kmh;
     s.actual_rate_lha = out.actual_rate_lha;
     s.area_ha = out.area_ha;
     s.volume_l = out.volume_l;
-    const auto* ctl = controllers_[active_].get();
-    s.valve_deg_est = ctl->telemetry().valve_deg_est;
+    s.valve_deg_est = controllers_[active_]->telemetry().valve_deg_est;
     s.valve_deg_true = io_.true_valve_deg();
     s.voltage_v = out.voltage_v;
     s.mode = sup_.mode();
     s.sections_requested = sup_.sections();
     s.sections_applied = out.sections;
-    s.nozzles_open = in.nozzles_for_sections;
-    s.alarms = alarms;
+    s.nozzles_open = nozzles_open;
+    s.alarms = sup_.alarms();
     s.regulating = out.regulating;
     s.setpoint_bar = sup_.pressure_setpoint_bar();
     s.rate_lha = sup_.rate_lha();
     s.controller = static_cast<std::uint8_t>(active_);
     if (!samples_.push(s)) dropped_.fetch_add(1, std::memory_order_relaxed);
-    heartbeat_.fetch_add(1, std::memory_order_relaxed);
 }
 
 }  // namespace sprayd::daemon

@@ -16,13 +16,11 @@
 #include <thread>
 #include <vector>
 
-#include "can_speed_source.hpp"
 #include "control/controller.hpp"
 #include "control/supervisor.hpp"
-#include "gpsd_speed_source.hpp"
 #include "plant_io.hpp"
-#include "replay_speed_source.hpp"
 #include "speed/selector.hpp"
+#include "speed_source.hpp"
 
 namespace sprayd::daemon {
 
@@ -148,12 +146,19 @@ class RtLoop {
         return controllers_;
     }
 
-    /// Adds the ISOBUS speed (call before start()).
-    void set_can_speed(CanSpeedSource* s) { can_speed_ = s; }
-    /// Adds the speed from a candump log (call before start()).
-    void set_replay_speed(ReplaySpeedSource* s) { replay_speed_ = s; }
-    /// Adds the GPS speed from gpsd (call before start()).
-    void set_gpsd_speed(GpsdSpeedSource* s) { gpsd_speed_ = s; }
+    /// Adds the speed source that feeds `which` (call before start()); null removes it.
+    void set_speed_source(speed::Source which, SpeedSource* s) {
+        speed_sources_.at(static_cast<std::size_t>(which)) = s;
+    }
+
+    /// Periods in which the plant I/O failed (read or write), and the newest failure. While
+    /// it fails the supervisor gets no fresh pressure: pressure_lost is raised and regulation
+    /// stops, the motor held at 0 V, as for a transducer that went silent.
+    std::uint64_t plant_failures() const { return plant_failures_.load(std::memory_order_relaxed); }
+    PlantStatus last_plant_failure() const {
+        const std::uint64_t v = last_failure_.load(std::memory_order_relaxed);
+        return {static_cast<PlantFault>(v >> 32), static_cast<int>(v & 0xFFFFFFFFu)};
+    }
 
     /// One period, for tests that step the loop by hand (no thread, no sleeping).
     void step_once();
@@ -162,13 +167,20 @@ class RtLoop {
     void run();
     void cycle(double t_s, double dt_s);
     void apply(const RtCommand& c, double t_s);
+    void poll_speed(double t_s, const PlantReading& r);
+    void stall(double s);
+    void note_plant(const PlantStatus& st);
+    void push_alarm_events(double t_s);
+    void push_sample(double t_s, const PlantReading& r, const speed::Selection& sel,
+                     const control::SupervisorOutput& out, int nozzles_open);
 
     RtOptions opt_;
     PlantIo& io_;
     control::Supervisor& sup_;
     std::vector<std::unique_ptr<control::Controller>> controllers_;
     std::size_t active_;
-    boost::lockfree::spsc_queue<RtCommand, boost::lockfree::capacity<256>> commands_;
+    static constexpr std::size_t kCommandQueue = 256;  // commands a period takes at most
+    boost::lockfree::spsc_queue<RtCommand, boost::lockfree::capacity<kCommandQueue>> commands_;
     boost::lockfree::spsc_queue<RtSample, boost::lockfree::capacity<8192>> samples_;
     boost::lockfree::spsc_queue<RtEvent, boost::lockfree::capacity<1024>> events_;
     LatencyHistogram latency_;
@@ -180,9 +192,10 @@ class RtLoop {
     std::uint32_t last_alarms_ = 0;
     speed::Selector speed_;
     speed::Readings speed_readings_{};
-    CanSpeedSource* can_speed_ = nullptr;
-    ReplaySpeedSource* replay_speed_ = nullptr;
-    GpsdSpeedSource* gpsd_speed_ = nullptr;
+    std::array<SpeedSource*, speed::kSourceCount> speed_sources_{};
+    std::atomic<bool> stopping_{false};
+    std::atomic<std::uint64_t> plant_failures_{0}, last_failure_{0};
+    bool plant_failed_ = false;  // the last read or write failed
     double last_t_ = 0.0;
 };
 

@@ -27,7 +27,7 @@ int SimPlantIo::nozzles_for(std::uint32_t sections) const {
     return std::popcount(sections & valid) * per_section_;
 }
 
-void SimPlantIo::read(double t_s, PlantReading& r) {
+PlantStatus SimPlantIo::read(double t_s, PlantReading& r) {
     const auto& sc = scenario_;
     double p = model_.measured_pressure_pa();
     r.pressure_fresh = true;
@@ -64,14 +64,16 @@ void SimPlantIo::read(double t_s, PlantReading& r) {
                 r.stall_s = f.t_s + f.duration_s - lt;
         stall_done_until_ = t_s + r.stall_s;
     }
+    return {};
 }
 
-void SimPlantIo::write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) {
+PlantStatus SimPlantIo::write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) {
     int open = nozzles_for(sections);
     if (scenario_.fault_active(FaultKind::nozzles_blocked, t_s)) open = 0;
     if (open != model_.nozzles_open()) model_.set_nozzles_open(open);
     // After a long stall the plant has moved on by the whole gap; cap the work of one call.
     model_.step(voltage_v, std::min(dt_s, 1.0));
+    return {};
 }
 
 }  // namespace sprayd::daemon

@@ -14,8 +14,8 @@ class SimPlantIo final : public PlantIo {
                double initial_bar);
 
     std::string_view name() const override { return "sim"; }
-    void read(double t_s, PlantReading& r) override;
-    void write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) override;
+    PlantStatus read(double t_s, PlantReading& r) override;
+    PlantStatus write(double t_s, double dt_s, double voltage_v, std::uint32_t sections) override;
     int nozzles_for(std::uint32_t sections) const override;
     int nozzles_total() const override { return sections_ * per_section_; }
     double true_valve_deg() const override { return model_.valve_deg(); }

@@ -63,7 +63,13 @@ add_test(NAME cli.sim_bad_step COMMAND ${SPRAYBENCH} sim --step 2-3)
 set_tests_properties(cli.sim_bad_step PROPERTIES PASS_REGULAR_EXPRESSION "A:B")
 add_test(NAME cli.sim_bad_controller COMMAND ${SPRAYBENCH} sim --controller nope --duration 0.01)
 set_tests_properties(cli.sim_bad_controller PROPERTIES PASS_REGULAR_EXPRESSION "known controllers: sprayd, paper-smc")
-add_test(NAME cli.sim_config COMMAND ${SPRAYBENCH} sim --config ${PROJECT_SOURCE_DIR}/etc/sprayd.toml --duration 0.01 --csv)
+# --config is read: the shipped file is the built-in plant (3.00 bar at 71.457 deg), a boom
+# with half the nozzles reads 4.38 bar at the same angle.
+add_test(NAME cli.sim_config COMMAND ${SPRAYBENCH} sim --config ${PROJECT_SOURCE_DIR}/etc/sprayd.toml --hold-deg 71.457 --duration 2 --every 500)
+set_tests_properties(cli.sim_config PROPERTIES PASS_REGULAR_EXPRESSION "mean pressure over the last 0\\.5 s 3\\.00")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/half_boom.toml "[plant.nozzle]\ncount = 24\n")
+add_test(NAME cli.sim_config_applied COMMAND ${SPRAYBENCH} sim --config ${CMAKE_CURRENT_BINARY_DIR}/half_boom.toml --hold-deg 71.457 --duration 2 --every 500)
+set_tests_properties(cli.sim_config_applied PROPERTIES PASS_REGULAR_EXPRESSION "mean pressure over the last 0\\.5 s 4\\.38")
 # Benchmarks run once, tiny, so they cannot rot.
 add_test(NAME bench.micro_once COMMAND ${SPRAYBENCH} micro --benchmark_min_time=0.001)
 set_tests_properties(bench.micro_once PROPERTIES PASS_REGULAR_EXPRESSION "BM_EvaluationModelSecond.*BM_PaperSmcUpdate")
@@ -109,3 +115,15 @@ add_dependencies(test_gpsd_speed sprayd)
 add_test(NAME cli.sprayd_bad_replay_rate COMMAND $<TARGET_FILE:sprayd> --sim --no-rt --socket /nonexistent/s.sock
          --speed-replay ${PROJECT_SOURCE_DIR}/etc/sprayd.toml --speed-replay-rate fast)
 set_tests_properties(cli.sprayd_bad_replay_rate PROPERTIES PASS_REGULAR_EXPRESSION "neither a factor from 0.1 to 1000 nor \"max\"")
+
+# How the daemon ends: signals and an exception on the io thread, in-process and end to end.
+sprayd_daemon_test(test_lifecycle)
+sprayd_daemon_test(test_signals_e2e SERIAL)
+target_link_libraries(test_signals_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_signals_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_signals_e2e sprayd)
+sprayd_daemon_test(test_daemon_config)
+target_compile_definitions(test_daemon_config PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_daemon_config sprayd)
+sprayd_daemon_test(test_log)
+sprayd_daemon_test(test_auth)

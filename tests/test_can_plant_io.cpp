@@ -4,6 +4,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 
 #include "can/plant_frames.hpp"
@@ -22,7 +24,9 @@ struct Peer {
         model.set_nozzles_open(48);
         model.reset_steady(model.steady_angle_deg(2e5));
     }
-    ~Peer() { ::close(fd); }
+    ~Peer() {
+        if (fd >= 0) ::close(fd);
+    }
     // Takes the loop's frames, advances the model 1 ms, reports the pressure.
     void period(bool send_pressure = true) {
         can_frame f{};
@@ -157,4 +161,95 @@ TEST(CanPlantIo, SilentTransducerRaisesPressureLostWithin50ms) {
     EXPECT_EQ(r.peer->voltage, 0.0);  // regulation stopped: the valve holds
     r.run(20);
     EXPECT_FALSE(r.sup.alarm(control::Alarm::pressure_lost));
+}
+
+namespace {
+// Regulating at 3 bar for 1 s on the closed loop, as a field run would be.
+void regulate(Rig& r) {
+    using K = RtCommand::Kind;
+    r.rt->push_command({K::set_sections, 0x3F, 0, 0, 0});
+    r.rt->push_command({K::set_mode, static_cast<std::uint32_t>(control::Mode::pressure), 0, 0, 0});
+    r.rt->push_command({K::set_pressure, 0, 3.0, 0, 0});
+    r.run(1000);
+    ASSERT_FALSE(r.sup.alarm(control::Alarm::pressure_lost));
+    ASSERT_EQ(r.rt->plant_failures(), 0u);
+}
+// The newest sample the loop put out.
+RtSample last_sample(Rig& r) {
+    RtSample s;
+    r.rt->drain_samples([&](const RtSample& x) { s = x; });
+    return s;
+}
+}  // namespace
+
+TEST(CanPlantIo, MotorCommandThatCannotBeSentRaisesAnAlarmAndStopsRegulating) {
+    Rig r;
+    regulate(r);
+    ASSERT_TRUE(last_sample(r).regulating);
+    // The driver's side stops taking frames (every send now fails with EPIPE), while the
+    // transducer's frames keep coming.
+    ASSERT_EQ(::shutdown(r.peer->fd, SHUT_RD), 0);
+    int ms = 0;
+    while (!r.sup.alarm(control::Alarm::pressure_lost) && ms < 500) {
+        r.peer->send(can::encode_pressure(r.peer->model.measured_pressure_pa(), r.peer->layout));
+        r.rt->step_once();
+        ++ms;
+    }
+    EXPECT_LE(ms, 50);
+    EXPECT_GT(r.rt->plant_failures(), 0u);
+    EXPECT_EQ(r.rt->last_plant_failure().fault, PlantFault::motor_send);
+    EXPECT_EQ(r.rt->last_plant_failure().error, EPIPE);
+    const RtSample s = last_sample(r);
+    EXPECT_FALSE(s.regulating);
+    EXPECT_EQ(s.voltage_v, 0.0);  // what the loop commands now: hold
+}
+
+TEST(CanPlantIo, EndOfStreamIsAFailureAndAPeriodStaysShort) {
+    Rig r;
+    regulate(r);
+    ::close(r.peer->fd);  // the bus socket's far end goes away: recv() gives 0
+    r.peer->fd = -1;
+    const auto t0 = std::chrono::steady_clock::now();
+    int ms = 0;
+    while (!r.sup.alarm(control::Alarm::pressure_lost) && ms < 500) {
+        r.rt->step_once();
+        ++ms;
+    }
+    const double took_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_LE(ms, 50);
+    EXPECT_LT(took_s / ms, 0.001) << "a period took " << took_s / ms << " s";
+    EXPECT_GT(r.io->receive_failures(), 0u);
+    EXPECT_GT(r.rt->plant_failures(), 0u);
+    EXPECT_FALSE(last_sample(r).regulating);
+}
+
+TEST(CanPlantIo, ReadAndWriteReportTheirFailure) {
+    // A descriptor that is no socket at all: recv() and send() fail with ENOTSOCK.
+    int p[2];
+    ASSERT_EQ(::pipe(p), 0);
+    ::close(p[1]);
+    CanPlantIo io(p[0], can::PlantFrameLayout{}, 6, 8);
+    PlantReading reading;
+    const PlantStatus rs = io.read(0.0, reading);
+    EXPECT_EQ(rs.fault, PlantFault::receive);
+    EXPECT_EQ(rs.error, ENOTSOCK);
+    EXPECT_FALSE(reading.pressure_fresh);
+    const PlantStatus ws = io.write(0.0, 0.001, 3.0, 0x3F);
+    EXPECT_EQ(ws.fault, PlantFault::motor_send);
+    EXPECT_EQ(ws.error, ENOTSOCK);
+    EXPECT_EQ(io.send_failures(), 2u);  // the motor's frame and the sections'
+}
+
+TEST(CanPlantIo, AReadTakesABoundedNumberOfFrames) {
+    Rig r;
+    r.run(10);
+    const auto in0 = r.io->frames_in();
+    for (int k = 0; k < CanPlantIo::kMaxFramesPerRead + 20; ++k)
+        r.peer->send(can::encode_pressure(2.0e5, r.peer->layout));
+    r.rt->step_once();
+    EXPECT_EQ(r.io->frames_in() - in0, static_cast<std::uint64_t>(CanPlantIo::kMaxFramesPerRead));
+    r.rt->step_once();
+    EXPECT_EQ(r.io->frames_in() - in0,
+              static_cast<std::uint64_t>(CanPlantIo::kMaxFramesPerRead + 20));
 }

@@ -91,7 +91,7 @@ TEST(CanSpeedSource, FallbackToTheTypedSpeedWhenFramesStopAndBack) {
     test::LoopRig rig({}, sp);
     RtLoop& rt = *rig.loop;
     const control::Supervisor& sup = rig.sup;
-    rt.set_can_speed(p.src.get());
+    rt.set_speed_source(speed::Source::can, p.src.get());
     rt.push_command({RtCommand::Kind::set_speed, 0, 4.0, 0, 0});
     std::vector<std::uint8_t> sources;
     auto run = [&](int ms, bool frames) {
@@ -162,4 +162,27 @@ TEST(ReplaySpeedSource, AsFastAsPossibleLosesNoFrame) {
     for (int k = 0; k < 200; ++k)
         EXPECT_NEAR(seen[static_cast<std::size_t>(k)], 0.1 * k, 0.004) << k;
     std::filesystem::remove_all(tmpl);
+}
+
+TEST(CanSpeedSource, EndOfStreamIsAFailureAndAPollIsBounded) {
+    Pair p;
+    speed::Reading r;
+    p.send(mss(7.0, 0x80));
+    p.src->poll(0.0, r);
+    ASSERT_TRUE(r.valid);
+    // More frames than a poll takes: the rest wait, the newest of the first batch counts.
+    for (int k = 0; k < CanSpeedSource::kMaxFramesPerPoll + 10; ++k)
+        p.send(mss(8.0, 0x80));
+    p.src->poll(0.001, r);
+    EXPECT_EQ(p.src->accepted(), 1u + CanSpeedSource::kMaxFramesPerPoll);
+    p.src->poll(0.002, r);
+    EXPECT_EQ(p.src->accepted(), 1u + CanSpeedSource::kMaxFramesPerPoll + 10);
+    // The peer goes away: recv() gives 0, which is the end, not a frame to skip.
+    ::close(p.peer);
+    p.peer = -1;
+    const auto t0 = std::chrono::steady_clock::now();
+    p.src->poll(0.003, r);
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(5));
+    EXPECT_EQ(p.src->failures(), 1u);
+    EXPECT_DOUBLE_EQ(r.t_s, 0.002);  // no new reading: the source goes stale
 }

@@ -236,8 +236,8 @@ TEST(GpsdSpeedSource, FallbackCanThenGpsdThenFixedAndBack) {
     test::LoopRig rig({}, sp);
     RtLoop& rt = *rig.loop;
     const control::Supervisor& sup = rig.sup;
-    rt.set_can_speed(&can);
-    rt.set_gpsd_speed(&gps);
+    rt.set_speed_source(speed::Source::can, &can);
+    rt.set_speed_source(speed::Source::gpsd, &gps);
     rt.push_command({RtCommand::Kind::set_speed, 0, 4.0, 0, 0});
 
     std::vector<std::uint8_t> sources;

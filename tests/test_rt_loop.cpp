@@ -4,10 +4,12 @@
 #include <atomic>
 #include <bit>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <thread>
 
+#include "control/paper_smc.hpp"
 #include "control/registry.hpp"
 #include "loop_rig.hpp"
 #include "rt_loop.hpp"
@@ -134,19 +136,87 @@ TEST(RtLoop, ThreadKeepsItsPeriodWithoutAllocating) {
     EXPECT_GT(lat.count, 900u);
 }
 
+namespace {
+// The simulated sprayer, with every command the loop writes to it kept.
+struct RecordingIo final : PlantIo {
+    explicit RecordingIo(SimPlantIo& p) : plant(p) {}
+    std::string_view name() const override { return "recording"; }
+    PlantStatus read(double t_s, PlantReading& r) override { return plant.read(t_s, r); }
+    PlantStatus write(double t_s, double dt_s, double voltage_v, std::uint32_t s) override {
+        voltage.store(voltage_v);
+        sections.store(s);
+        return plant.write(t_s, dt_s, voltage_v, s);
+    }
+    int nozzles_for(std::uint32_t s) const override { return plant.nozzles_for(s); }
+    int nozzles_total() const override { return plant.nozzles_total(); }
+    double true_valve_deg() const override { return plant.true_valve_deg(); }
+    SimPlantIo& plant;
+    std::atomic<double> voltage{0.0};
+    std::atomic<std::uint32_t> sections{0};
+};
+}  // namespace
+
 TEST(RtLoop, StopLeavesThePlantSafe) {
-    Rig r;
-    r.rt->push_command({RtCommand::Kind::set_sections, 0x3F, 0, 0, 0});
-    r.rt->push_command(
+    SimPlantIo plant(Rig::scenario(), 6, 8, 2.0);
+    RecordingIo io(plant);
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{},
+                            rate::NozzleRating{});
+    std::vector<std::unique_ptr<control::Controller>> cs;
+    cs.push_back(control::make_controller("sprayd", control::ControllerSettings{}, 0.001));
+    RtOptions o;
+    o.realtime = false;
+    RtLoop rt(o, io, sup, std::move(cs), 0);
+    rt.push_command({RtCommand::Kind::set_sections, 0x3F, 0, 0, 0});
+    rt.push_command(
         {RtCommand::Kind::set_mode, static_cast<std::uint32_t>(control::Mode::manual), 0, 0, 0});
-    r.rt->push_command({RtCommand::Kind::jog, 1, 1000.0, 0, 0});
-    r.rt->start();
+    rt.push_command({RtCommand::Kind::jog, 1, 1000.0, 0, 0});
+    rt.start();
+    // Mid-jog (the jog lasts 1 s): the motor driven at the jog voltage, the boom open.
+    for (int k = 0; k < 200 && io.voltage.load() == 0.0; ++k)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ASSERT_DOUBLE_EQ(std::abs(io.voltage.load()), control::RegulationParams{}.jog_voltage_v);
+    ASSERT_EQ(io.sections.load(), 0x3Fu);
+    rt.stop();
+    EXPECT_EQ(io.voltage.load(), 0.0);  // the motor off: the valve holds by its own friction
+    EXPECT_EQ(io.sections.load(), 0u);
+    EXPECT_EQ(plant.model().nozzles_open(), 0);  // sections closed
+}
+
+TEST(RtLoop, StopEndsAStallWhateverItsLength) {
+    // rt_stall for a million seconds: the loop hangs (the heartbeat stops), and stop() still
+    // returns at once.
+    sim::Scenario sc = Rig::scenario();
+    sc.faults = {{0.05, 1e6, sim::FaultKind::rt_stall}};
+    test::LoopRig rig(sc);
+    rig.loop->start();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const auto beat = rig.loop->heartbeat();
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    r.rt->stop();                               // mid-jog
-    EXPECT_EQ(r.io.model().nozzles_open(), 0);  // sections closed
-    const double x = r.io.model().valve_deg();
-    EXPECT_TRUE(r.io.model().stuck() || std::abs(r.io.model().speed_deg_s()) < 20.0);
-    (void)x;
+    EXPECT_EQ(rig.loop->heartbeat(), beat);  // stalled
+    EXPECT_LT(beat, 200u);
+    const auto t0 = std::chrono::steady_clock::now();
+    rig.loop->stop();
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(200));
+}
+
+TEST(RtLoop, GainsReachTheControllersThatTakeThem) {
+    // The operator's gains go to paper-smc, never to paper-smc-tuned (its own fixed gains).
+    Rig r;
+    r.rt->push_command({RtCommand::Kind::set_gains, 0, 3.0, 8.0, 0.05});
+    r.rt->step_once();
+    const control::ControllerSettings defaults;
+    for (const auto& c : r.rt->controllers()) {
+        const auto* p = dynamic_cast<const control::PaperSmc*>(c.get());
+        if (p == nullptr) continue;
+        if (c->name() == "paper-smc") {
+            EXPECT_DOUBLE_EQ(p->params().E, 3.0);
+            EXPECT_DOUBLE_EQ(p->params().a, 8.0);
+            EXPECT_DOUBLE_EQ(p->params().hhat_s, 0.05);
+        } else {
+            EXPECT_DOUBLE_EQ(p->params().E, defaults.paper_smc_tuned.E) << c->name();
+        }
+    }
 }
 
 TEST(LatencyHistogram, Percentiles) {

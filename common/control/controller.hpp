@@ -24,6 +24,14 @@ struct ControllerTelemetry {
     double surface = 0.0;           // its sliding variable or error, in its own units
 };
 
+/// The gains an operator tunes at run time (status.gains, the request set_gains): the observer
+/// gain E (21), the attraction rate a (28) and the delay estimate h-hat.
+struct Gains {
+    double E = 0.0;
+    double a = 0.0;
+    double hhat_s = 0.0;
+};
+
 class Controller {
   public:
     virtual ~Controller() = default;
@@ -38,6 +46,11 @@ class Controller {
     virtual double update(const ControlInput& in) = 0;
 
     virtual ControllerTelemetry telemetry() const = 0;
+
+    /// Takes the operator's gains between periods where this controller has operator-tuned
+    /// gains, and says whether it did (a controller with fixed gains changes nothing).
+    /// Real-time safe; the caller has checked the bounds.
+    virtual bool set_gains(const Gains&) { return false; }
 };
 
 }  // namespace sprayd::control

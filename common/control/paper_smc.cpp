@@ -22,20 +22,22 @@ void read_paper_smc_params(config::TableReader& t, PaperSmcParams& p) {
     t.finish();
 }
 
-PaperSmc::PaperSmc(const PaperSmcParams& p, double dt_s, std::string name)
-    : p_(p), dt_s_(dt_s), name_(std::move(name)) {
+PaperSmc::PaperSmc(const PaperSmcParams& p, double dt_s, std::string name, bool operator_gains)
+    : p_(p), dt_s_(dt_s), name_(std::move(name)), operator_gains_(operator_gains) {
     const double hmax = std::max(p.hhat_max_s, p.hhat_s);
     history_.assign(static_cast<std::size_t>(std::ceil(hmax / dt_s)) + 2, 0.0);
     delay_steps_ = static_cast<std::size_t>(std::lround(p.hhat_s / dt_s));
     reset(2.0e5);
 }
 
-void PaperSmc::set_gains(double E, double a, double hhat_s) {
-    p_.E = E;
-    p_.a = a;
+bool PaperSmc::set_gains(const Gains& g) {
+    if (!operator_gains_) return false;
+    p_.E = g.E;
+    p_.a = g.a;
     const double cap = static_cast<double>(history_.size() - 2) * dt_s_;
-    p_.hhat_s = std::clamp(hhat_s, 0.0, cap);
+    p_.hhat_s = std::clamp(g.hhat_s, 0.0, cap);
     delay_steps_ = static_cast<std::size_t>(std::lround(p_.hhat_s / dt_s_));
+    return true;
 }
 
 double PaperSmc::sign(double v) const {

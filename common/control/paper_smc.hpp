@@ -36,8 +36,10 @@ class PaperSmc final : public Controller {
   public:
     /// `dt_s` is the control period; the history for h-hat is sized from it here. `name` is what
     /// the registry lists it as: the same law serves "paper-smc" (section VIII's gains) and
-    /// "paper-smc-tuned" (E from the delay analysis).
-    explicit PaperSmc(const PaperSmcParams& p, double dt_s = 0.001, std::string name = "paper-smc");
+    /// "paper-smc-tuned" (E from the delay analysis). `operator_gains`: whether set_gains()
+    /// applies (the operator tunes paper-smc; paper-smc-tuned keeps its configured gains).
+    explicit PaperSmc(const PaperSmcParams& p, double dt_s = 0.001, std::string name = "paper-smc",
+                      bool operator_gains = true);
 
     std::string_view name() const override { return name_; }
     void reset(double pressure_pa) override;
@@ -45,9 +47,10 @@ class PaperSmc final : public Controller {
     ControllerTelemetry telemetry() const override;
 
     const PaperSmcParams& params() const { return p_; }
-    /// Changes E, a and h-hat between periods (h-hat up to the history's capacity). Real-time
-    /// safe; the caller has checked the bounds.
-    void set_gains(double E, double a, double hhat_s);
+    /// Changes E, a and h-hat between periods (h-hat up to the history's capacity), where
+    /// this instance takes the operator's gains. Real-time safe; the caller has checked the
+    /// bounds.
+    bool set_gains(const Gains& g) override;
     /// x1(t-h) as inferred from the measured pressure through (20).
     double measured_angle_deg() const { return x_meas_; }
     double estimate_deg() const { return xhat_; }
@@ -59,6 +62,7 @@ class PaperSmc final : public Controller {
     PaperSmcParams p_;
     double dt_s_;
     std::string name_;
+    bool operator_gains_;
     std::vector<double> history_;  // x1-hat at each period, a ring; sized in the constructor
     std::size_t head_ = 0;
     std::size_t delay_steps_ = 0;

@@ -26,7 +26,7 @@ std::unique_ptr<Controller> make_controller(std::string_view name, const Control
     if (name == "sprayd") return std::make_unique<SpraydController>(s.sprayd, dt_s);
     if (name == "paper-smc") return std::make_unique<PaperSmc>(s.paper_smc, dt_s, "paper-smc");
     if (name == "paper-smc-tuned")
-        return std::make_unique<PaperSmc>(s.paper_smc_tuned, dt_s, "paper-smc-tuned");
+        return std::make_unique<PaperSmc>(s.paper_smc_tuned, dt_s, "paper-smc-tuned", false);
     if (name == "pid") return std::make_unique<Pid>(s.pid, dt_s);
     if (name == "valvecal") return std::make_unique<ValveCal>(s.valvecal, dt_s);
     if (name == "oracle") {

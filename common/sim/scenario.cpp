@@ -77,8 +77,81 @@ bool Scenario::fault_active(FaultKind kind, double t_s) const {
     return false;
 }
 
+namespace {
+void read_speed_points(const toml::table& doc, Scenario& sc,
+                       std::vector<config::Problem>& problems) {
+    if (const auto* a = array_of(doc, "speed", problems)) {
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            config::TableReader t((*a)[i].as_table(), "speed[" + std::to_string(i) + "]", problems);
+            SpeedPoint p{0.0, 0.0};
+            t.number("t_s", p.t_s, 0.0, 1e7, "s");
+            t.number("kmh", p.kmh, 0.0, 60.0, "km/h");
+            t.finish();
+            if (!sc.speed.empty() && p.t_s < sc.speed.back().t_s)
+                t.problem("t_s", "is " + config::format_number(p.t_s) +
+                                     "; speed points must be in time order");
+            sc.speed.push_back(p);
+        }
+    }
+}
+
+void read_section_switches(const toml::table& doc, Scenario& sc,
+                           std::vector<config::Problem>& problems, int boom_sections) {
+    if (const auto* a = array_of(doc, "sections", problems)) {
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            const auto* tbl = (*a)[i].as_table();
+            const std::string path = "sections[" + std::to_string(i) + "]";
+            config::TableReader t(tbl, path, problems);
+            SectionSwitch s{0.0, 0};
+            t.number("t_s", s.t_s, 0.0, 1e7, "s");
+            t.seen("on");
+            t.finish();
+            const toml::node* on = tbl->get("on");
+            if (on == nullptr || !on->is_array()) {
+                problems.push_back(
+                    {path + ".on", "must be a list of the open sections, e.g. [1, 2, 3]"});
+            } else {
+                for (const auto& e : *on->as_array()) {
+                    auto v = e.value_exact<int64_t>();
+                    if (!v || *v < 1 || *v > 32)
+                        problems.push_back({path + ".on", "holds section numbers from 1 to 32"});
+                    else if (*v > boom_sections)
+                        problems.push_back(
+                            {path + ".on", "holds section " + std::to_string(*v) +
+                                               "; the boom has " + std::to_string(boom_sections) +
+                                               " sections (boom.sections), numbered from 1"});
+                    else
+                        s.mask |= 1u << (*v - 1);
+                }
+            }
+            sc.sections.push_back(s);
+        }
+    }
+}
+
+void read_faults(const toml::table& doc, Scenario& sc, std::vector<config::Problem>& problems) {
+    if (const auto* a = array_of(doc, "fault", problems)) {
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            config::TableReader t((*a)[i].as_table(), "fault[" + std::to_string(i) + "]", problems);
+            Fault f{0.0, 1.0, FaultKind::pressure_open};
+            t.number("t_s", f.t_s, 0.0, 1e7, "s");
+            t.number("duration_s", f.duration_s, 0.0, 1e7, "s");
+            std::string kind = "pressure_open";
+            t.choice("kind", kind,
+                     {"pressure_open", "pressure_short", "pressure_stuck", "pressure_lost",
+                      "nozzles_blocked", "rt_stall", "speed_lost"});
+            for (FaultKind k : kAllFaults)
+                if (fault_name(k) == kind) f.kind = k;
+            t.finish();
+            sc.faults.push_back(f);
+        }
+    }
+}
+
+}  // namespace
+
 Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
-                        std::string_view source) {
+                        std::string_view source, int boom_sections) {
     const toml::table doc = config::parse_text(text, source);
     std::vector<config::Problem> problems;
     Scenario sc;
@@ -103,72 +176,21 @@ Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
     root.seen("fault");
     root.finish();
 
-    if (const auto* a = array_of(doc, "speed", problems)) {
-        for (std::size_t i = 0; i < a->size(); ++i) {
-            config::TableReader t((*a)[i].as_table(), "speed[" + std::to_string(i) + "]", problems);
-            SpeedPoint p{0.0, 0.0};
-            t.number("t_s", p.t_s, 0.0, 1e7, "s");
-            t.number("kmh", p.kmh, 0.0, 60.0, "km/h");
-            t.finish();
-            if (!sc.speed.empty() && p.t_s < sc.speed.back().t_s)
-                t.problem("t_s", "is " + config::format_number(p.t_s) +
-                                     "; speed points must be in time order");
-            sc.speed.push_back(p);
-        }
-    }
-    if (const auto* a = array_of(doc, "sections", problems)) {
-        for (std::size_t i = 0; i < a->size(); ++i) {
-            const auto* tbl = (*a)[i].as_table();
-            const std::string path = "sections[" + std::to_string(i) + "]";
-            config::TableReader t(tbl, path, problems);
-            SectionSwitch s{0.0, 0};
-            t.number("t_s", s.t_s, 0.0, 1e7, "s");
-            t.seen("on");
-            t.finish();
-            const toml::node* on = tbl->get("on");
-            if (on == nullptr || !on->is_array()) {
-                problems.push_back(
-                    {path + ".on", "must be a list of the open sections, e.g. [1, 2, 3]"});
-            } else {
-                for (const auto& e : *on->as_array()) {
-                    auto v = e.value_exact<int64_t>();
-                    if (!v || *v < 1 || *v > 32)
-                        problems.push_back({path + ".on", "holds section numbers from 1 to 32"});
-                    else
-                        s.mask |= 1u << (*v - 1);
-                }
-            }
-            sc.sections.push_back(s);
-        }
-    }
-    if (const auto* a = array_of(doc, "fault", problems)) {
-        for (std::size_t i = 0; i < a->size(); ++i) {
-            config::TableReader t((*a)[i].as_table(), "fault[" + std::to_string(i) + "]", problems);
-            Fault f{0.0, 1.0, FaultKind::pressure_open};
-            t.number("t_s", f.t_s, 0.0, 1e7, "s");
-            t.number("duration_s", f.duration_s, 0.0, 1e7, "s");
-            std::string kind = "pressure_open";
-            t.choice("kind", kind,
-                     {"pressure_open", "pressure_short", "pressure_stuck", "pressure_lost",
-                      "nozzles_blocked", "rt_stall", "speed_lost"});
-            for (FaultKind k : kAllFaults)
-                if (fault_name(k) == kind) f.kind = k;
-            t.finish();
-            sc.faults.push_back(f);
-        }
-    }
+    read_speed_points(doc, sc, problems);
+    read_section_switches(doc, sc, problems, boom_sections);
+    read_faults(doc, sc, problems);
     config::throw_if_any(problems, source);
     return sc;
 }
 
-Scenario load_scenario(const std::string& file, const model::PlantParams& base) {
+Scenario load_scenario(const std::string& file, const model::PlantParams& base, int boom_sections) {
     std::ifstream in(file);
     if (!in)
         throw config::ConfigError(file + ": cannot read the scenario file",
                                   {{file, "cannot read"}});
     std::stringstream ss;
     ss << in.rdbuf();
-    return parse_scenario(ss.str(), base, file);
+    return parse_scenario(ss.str(), base, file, boom_sections);
 }
 
 }  // namespace sprayd::sim

@@ -52,11 +52,13 @@ struct Scenario {
     double local_time(double t_s) const;
 };
 
-/// Loads a scenario file; its [plant] table overrides `base`. Throws config::ConfigError.
-Scenario load_scenario(const std::string& file, const model::PlantParams& base);
+/// Loads a scenario file; its [plant] table overrides `base`. Section numbers above
+/// `boom_sections` (the boom it runs on) are refused. Throws config::ConfigError.
+Scenario load_scenario(const std::string& file, const model::PlantParams& base,
+                       int boom_sections = 32);
 /// Parses scenario text (tests).
 Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
-                        std::string_view source = "<scenario>");
+                        std::string_view source = "<scenario>", int boom_sections = 32);
 
 std::string_view fault_name(FaultKind k);
 
