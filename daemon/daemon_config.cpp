@@ -2,6 +2,7 @@
 
 #include <sys/un.h>
 
+#include <array>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -216,15 +217,19 @@ void read_gains(config::TableReader& root, DaemonConfig& c) {
 void read_speed(config::TableReader& root, DaemonConfig& c) {
     auto t = root.table("speed");
     std::vector<std::string> order;
+    std::vector<std::string_view> names;
     for (const auto& o : c.speed.order)
         order.emplace_back(speed::source_name(o.source));
-    t.strings("order", order, {"can", "gpsd", "replay", "sim", "fixed"});
+    for (std::size_t i = 0; i < speed::kSourceCount; ++i)
+        names.emplace_back(speed::source_name(static_cast<speed::Source>(i)));
+    t.strings("order", order, names);
     if (order.empty()) t.problem("order", "is empty; name at least one speed source");
-    double stale[speed::kSourceCount] = {0.3, 1.5, 0.3, 0.5, 1e9};
-    t.number("can_stale_s", stale[0], 0.01, 60.0, "s");
-    t.number("gpsd_stale_s", stale[1], 0.01, 60.0, "s");
-    t.number("replay_stale_s", stale[2], 0.01, 60.0, "s");
-    t.number("sim_stale_s", stale[3], 0.01, 60.0, "s");
+    // Indexed by speed::Source: how long each source's last reading stays good, by default.
+    // The typed speed (fixed) never goes stale, so it has no key.
+    std::array<double, speed::kSourceCount> stale = {0.3, 1.5, 0.3, 0.5, 1e9};
+    for (std::size_t i = 0; i < speed::kSourceCount; ++i)
+        if (static_cast<speed::Source>(i) != speed::Source::fixed)
+            t.number(std::string(names[i]) + "_stale_s", stale[i], 0.01, 60.0, "s");
     t.number("max_accel_mps2", c.speed.max_accel_mps2, 0.1, 100.0, "m/s^2");
     {
         auto sc = t.table("can");

@@ -110,7 +110,7 @@ void TableReader::choice(std::string_view key, std::string& out,
 }
 
 void TableReader::strings(std::string_view key, std::vector<std::string>& out,
-                          std::initializer_list<std::string_view> allowed) {
+                          const std::vector<std::string_view>& allowed) {
     const toml::node* n = get(key);
     if (n == nullptr) return;
     std::string list;

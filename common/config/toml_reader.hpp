@@ -49,7 +49,7 @@ class TableReader {
 
     /// A list of strings, each one of `allowed`, none twice.
     void strings(std::string_view key, std::vector<std::string>& out,
-                 std::initializer_list<std::string_view> allowed);
+                 const std::vector<std::string_view>& allowed);
 
     /// The sub-table `key`; reports a problem if `key` exists but is not a table.
     TableReader table(std::string_view key);
