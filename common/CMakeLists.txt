@@ -25,6 +25,7 @@ add_library(sprayd_common STATIC
   sim/metrics.cpp
   sim/scenario.cpp
   sim/control_benchmark.cpp
+  version.cpp
 )
 target_include_directories(sprayd_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sprayd_common
@@ -32,3 +33,5 @@ target_link_libraries(sprayd_common
   PRIVATE sprayd_warnings)
 # Eigen and toml++ are system headers: their warnings are not ours.
 set_target_properties(sprayd_common PROPERTIES NO_SYSTEM_FROM_IMPORTED OFF)
+# The release, from project(VERSION): one definition for every program.
+set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS SPRAYD_RELEASE="${PROJECT_VERSION}")

@@ -13,6 +13,13 @@ add_library(sprayd_daemon STATIC
   replay_speed_source.cpp
   gpsd_speed_source.cpp
   server.cpp
+  session.cpp
+  requests.cpp
+  request_fields.cpp
+  telemetry.cpp
+  history_bridge.cpp
+  export_service.cpp
+  time_base.cpp
   auth.cpp
   log.cpp
 )

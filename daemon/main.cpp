@@ -20,6 +20,7 @@
 #include "rt_loop.hpp"
 #include "server.hpp"
 #include "sim_plant_io.hpp"
+#include "version.hpp"
 
 namespace asio = boost::asio;
 using namespace sprayd;
@@ -141,7 +142,7 @@ int main(int argc, char** argv) {
     app.add_option("--check-config", check_file,
                    "Check a configuration file, print a summary and exit")
         ->check(CLI::ExistingFile);
-    app.set_version_flag("--version", "sprayd 0.1.0");
+    app.set_version_flag("--version", "sprayd " + std::string(release()));
     CLI11_PARSE(app, argc, argv);
 
     if (!check_file.empty()) return check_config(check_file);

@@ -77,6 +77,8 @@ sprayd_daemon_test(test_rt_loop SERIAL)
 # It replaces the global operator new/delete to count allocations.
 target_compile_options(test_rt_loop PRIVATE -Wno-mismatched-new-delete)
 sprayd_daemon_test(test_can_plant_io)
+# The request table against docs/PROTOCOL.md.
+sprayd_daemon_test(test_requests)
 
 # End to end: the real daemon on the simulated sprayer.
 sprayd_daemon_test(test_e2e SERIAL)

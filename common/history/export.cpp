@@ -6,15 +6,14 @@
 #include <stdexcept>
 
 #include "history/schema.hpp"
+#include "units/round.hpp"
 
 namespace sprayd::history {
 
 using nlohmann::json;
 
 namespace {
-double round_to(double v, double step) {
-    return std::round(v / step) / std::round(1.0 / step);
-}
+using units::round_to;
 
 const std::vector<Column>& sample_columns() {
     static const std::vector<Column> c = {

@@ -8,13 +8,12 @@
 #include <cmath>
 
 #include "history/schema.hpp"
+#include "units/round.hpp"
 
 namespace sprayd::history {
 
 namespace {
-double round_to(double v, double step) {
-    return std::round(v / step) / std::round(1.0 / step);
-}
+using units::round_to;
 constexpr std::int64_t kDayMs = 86400000;
 }  // namespace
 

@@ -1,7 +1,5 @@
 #include "protocol/protocol.hpp"
 
-#include <array>
-
 namespace sprayd::protocol {
 
 std::string_view error_code(Error e) {
@@ -36,15 +34,6 @@ nlohmann::json error(const nlohmann::json& id, Error e, std::string_view message
     nlohmann::json j = {{"class", "error"}, {"code", error_code(e)}, {"message", message}};
     if (!id.is_null()) j["id"] = id;
     return j;
-}
-
-bool is_read_only_command(std::string_view cls) {
-    // The explicit list, as chrony keeps one: a monitor may look, never change.
-    static constexpr std::array<std::string_view, 5> kReadOnly = {"status", "watch", "version",
-                                                                  "history", "export"};
-    for (auto c : kReadOnly)
-        if (c == cls) return true;
-    return false;
 }
 
 std::string to_line(const nlohmann::json& j) {

@@ -36,9 +36,6 @@ std::string_view error_code(Error e);
 /// {"class":"error","id":..,"code":..,"message":..}; `id` is left out when null.
 nlohmann::json error(const nlohmann::json& id, Error e, std::string_view message);
 
-/// Every request a read-only (monitor) peer may send; everything else is a write.
-bool is_read_only_command(std::string_view cls);
-
 /// One line on the wire.
 std::string to_line(const nlohmann::json& j);
 

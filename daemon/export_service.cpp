@@ -1,0 +1,158 @@
+#include "export_service.hpp"
+
+#include "history/schema.hpp"
+#include "protocol/protocol.hpp"
+#include "request_fields.hpp"
+#include "session.hpp"
+
+namespace sprayd::daemon {
+
+using nlohmann::json;
+using protocol::Error;
+
+namespace {
+constexpr int kExportChunkRows = 500;
+}
+
+history::Db* ExportService::reader(std::string& why) {
+    if (!enabled_) {
+        why = "the history is off ([history] enabled = false)";
+        return nullptr;
+    }
+    if (!reader_) {
+        try {
+            reader_ = std::make_unique<history::Db>(history::open_read_only(cfg_.database));
+        } catch (const std::exception& e) {
+            why = e.what();
+            return nullptr;
+        }
+    }
+    return reader_.get();
+}
+
+json ExportService::recent_events(history::Db& db, int count) {
+    json events = json::array();
+    history::Stmt st(db,
+                     "SELECT t_ms, kind, actor, old, new, note FROM events ORDER BY id DESC "
+                     "LIMIT ?1");
+    st.bind(1, static_cast<std::int64_t>(count));
+    while (st.step()) {
+        json e = {{"time", history::iso_ms(st.int64(0))},
+                  {"kind", std::string(st.text(1))},
+                  {"actor", std::string(st.text(2))}};
+        if (st.type(3) != SQLITE_NULL) e["old"] = std::string(st.text(3));
+        if (st.type(4) != SQLITE_NULL) e["new"] = std::string(st.text(4));
+        if (st.type(5) != SQLITE_NULL) e["note"] = std::string(st.text(5));
+        events.push_back(std::move(e));
+    }
+    return events;
+}
+
+json ExportService::history(const json& req, const json& id, std::int64_t to_ms) {
+    json err;
+    double span = 600, points = 300, nevents = 20;
+    if (req.contains("span_s") && !need_number(req, "span_s", 1, 86400, "s", span, err, id))
+        return err;
+    if (req.contains("points") && !need_number(req, "points", 10, 2000, "points", points, err, id))
+        return err;
+    if (req.contains("events") && !need_number(req, "events", 0, 200, "events", nevents, err, id))
+        return err;
+    std::string why;
+    history::Db* db = reader(why);
+    if (db == nullptr) return protocol::error(id, Error::no_history, "no history to read: " + why);
+    try {
+        const auto series = history::recent_series(
+            *db, to_ms, static_cast<std::int64_t>(span * 1000), static_cast<int>(points));
+        return with_id({{"class", "history"},
+                        {"to", history::iso_ms(to_ms)},
+                        {"every_s", series.every_s},
+                        {"t", series.t},
+                        {"pressure_bar", series.pressure_bar},
+                        {"setpoint_bar", series.setpoint_bar},
+                        {"events", recent_events(*db, static_cast<int>(nevents))}},
+                       id);
+    } catch (const std::exception& e) {
+        reader_.reset();  // open afresh next time
+        return protocol::error(id, Error::no_history,
+                               std::string("cannot read the history: ") + e.what());
+    }
+}
+
+json ExportService::start_export(Session& s, const json& req, const json& id) {
+    json err;
+    std::string table;
+    if (!need_string(req, "table", table, err, id, "samples, events, alarms, jobs")) return err;
+    history::Query q;
+    if (const auto t = history::parse_table(table))
+        q.table = *t;
+    else
+        return protocol::error(
+            id, Error::bad_value,
+            "table \"" + table + "\" is not one of samples, events, alarms, jobs");
+    if (req.contains("from") && !need_time(req, "from", q.from_ms, err, id)) return err;
+    if (req.contains("to") && !need_time(req, "to", q.to_ms, err, id)) return err;
+    if (req.contains("every_s")) {
+        double every = 0;
+        if (!need_number(req, "every_s", 0.001, 86400, "s", every, err, id)) return err;
+        q.every_ms = std::llround(every * 1000.0);
+    }
+    if (s.exporting)
+        return protocol::error(id, Error::busy, "an export is already running on this connection");
+    std::string why;
+    if (reader(why) == nullptr)
+        return protocol::error(id, Error::no_history, "no history to export: " + why);
+    try {
+        auto e = std::make_unique<ExportJob>();
+        e->db = history::open_read_only(cfg_.database);
+        e->cursor = std::make_unique<history::Cursor>(e->db, q);
+        e->id = id;
+        json names = json::array(), descriptions = json::array();
+        for (const auto& c : e->cursor->columns()) {
+            names.push_back(c.name);
+            descriptions.push_back(c.description);
+        }
+        json r = {{"class", "export"},
+                  {"table", table},
+                  {"columns", names},
+                  {"descriptions", descriptions},
+                  {"source_rows", e->cursor->source_rows()}};
+        s.exporting = std::move(e);
+        return with_id(std::move(r), id);
+    } catch (const std::invalid_argument& e) {
+        return protocol::error(id, Error::bad_value, e.what());
+    } catch (const std::exception& e) {
+        return protocol::error(id, Error::no_history, std::string("cannot export: ") + e.what());
+    }
+}
+
+void ExportService::pump(Session& s) {
+    ExportJob& e = *s.exporting;
+    json rows = json::array();
+    bool done = false;
+    std::string error;
+    try {
+        json row;
+        for (int i = 0; i < kExportChunkRows; ++i) {
+            if (!e.cursor->next(row)) {
+                done = true;
+                break;
+            }
+            rows.push_back(std::move(row));
+        }
+    } catch (const std::exception& ex) {
+        error = ex.what();
+        done = true;
+    }
+    e.rows += static_cast<std::int64_t>(rows.size());
+    const json id = e.id;
+    const std::int64_t total = e.rows;
+    if (done) s.exporting.reset();  // before sending: the send may drain and call back
+    if (!rows.empty()) s.send(protocol::to_line(with_id({{"class", "rows"}, {"rows", rows}}, id)));
+    if (done) {
+        json m = {{"class", "export_end"}, {"rows", total}};
+        if (!error.empty()) m["error"] = error;
+        s.send(protocol::to_line(with_id(std::move(m), id)));
+    }
+}
+
+}  // namespace sprayd::daemon
