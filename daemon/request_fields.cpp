@@ -53,20 +53,48 @@ bool need_string(const json& req, const char* key, std::string& out, json& err, 
     return true;
 }
 
+namespace {
+// Times from 1970 to the end of 9999: beyond them a number is a mistake, not a time.
+constexpr std::int64_t kLastMs = 253402300799999;
+}  // namespace
+
 bool need_time(const json& req, const char* key, std::int64_t& out, json& err, const json& id) {
     const json& v = req[key];
     std::optional<std::int64_t> t;
-    if (v.is_number()) t = history::parse_time_ms(std::to_string(v.get<double>()));
+    if (v.is_number()) {
+        const double s = v.get<double>();
+        if (std::isfinite(s) && s >= 0.0 && s * 1000.0 <= static_cast<double>(kLastMs))
+            t = std::llround(s * 1000.0);
+    }
     if (v.is_string()) t = history::parse_time_ms(v.get<std::string>());
-    if (!t) {
+    if (!t || *t < 0 || *t > kLastMs) {
         err = protocol::error(id, Error::bad_value,
                               std::string("\"") + key +
                                   "\" must be an ISO 8601 UTC time (2026-12-13T08:00:00Z) or "
-                                  "seconds since 1970");
+                                  "seconds since 1970, from 1970 to 9999");
         return false;
     }
     out = *t;
     return true;
+}
+
+bool optional_flag(const json& req, const char* key, bool& out, json& err, const json& id) {
+    out = false;
+    if (!req.contains(key)) return true;
+    if (!req[key].is_boolean()) {
+        err = protocol::error(id, Error::bad_value,
+                              std::string("\"") + key + "\" must be true or false");
+        return false;
+    }
+    out = req[key].get<bool>();
+    return true;
+}
+
+std::size_t characters(const std::string& utf8) {
+    std::size_t n = 0;
+    for (const char c : utf8)
+        n += (static_cast<unsigned char>(c) & 0xC0u) != 0x80u ? 1 : 0;  // not a continuation byte
+    return n;
 }
 
 json with_id(json j, const json& id) {

@@ -64,18 +64,29 @@ json on_version(RequestContext& c, Session& s, const json&, const json& id) {
     return with_id(banner(c.cfg, s.peer()), id);
 }
 
+// The slowest watch: one frame every 100 s. Slower rates are typing mistakes, and their
+// intervals would not fit the clock's duration type.
+constexpr double kMinWatchHz = 0.01;
+
 json on_watch(RequestContext&, Session& s, const json& req, const json& id) {
     json err;
     double hz = 10.0;
-    if (req.contains("hz") && !need_number(req, "hz", 0.0, 1e6, "Hz", hz, err, id)) return err;
+    if (req.contains("hz") && !need_number(req, "hz", 0.0, 1e6, "Hz", hz, err, id,
+                                           " (0 turns watching off; the slowest rate is " +
+                                               config::format_number(kMinWatchHz) + " Hz)"))
+        return err;
+    if (hz > 0.0 && hz < kMinWatchHz) {
+        need_number(req, "hz", kMinWatchHz, 1e6, "Hz", hz, err, id, " (or 0: watching off)");
+        return err;
+    }
     double count = -1.0;
     if (req.contains("count") && !need_number(req, "count", 1.0, 1e12, "frames", count, err, id))
         return err;
-    const double capped = std::min<double>(hz, protocol::kMaxWatchHz);
-    s.watch.hz = capped;
+    const double used = std::min<double>(hz, protocol::kMaxWatchHz);
+    s.watch.hz = used;
     s.watch.left = count > 0 ? static_cast<long>(count) : -1;
     s.watch.next_frame = std::chrono::steady_clock::now();
-    json r = {{"class", "watch"}, {"enabled", capped > 0}, {"hz", capped}};
+    json r = {{"class", "watch"}, {"enabled", used > 0}, {"hz", used}};
     if (hz > protocol::kMaxWatchHz)
         r["note"] = "capped at " + std::to_string(protocol::kMaxWatchHz) + " Hz";
     return with_id(r, id);
@@ -218,11 +229,7 @@ json on_set_gains(RequestContext& c, Session& s, const json& req, const json& id
         return protocol::error(id, Error::missing_field,
                                "give at least one of \"E\", \"a\", \"hhat\"");
     bool force = false;
-    if (req.contains("force")) {
-        if (!req["force"].is_boolean())
-            return protocol::error(id, Error::bad_value, "\"force\" must be true or false");
-        force = req["force"].get<bool>();
-    }
+    if (!optional_flag(req, "force", force, err, id)) return err;
     const GainBound b = gain_bound(c.cfg);
     const bool unstable = E >= b.e_max;
     const std::string beyond =
@@ -266,8 +273,8 @@ json on_set_controller(RequestContext& c, Session& s, const json& req, const jso
         return protocol::error(id, Error::bad_value,
                                "controller \"" + name + "\" is not one of " + list);
     const auto idx = static_cast<std::size_t>(it - names.begin());
-    const bool force =
-        req.contains("force") && req["force"].is_boolean() && req["force"].get<bool>();
+    bool force = false;
+    if (!optional_flag(req, "force", force, err, id)) return err;
     const GainBound bound = gain_bound(c.cfg);
     const double E = c.intent.E;
     const bool unstable = name == "paper-smc" && E >= bound.e_max;
@@ -309,7 +316,7 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
         std::string name = "job " + history::iso_ms(c.clock.ms(latest.t_s)).substr(0, 16);
         if (req.contains("name")) {
             if (!req["name"].is_string() || req["name"].get<std::string>().empty() ||
-                req["name"].get<std::string>().size() > 100)
+                characters(req["name"].get<std::string>()) > 100)
                 return protocol::error(id, Error::bad_value,
                                        "\"name\" must be a text of 1 to 100 characters");
             name = req["name"].get<std::string>();

@@ -127,22 +127,44 @@ void Server::accept() {
     });
 }
 
+// Why a new peer is turned away, or "" to let it in. The last kWriterRoom places are kept for
+// root and the control group, and no user but root takes more than kMaxPerUser: a crowd of
+// read-only connections never locks out the operator.
+std::string Server::refusal(const Peer& p) const {
+    std::size_t readers = 0, same_user = 0;
+    for (const auto& s : sessions_) {
+        readers += s->peer().writer ? 0u : 1u;
+        same_user += s->peer().uid == p.uid ? 1u : 0u;
+    }
+    const auto max = static_cast<std::size_t>(protocol::kMaxClients);
+    if (sessions_.size() >= max)
+        return "too many clients (" + std::to_string(max) + "); try again later";
+    if (!p.writer && readers >= max - static_cast<std::size_t>(protocol::kWriterRoom))
+        return "too many read-only clients (" + std::to_string(max - static_cast<std::size_t>(protocol::kWriterRoom)) +
+               "; the other " + std::to_string(protocol::kWriterRoom) +
+               " places are kept for root and group " + cfg_.control_group + "); try again later";
+    if (p.uid != 0 && same_user >= static_cast<std::size_t>(protocol::kMaxPerUser))
+        return "user " + p.user + " already has " + std::to_string(protocol::kMaxPerUser) +
+               " connections, the most one user may hold; close one and try again";
+    return "";
+}
+
 void Server::admit(local::socket sock) {
-    if (sessions_.size() >= static_cast<std::size_t>(protocol::kMaxClients)) {
-        const std::string msg = protocol::to_line(protocol::error(
-            nullptr, Error::busy,
-            "too many clients (" + std::to_string(protocol::kMaxClients) + "); try again later"));
+    Peer peer = identify_peer(sock.native_handle(), control_gid_);
+    if (const std::string why = refusal(peer); !why.empty()) {
+        const std::string msg = protocol::to_line(protocol::error(nullptr, Error::busy, why));
         boost::system::error_code wec;
-        asio::write(sock, asio::buffer(msg), wec);
+        sock.non_blocking(true, wec);
+        asio::write(sock, asio::buffer(msg), wec);  // a new socket's buffer takes it, or not
         sock.close(wec);
         return;
     }
     // A bounded kernel buffer per client: a client that stops reading is noticed soon.
     const int sndbuf = 32 * 1024;
     ::setsockopt(sock.native_handle(), SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
-    auto s = std::make_shared<Session>(*this, std::move(sock));
+    auto s = std::make_shared<Session>(*this, std::move(sock), std::move(peer));
     sessions_.push_back(s);
-    s->start(control_gid_);
+    s->start();
 }
 
 json Server::banner(const Peer& p) const {
@@ -174,6 +196,9 @@ void Server::tick() {
     const auto now = std::chrono::steady_clock::now();
     history_.check(now, telemetry_.latest().t_s);
     telemetry_.fan_out(sessions_, now);
+    const auto sessions = sessions_;  // closing edits the list
+    for (const auto& s : sessions)
+        s->check_partial_line(now, cfg_.slow_client_timeout_s);
     next_tick_ += kTick;
     if (next_tick_ < now) next_tick_ = now + kTick;
     timer_.expires_at(next_tick_);

@@ -55,6 +55,7 @@ class Server final : public SessionHost {
     void prepare_socket_dir();
     void accept();
     void admit(boost::asio::local::stream_protocol::socket sock);
+    std::string refusal(const Peer& p) const;
     void tick();
 
     boost::asio::io_context& io_;

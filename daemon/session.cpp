@@ -1,5 +1,7 @@
 #include "session.hpp"
 
+#include <sys/socket.h>
+
 #include "config/settings.hpp"
 #include "export_service.hpp"
 #include "log.hpp"
@@ -15,14 +17,19 @@ using protocol::Error;
 namespace {
 constexpr std::size_t kFrameQueueBytes = 32 * 1024;  // beyond this, watch frames are dropped
 constexpr std::size_t kHardQueueBytes = 256 * 1024;  // beyond this, the client is dropped
+// Read back-pressure: with this much output waiting, requests are taken no further until it
+// drains to kResumeBytes. A client that sends many requests at once and reads its replies is
+// then served at its own pace, never dropped.
+constexpr std::size_t kPauseBytes = 64 * 1024;
+constexpr std::size_t kResumeBytes = 16 * 1024;
 }  // namespace
 
-Session::Session(SessionHost& host, Socket sock) : host_(host), sock_(std::move(sock)) {}
+Session::Session(SessionHost& host, Socket sock, Peer peer)
+    : host_(host), sock_(std::move(sock)), peer_(std::move(peer)) {}
 
 Session::~Session() = default;
 
-void Session::start(gid_t control_gid) {
-    peer_ = identify_peer(sock_.native_handle(), control_gid);
+void Session::start() {
     send(protocol::to_line(host_.banner(peer_)));
     read();
 }
@@ -76,15 +83,17 @@ void Session::read() {
                                   close();
                                   return;
                               }
-                              take(n);
-                              if (!closed_) read();
+                              rbuf_n_ = n;
+                              rbuf_pos_ = 0;
+                              take();
                           });
 }
 
 // Splits what was read into lines; a line over the limit is discarded up to its newline.
-void Session::take(std::size_t n) {
-    for (std::size_t i = 0; i < n && !closed_; ++i) {
-        const char c = rbuf_[i];
+// Stops after a line whose replies filled the output (see kPauseBytes); write() resumes.
+void Session::take() {
+    while (rbuf_pos_ < rbuf_n_ && !closed_) {
+        const char c = rbuf_[rbuf_pos_++];
         if (c == '\n') {
             if (discarding_) {
                 send(protocol::to_line(protocol::error(
@@ -96,15 +105,37 @@ void Session::take(std::size_t n) {
                 line(line_);
             }
             line_.clear();
-        } else if (!discarding_) {
-            if (line_.size() >= protocol::kMaxLineBytes) {
-                discarding_ = true;
-                line_.clear();
-            } else {
-                line_.push_back(c);
+            if (out_bytes_ > kPauseBytes) {
+                paused_ = true;
+                return;
             }
+            continue;
+        }
+        if (line_.empty() && !discarding_) line_since_ = std::chrono::steady_clock::now();
+        if (discarding_) continue;
+        if (line_.size() >= protocol::kMaxLineBytes) {
+            discarding_ = true;
+            line_.clear();
+        } else {
+            line_.push_back(c);
         }
     }
+    if (!closed_) read();
+}
+
+void Session::check_partial_line(std::chrono::steady_clock::time_point now, double timeout_s) {
+    if (closed_ || paused_ || (line_.empty() && !discarding_)) return;
+    if (std::chrono::duration<double>(now - line_since_).count() <= timeout_s) return;
+    log::notice("closing client " + peer_.user + " (pid " + std::to_string(peer_.pid) +
+                "): a request line unfinished for " + config::format_number(timeout_s) + " s");
+    // Said once, without waiting: the connection goes whether or not the client reads it.
+    const std::string msg = protocol::to_line(protocol::error(
+        nullptr, Error::timeout,
+        "a request line was left unfinished for " + config::format_number(timeout_s) +
+            " s; the connection is closed. Send each request as one line ending in a newline"));
+    if (out_.empty()) (void)::send(sock_.native_handle(), msg.data(), msg.size(),
+                                   MSG_DONTWAIT | MSG_NOSIGNAL);
+    close();
 }
 
 void Session::line(const std::string& text) {
@@ -140,6 +171,10 @@ void Session::write() {
                           out_bytes_ -= out_.front().size();
                           out_.pop_front();
                           write();
+                          if (paused_ && out_bytes_ <= kResumeBytes && !closed_) {
+                              paused_ = false;
+                              take();
+                          }
                       });
 }
 

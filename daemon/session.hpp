@@ -44,10 +44,11 @@ struct Watch {
 class Session : public std::enable_shared_from_this<Session> {
   public:
     using Socket = boost::asio::local::stream_protocol::socket;
-    Session(SessionHost& host, Socket sock);
+    Session(SessionHost& host, Socket sock, Peer peer);
     ~Session();
 
-    void start(gid_t control_gid);
+    /// Sends the banner and starts reading.
+    void start();
     /// A reply or an event: queued, and the client dropped if even these are not read.
     void send(const std::string& line);
     /// A telemetry frame: dropped when the client is behind, and the client dropped when it
@@ -55,6 +56,8 @@ class Session : public std::enable_shared_from_this<Session> {
     void send_frame(const std::string& line, std::chrono::steady_clock::time_point now);
     void close();
     bool closed() const { return closed_; }
+    /// Closes the connection if it has held an unfinished request line for `timeout_s`.
+    void check_partial_line(std::chrono::steady_clock::time_point now, double timeout_s);
 
     const Peer& peer() const { return peer_; }
     Watch watch;
@@ -62,7 +65,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   private:
     void read();
-    void take(std::size_t n);
+    void take();
     void line(const std::string& text);
     void write();
 
@@ -70,8 +73,11 @@ class Session : public std::enable_shared_from_this<Session> {
     Socket sock_;
     Peer peer_;
     std::array<char, 4096> rbuf_{};
+    std::size_t rbuf_n_ = 0, rbuf_pos_ = 0;  // read, and taken so far
+    bool paused_ = false;  // replies are waiting: the rest of rbuf_ waits, nothing more is read
     std::string line_;
     bool discarding_ = false;
+    std::chrono::steady_clock::time_point line_since_{};  // the first byte of the partial line
     std::deque<std::string> out_;
     std::size_t out_bytes_ = 0;
     bool writing_ = false;

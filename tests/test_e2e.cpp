@@ -16,6 +16,7 @@
 #include "can/j1939.hpp"
 #include "client.hpp"
 #include "daemon_process.hpp"
+#include "raw_client.hpp"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
@@ -23,40 +24,7 @@ using sprayd::test::DaemonProcess;
 using sprayd::tui::Client;
 
 namespace {
-// A raw connection for what a well-behaved client would never send.
-struct Raw {
-    explicit Raw(const std::string& path) {
-        fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-        sockaddr_un a{};
-        a.sun_family = AF_UNIX;
-        std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
-        ok = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-    }
-    ~Raw() { ::close(fd); }
-    void send(const std::string& s) const { (void)::send(fd, s.data(), s.size(), MSG_NOSIGNAL); }
-    std::string line(int timeout_ms = 3000) {
-        for (;;) {
-            if (auto nl = buf.find('\n'); nl != std::string::npos) {
-                std::string l = buf.substr(0, nl);
-                buf.erase(0, nl + 1);
-                return l;
-            }
-            pollfd p{fd, POLLIN, 0};
-            if (::poll(&p, 1, timeout_ms) <= 0) return "";
-            char tmp[4096];
-            const ssize_t n = ::recv(fd, tmp, sizeof tmp, 0);
-            if (n <= 0) return "";
-            buf.append(tmp, static_cast<std::size_t>(n));
-        }
-    }
-    json reply(const std::string& req) {
-        send(req);
-        return json::parse(line(), nullptr, false);
-    }
-    int fd;
-    bool ok = false;
-    std::string buf;
-};
+using sprayd::test::Raw;
 
 double status_pressure(Client& c) {
     return c.request({{"class", "status"}})["pressure_bar"].get<double>();

@@ -26,6 +26,8 @@ std::string_view error_code(Error e) {
             return "busy";
         case Error::no_history:
             return "no_history";
+        case Error::timeout:
+            return "timeout";
     }
     return "unknown";
 }

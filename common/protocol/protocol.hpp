@@ -14,6 +14,8 @@ inline constexpr int kProtoMajor = 1;
 inline constexpr int kProtoMinor = 1;  // 1: history, export, job; event messages
 inline constexpr std::size_t kMaxLineBytes = 4096;
 inline constexpr int kMaxClients = 64;
+inline constexpr int kWriterRoom = 8;    // of kMaxClients, kept for root and the control group
+inline constexpr int kMaxPerUser = 32;   // connections of one uid other than root
 inline constexpr int kMaxWatchHz = 100;
 inline constexpr const char* kDefaultSocket = "/run/sprayd/sprayd.sock";
 
@@ -30,6 +32,7 @@ enum class Error {
     line_too_long,    // more than kMaxLineBytes before a newline
     busy,             // the daemon cannot take it now (command queue full, too many clients)
     no_history,       // history or export asked for, but the history database is not available
+    timeout,          // a request line left unfinished too long; the connection is closed
 };
 std::string_view error_code(Error e);
 
