@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "auth.hpp"
+#include "config/settings.hpp"
 #include "log.hpp"
 #include "protocol/protocol.hpp"
 
@@ -191,10 +192,26 @@ void Server::record_shutdown() {
     history_.record_shutdown(telemetry_.latest().mode, telemetry_.latest().t_s);
 }
 
+// GPS or NTP setting the time after boot: recorded, and the times from here on follow it.
+void Server::note_clock_step() {
+    const double t = telemetry_.latest().t_s;
+    const std::string before = clock_.iso(t);
+    const auto step_ms = clock_.follow_system_clock();
+    if (!step_ms) return;
+    const std::string note = "the system clock stepped by " +
+                             config::format_number(static_cast<double>(*step_ms) / 1000.0) + " s";
+    log::notice(note + "; the history's times follow it");
+    history_.record("clock", "sprayd", before, clock_.iso(t), note, t);
+}
+
 void Server::tick() {
     telemetry_.drain();
     const auto now = std::chrono::steady_clock::now();
     history_.check(now, telemetry_.latest().t_s);
+    if (now >= next_clock_check_) {
+        next_clock_check_ = now + std::chrono::seconds(1);
+        note_clock_step();
+    }
     telemetry_.fan_out(sessions_, now);
     const auto sessions = sessions_;  // closing edits the list
     for (const auto& s : sessions)

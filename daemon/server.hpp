@@ -57,12 +57,14 @@ class Server final : public SessionHost {
     void admit(boost::asio::local::stream_protocol::socket sock);
     std::string refusal(const Peer& p) const;
     void tick();
+    void note_clock_step();
 
     boost::asio::io_context& io_;
     const DaemonConfig& cfg_;
     boost::asio::local::stream_protocol::acceptor acceptor_;
     boost::asio::steady_timer timer_;
     std::chrono::steady_clock::time_point next_tick_;
+    std::chrono::steady_clock::time_point next_clock_check_{};
     std::list<std::shared_ptr<Session>> sessions_;
     gid_t control_gid_;
     TimeBase clock_;

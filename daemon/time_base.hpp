@@ -1,10 +1,10 @@
-// The daemon's one clock for what it records: the wall time at start plus the control loop's
-// time. Samples, operator events, alarms and jobs are all stamped from it, so they stay in
-// order whatever the system clock does; a step of the system clock (GPS setting the time after
-// boot) moves the base once and is recorded as an event.
+// The daemon's one clock for what it records: the wall time at the loop's start plus the
+// control loop's time. Samples, operator events, alarms and jobs are all stamped from it, so
+// they stay in order with each other. A step of the system clock (GPS or NTP setting the time
+// after boot) is seen against the monotonic clock; the base then follows the system clock and
+// the step is returned for the caller to record as an event.
 #pragma once
 
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -14,7 +14,10 @@ namespace sprayd::daemon {
 
 class TimeBase {
   public:
-    TimeBase() : start_ms_(system_ms()) {}
+    using ClockMs = std::int64_t (*)();
+    /// The clocks, milliseconds: the system's (since 1970) and a monotonic one. Tests pass
+    /// their own.
+    explicit TimeBase(ClockMs system_ms = system_clock_ms, ClockMs steady_ms = steady_clock_ms);
 
     /// Milliseconds since 1970 of a loop time (seconds since the loop started).
     std::int64_t ms(double loop_t_s) const {
@@ -24,24 +27,21 @@ class TimeBase {
 
     /// At the loop's first period (t = `loop_t_s`, just now): the loop starts after the daemon
     /// opened its history, and its time 0 is then, not when this base was made.
-    void anchor(double loop_t_s) {
-        start_ms_ = system_ms() - static_cast<std::int64_t>(std::llround(loop_t_s * 1000.0));
-    }
+    void anchor(double loop_t_s);
 
-    /// Compares the system clock with the base at loop time `loop_t_s` (the newest period).
-    /// When they differ by more than `kStepMs`, the base follows the system clock and the step
-    /// (system minus base, ms) is returned for the caller to record.
-    std::optional<std::int64_t> follow_system_clock(double loop_t_s);
+    /// The system clock's step since the last call (system minus base, ms) when it is more
+    /// than kStepMs; the base then follows the system clock.
+    std::optional<std::int64_t> follow_system_clock();
 
-    static constexpr std::int64_t kStepMs = 2000;  // beyond jitter and a slow first period
+    static constexpr std::int64_t kStepMs = 1000;  // beyond jitter, within what a user notices
+
+    static std::int64_t system_clock_ms();
+    static std::int64_t steady_clock_ms();
 
   private:
-    static std::int64_t system_ms() {
-        return std::chrono::duration_cast<std::chrono::milliseconds>(
-                   std::chrono::system_clock::now().time_since_epoch())
-            .count();
-    }
+    ClockMs system_ms_, steady_ms_;
     std::int64_t start_ms_;
+    std::int64_t offset_ms_;  // system minus monotonic, when last seen
 };
 
 }  // namespace sprayd::daemon

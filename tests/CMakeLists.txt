@@ -79,6 +79,7 @@ target_compile_options(test_rt_loop PRIVATE -Wno-mismatched-new-delete)
 sprayd_daemon_test(test_can_plant_io)
 # The request table against docs/PROTOCOL.md.
 sprayd_daemon_test(test_requests)
+sprayd_daemon_test(test_time_base)
 
 # End to end: the real daemon on the simulated sprayer.
 sprayd_daemon_test(test_e2e SERIAL)
@@ -89,6 +90,9 @@ add_dependencies(test_e2e sprayd sprayctl)
 sprayd_daemon_test(test_e2e_edges SERIAL)
 target_compile_definitions(test_e2e_edges PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_e2e_edges sprayd)
+sprayd_daemon_test(test_e2e_abuse SERIAL)
+target_compile_definitions(test_e2e_abuse PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_e2e_abuse sprayd)
 sprayd_daemon_test(test_notify SERIAL)
 target_compile_definitions(test_notify PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_notify sprayd)

@@ -64,10 +64,11 @@ class DaemonProcess {
   public:
     /// `config_text` empty: the shipped etc/sprayd.toml.
     /// `db` empty: a history.db in the daemon's temporary directory. `prefix`: a command that
-    /// runs sprayd (e.g. {"prlimit", "--fsize=65536", "--"}).
+    /// runs sprayd (e.g. {"prlimit", "--fsize=65536", "--"}). `realtime`: the loop on
+    /// SCHED_FIFO with mlockall, as the shipped unit runs it (needs root).
     explicit DaemonProcess(const std::string& config_text = "", std::vector<std::string> extra = {},
                            std::vector<std::string> env = {}, std::string db = "",
-                           std::vector<std::string> prefix = {})
+                           std::vector<std::string> prefix = {}, bool realtime = false)
         : dir_(make_temp_dir()) {
         db_ = db.empty() ? dir_ + "/history.db" : db;
         socket_ = dir_ + "/sprayd.sock";
@@ -87,6 +88,7 @@ class DaemonProcess {
                                               "--db",
                                               db_};
         argv.insert(argv.end(), own.begin(), own.end());
+        if (realtime) argv.erase(argv.end() - 7);  // "--no-rt"
         argv.insert(argv.end(), extra.begin(), extra.end());
         std::vector<std::string> envs;
         for (char** e = environ; *e; ++e) {
