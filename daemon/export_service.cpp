@@ -1,6 +1,8 @@
 #include "export_service.hpp"
 
+#include "config/settings.hpp"
 #include "history/schema.hpp"
+#include "log.hpp"
 #include "protocol/protocol.hpp"
 #include "request_fields.hpp"
 #include "session.hpp"
@@ -144,6 +146,7 @@ void ExportService::pump(Session& s) {
         done = true;
     }
     e.rows += static_cast<std::int64_t>(rows.size());
+    e.queued_at = std::chrono::steady_clock::now();
     const json id = e.id;
     const std::int64_t total = e.rows;
     if (done) s.exporting.reset();  // before sending: the send may drain and call back
@@ -153,6 +156,24 @@ void ExportService::pump(Session& s) {
         if (!error.empty()) m["error"] = error;
         s.send(protocol::to_line(with_id(std::move(m), id)));
     }
+}
+
+void ExportService::end_if_stalled(Session& s, std::chrono::steady_clock::time_point now,
+                                   double timeout_s) {
+    if (!s.exporting) return;
+    const double waited_s = std::chrono::duration<double>(now - s.exporting->queued_at).count();
+    if (waited_s <= timeout_s) return;
+    const json id = s.exporting->id;
+    const std::int64_t rows = s.exporting->rows;
+    s.exporting.reset();  // the cursor and its read transaction go now
+    log::notice("export for " + s.peer().user + " (pid " + std::to_string(s.peer().pid) +
+                ") ended: its rows were not read for " + config::format_number(timeout_s) + " s");
+    s.send(protocol::to_line(
+        with_id({{"class", "export_end"},
+                 {"rows", rows},
+                 {"error", "stalled: the client did not read its rows for " +
+                               config::format_number(timeout_s) + " s"}},
+                id)));
 }
 
 }  // namespace sprayd::daemon

@@ -3,6 +3,7 @@
 // previous one). Reads go through read-only connections: WAL readers never block the writer.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -22,6 +23,9 @@ struct ExportJob {
     std::unique_ptr<history::Cursor> cursor;
     nlohmann::json id;
     std::int64_t rows = 0;
+    // When the last chunk was queued: a client that has not taken it for the stall timeout
+    // loses the export, and its read transaction is closed (it would hold back checkpoints).
+    std::chrono::steady_clock::time_point queued_at = std::chrono::steady_clock::now();
 };
 
 class ExportService {
@@ -36,6 +40,8 @@ class ExportService {
     nlohmann::json start_export(Session& s, const nlohmann::json& req, const nlohmann::json& id);
     /// Sends the next chunk of the session's export (its output has drained).
     void pump(Session& s);
+    /// Ends the session's export if its last chunk has waited more than `timeout_s`.
+    void end_if_stalled(Session& s, std::chrono::steady_clock::time_point now, double timeout_s);
 
   private:
     history::Db* reader(std::string& why);

@@ -214,8 +214,10 @@ void Server::tick() {
     }
     telemetry_.fan_out(sessions_, now);
     const auto sessions = sessions_;  // closing edits the list
-    for (const auto& s : sessions)
+    for (const auto& s : sessions) {
         s->check_partial_line(now, cfg_.slow_client_timeout_s);
+        exports_.end_if_stalled(*s, now, cfg_.slow_client_timeout_s);
+    }
     next_tick_ += kTick;
     if (next_tick_ < now) next_tick_ = now + kTick;
     timer_.expires_at(next_tick_);

@@ -5,12 +5,15 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "daemon_process.hpp"
+#include "history/schema.hpp"
+#include "history/sqlite.hpp"
 #include "raw_client.hpp"
 
 using namespace std::chrono_literals;
@@ -184,4 +187,50 @@ TEST(Edges, HalfWrittenLinesLeaveRoomForWritersAndRootAndTimeOut) {
     for (int fd : {a[0], a[1], b[0], b[1]})
         ::close(fd);
     EXPECT_EQ(root.reply("{\"class\":\"status\"}\n")["clients"], 1);
+}
+
+// An export whose client stops reading ends after slow_client_timeout_s, which closes its read
+// transaction (an open one holds back every checkpoint: the WAL would grow without end).
+TEST(Edges, AStalledExportEndsAndLetsGoOfTheDatabase) {
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    {
+        auto o = sprayd::history::open_for_writing(db, 1000);
+        o.db.exec("BEGIN");
+        sprayd::history::Stmt ins(o.db,
+                                  "INSERT INTO samples VALUES (?1, 3.0, 3.0, 8.0, 71.5, 0.0, 2, "
+                                  "63, 200.0, 198.5)");
+        const std::int64_t t0 = 1'765'000'000'000;
+        for (std::int64_t i = 0; i < 20000; ++i) {
+            ins.bind(1, t0 + 10 * i).run();
+        }
+        o.db.exec("COMMIT");
+    }
+    {
+        DaemonProcess d("[daemon]\nslow_client_timeout_s = 1.0\n", {}, {}, db);
+        Raw r(d.socket());
+        r.line();
+        const json head = r.reply("{\"class\":\"export\",\"table\":\"samples\",\"id\":7}\n");
+        ASSERT_EQ(head["class"], "export") << head.dump();
+        std::this_thread::sleep_for(2500ms);  // reads nothing
+        json end;
+        int rows = 0;
+        for (;;) {
+            const std::string l = r.line(2000);
+            if (l.empty()) break;
+            const json j = json::parse(l);
+            if (j["class"] == "rows") rows += static_cast<int>(j["rows"].size());
+            if (j["class"] == "export_end") {
+                end = j;
+                break;
+            }
+        }
+        ASSERT_TRUE(end.is_object()) << "no export_end after " << rows << " rows";
+        EXPECT_NE(end.value("error", "").find("stalled"), std::string::npos) << end.dump();
+        EXPECT_EQ(end["rows"].get<int>(), rows);
+        EXPECT_LT(rows, 20000);
+        EXPECT_EQ(r.reply("{\"class\":\"status\"}\n")["class"], "status") << "the client stays";
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
 }
