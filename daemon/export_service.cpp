@@ -9,11 +9,23 @@
 
 namespace sprayd::daemon {
 
+namespace asio = boost::asio;
 using nlohmann::json;
 using protocol::Error;
 
 namespace {
 constexpr int kExportChunkRows = 500;
+}
+
+ExportService::ExportService(asio::io_context& io, const DaemonConfig& cfg, bool enabled)
+    : io_(io), cfg_(cfg), enabled_(enabled), guard_(asio::make_work_guard(work_)) {
+    thread_ = std::thread([this] { work_.run(); });
+}
+
+ExportService::~ExportService() {
+    guard_.reset();
+    work_.stop();
+    if (thread_.joinable()) thread_.join();
 }
 
 history::Db* ExportService::reader(std::string& why) {
@@ -32,7 +44,8 @@ history::Db* ExportService::reader(std::string& why) {
     return reader_.get();
 }
 
-json ExportService::recent_events(history::Db& db, int count) {
+namespace {
+json recent_events(history::Db& db, int count) {
     json events = json::array();
     history::Stmt st(db,
                      "SELECT t_ms, kind, actor, old, new, note FROM events ORDER BY id DESC "
@@ -50,7 +63,44 @@ json ExportService::recent_events(history::Db& db, int count) {
     return events;
 }
 
-json ExportService::history(const json& req, const json& id, std::int64_t to_ms) {
+// Runs `reply` on the io thread for a session that may have gone meanwhile; it resumes taking
+// requests after.
+template <class F>
+void back_to(asio::io_context& io, const std::shared_ptr<Session>& s, F reply) {
+    asio::post(io, [w = std::weak_ptr<Session>(s), reply = std::move(reply)]() mutable {
+        const auto sp = w.lock();
+        if (!sp || sp->closed()) return;
+        reply(*sp);
+        sp->resume();
+    });
+}
+}  // namespace
+
+// On the service's thread.
+json ExportService::read_history(const json& id, std::int64_t to_ms, double span_s, int points,
+                                 int events) {
+    std::string why;
+    history::Db* db = reader(why);
+    if (db == nullptr) return protocol::error(id, Error::no_history, "no history to read: " + why);
+    try {
+        const auto series = history::recent_series(
+            *db, to_ms, static_cast<std::int64_t>(span_s * 1000), points);
+        return with_id({{"class", "history"},
+                        {"to", history::iso_ms(to_ms)},
+                        {"every_s", series.every_s},
+                        {"t", series.t},
+                        {"pressure_bar", series.pressure_bar},
+                        {"setpoint_bar", series.setpoint_bar},
+                        {"events", recent_events(*db, events)}},
+                       id);
+    } catch (const std::exception& e) {
+        reader_.reset();  // open afresh next time
+        return protocol::error(id, Error::no_history,
+                               std::string("cannot read the history: ") + e.what());
+    }
+}
+
+json ExportService::history(Session& s, const json& req, const json& id, std::int64_t to_ms) {
     json err;
     double span = 600, points = 300, nevents = 20;
     if (req.contains("span_s") && !need_number(req, "span_s", 1, 86400, "s", span, err, id))
@@ -59,24 +109,40 @@ json ExportService::history(const json& req, const json& id, std::int64_t to_ms)
         return err;
     if (req.contains("events") && !need_number(req, "events", 0, 200, "events", nevents, err, id))
         return err;
+    s.hold();
+    asio::post(work_, [this, sp = s.shared_from_this(), id, to_ms, span, points, nevents] {
+        const std::string line = protocol::to_line(read_history(
+            id, to_ms, span, static_cast<int>(points), static_cast<int>(nevents)));
+        back_to(io_, sp, [line](Session& x) { x.send(line); });
+    });
+    return nullptr;
+}
+
+// On the service's thread: the header, or the error to send.
+json ExportService::open_export(const std::shared_ptr<ExportJob>& job, const history::Query& q,
+                                const std::string& table) {
     std::string why;
-    history::Db* db = reader(why);
-    if (db == nullptr) return protocol::error(id, Error::no_history, "no history to read: " + why);
+    if (reader(why) == nullptr)
+        return protocol::error(job->id, Error::no_history, "no history to export: " + why);
     try {
-        const auto series = history::recent_series(
-            *db, to_ms, static_cast<std::int64_t>(span * 1000), static_cast<int>(points));
-        return with_id({{"class", "history"},
-                        {"to", history::iso_ms(to_ms)},
-                        {"every_s", series.every_s},
-                        {"t", series.t},
-                        {"pressure_bar", series.pressure_bar},
-                        {"setpoint_bar", series.setpoint_bar},
-                        {"events", recent_events(*db, static_cast<int>(nevents))}},
-                       id);
+        job->db = history::open_read_only(cfg_.database);
+        job->cursor = std::make_unique<history::Cursor>(job->db, q);
+        json names = json::array(), descriptions = json::array();
+        for (const auto& c : job->cursor->columns()) {
+            names.push_back(c.name);
+            descriptions.push_back(c.description);
+        }
+        return with_id({{"class", "export"},
+                        {"table", table},
+                        {"columns", names},
+                        {"descriptions", descriptions},
+                        {"source_rows", job->cursor->source_rows()}},
+                       job->id);
+    } catch (const std::invalid_argument& e) {
+        return protocol::error(job->id, Error::bad_value, e.what());
     } catch (const std::exception& e) {
-        reader_.reset();  // open afresh next time
-        return protocol::error(id, Error::no_history,
-                               std::string("cannot read the history: ") + e.what());
+        return protocol::error(job->id, Error::no_history,
+                               std::string("cannot export: ") + e.what());
     }
 }
 
@@ -100,35 +166,22 @@ json ExportService::start_export(Session& s, const json& req, const json& id) {
     }
     if (s.exporting)
         return protocol::error(id, Error::busy, "an export is already running on this connection");
-    std::string why;
-    if (reader(why) == nullptr)
-        return protocol::error(id, Error::no_history, "no history to export: " + why);
-    try {
-        auto e = std::make_unique<ExportJob>();
-        e->db = history::open_read_only(cfg_.database);
-        e->cursor = std::make_unique<history::Cursor>(e->db, q);
-        e->id = id;
-        json names = json::array(), descriptions = json::array();
-        for (const auto& c : e->cursor->columns()) {
-            names.push_back(c.name);
-            descriptions.push_back(c.description);
-        }
-        json r = {{"class", "export"},
-                  {"table", table},
-                  {"columns", names},
-                  {"descriptions", descriptions},
-                  {"source_rows", e->cursor->source_rows()}};
-        s.exporting = std::move(e);
-        return with_id(std::move(r), id);
-    } catch (const std::invalid_argument& e) {
-        return protocol::error(id, Error::bad_value, e.what());
-    } catch (const std::exception& e) {
-        return protocol::error(id, Error::no_history, std::string("cannot export: ") + e.what());
-    }
+    auto job = std::make_shared<ExportJob>();
+    job->id = id;
+    s.hold();
+    asio::post(work_, [this, sp = s.shared_from_this(), job, q, table] {
+        json head = open_export(job, q, table);
+        const bool ok = head["class"] == "export";
+        back_to(io_, sp, [job, ok, line = protocol::to_line(head)](Session& x) {
+            if (ok) x.exporting = job;
+            x.send(line);
+        });
+    });
+    return nullptr;
 }
 
-void ExportService::pump(Session& s) {
-    ExportJob& e = *s.exporting;
+// On the service's thread: the next rows, and export_end when they are all sent.
+std::string ExportService::read_chunk(ExportJob& e) {
     json rows = json::array();
     bool done = false;
     std::string error;
@@ -146,21 +199,38 @@ void ExportService::pump(Session& s) {
         done = true;
     }
     e.rows += static_cast<std::int64_t>(rows.size());
-    e.queued_at = std::chrono::steady_clock::now();
-    const json id = e.id;
-    const std::int64_t total = e.rows;
-    if (done) s.exporting.reset();  // before sending: the send may drain and call back
-    if (!rows.empty()) s.send(protocol::to_line(with_id({{"class", "rows"}, {"rows", rows}}, id)));
+    std::string out;
+    if (!rows.empty()) out = protocol::to_line(with_id({{"class", "rows"}, {"rows", rows}}, e.id));
     if (done) {
-        json m = {{"class", "export_end"}, {"rows", total}};
+        json m = {{"class", "export_end"}, {"rows", e.rows}};
         if (!error.empty()) m["error"] = error;
-        s.send(protocol::to_line(with_id(std::move(m), id)));
+        out += protocol::to_line(with_id(std::move(m), e.id));
+        e.cursor.reset();
     }
+    return out;
+}
+
+void ExportService::pump(Session& s) {
+    const auto job = s.exporting;
+    if (!job || job->reading) return;
+    job->reading = true;
+    asio::post(work_, [this, sp = s.shared_from_this(), job] {
+        std::string lines = read_chunk(*job);
+        const bool done = job->cursor == nullptr;
+        asio::post(io_, [w = std::weak_ptr<Session>(sp), job, done, lines = std::move(lines)] {
+            job->reading = false;
+            job->queued_at = std::chrono::steady_clock::now();
+            const auto x = w.lock();
+            if (!x || x->closed() || x->exporting != job) return;
+            if (done) x->exporting.reset();  // before sending: the send may drain and call back
+            x->send(lines);
+        });
+    });
 }
 
 void ExportService::end_if_stalled(Session& s, std::chrono::steady_clock::time_point now,
                                    double timeout_s) {
-    if (!s.exporting) return;
+    if (!s.exporting || s.exporting->reading) return;
     const double waited_s = std::chrono::duration<double>(now - s.exporting->queued_at).count();
     if (waited_s <= timeout_s) return;
     const json id = s.exporting->id;

@@ -1,6 +1,9 @@
 // Reading the history for clients: the `history` request (a recent series and the last
-// events) and `export` (a table streamed in chunks, each sent when the client has taken the
-// previous one). Reads go through read-only connections: WAL readers never block the writer.
+// events) and `export` (a table streamed in chunks, each read when the client has taken the
+// previous one). The queries run on the service's own thread, never on the io thread that
+// feeds the watchdog and the watchers; a session waits (takes no further requests) while its
+// query runs, so replies keep their order. Reads go through read-only connections: WAL readers
+// never block the writer.
 #pragma once
 
 #include <chrono>
@@ -8,7 +11,9 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
+#include "asio.hpp"
 #include "daemon_config.hpp"
 #include "history/export.hpp"
 #include "history/sqlite.hpp"
@@ -17,12 +22,14 @@ namespace sprayd::daemon {
 
 class Session;
 
-/// An export in progress on one connection: its own read-only connection and a cursor.
+/// An export in progress on one connection: its own read-only connection and a cursor, used
+/// only on the service's thread.
 struct ExportJob {
     history::Db db;
     std::unique_ptr<history::Cursor> cursor;
     nlohmann::json id;
     std::int64_t rows = 0;
+    bool reading = false;  // a chunk is being read on the service's thread
     // When the last chunk was queued: a client that has not taken it for the stall timeout
     // loses the export, and its read transaction is closed (it would hold back checkpoints).
     std::chrono::steady_clock::time_point queued_at = std::chrono::steady_clock::now();
@@ -30,26 +37,37 @@ struct ExportJob {
 
 class ExportService {
   public:
-    /// `enabled` false: the history is off, and both requests say so.
-    ExportService(const DaemonConfig& cfg, bool enabled) : cfg_(cfg), enabled_(enabled) {}
+    /// `enabled` false: the history is off, and both requests say so. Replies are sent from
+    /// `io`'s thread.
+    ExportService(boost::asio::io_context& io, const DaemonConfig& cfg, bool enabled);
+    ~ExportService();
 
-    /// The reply to `history`, the series ending at `to_ms`.
-    nlohmann::json history(const nlohmann::json& req, const nlohmann::json& id,
+    /// `history`: null when the reply will follow, or the error to send now.
+    nlohmann::json history(Session& s, const nlohmann::json& req, const nlohmann::json& id,
                            std::int64_t to_ms);
-    /// The reply to `export` (its header); the rows follow through pump().
+    /// `export`: null when its header will follow (then the rows, through pump()), or the
+    /// error to send now.
     nlohmann::json start_export(Session& s, const nlohmann::json& req, const nlohmann::json& id);
-    /// Sends the next chunk of the session's export (its output has drained).
+    /// Reads the next chunk of the session's export (its output has drained).
     void pump(Session& s);
     /// Ends the session's export if its last chunk has waited more than `timeout_s`.
     void end_if_stalled(Session& s, std::chrono::steady_clock::time_point now, double timeout_s);
 
   private:
     history::Db* reader(std::string& why);
-    nlohmann::json recent_events(history::Db& db, int count);
+    nlohmann::json read_history(const nlohmann::json& id, std::int64_t to_ms, double span_s,
+                                int points, int events);
+    nlohmann::json open_export(const std::shared_ptr<ExportJob>& job, const history::Query& q,
+                               const std::string& table);
+    static std::string read_chunk(ExportJob& e);
 
+    boost::asio::io_context& io_;
     const DaemonConfig& cfg_;
     bool enabled_;
-    std::unique_ptr<history::Db> reader_;
+    boost::asio::io_context work_;  // the service's thread runs this
+    boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard_;
+    std::unique_ptr<history::Db> reader_;  // the service's thread only
+    std::thread thread_;
 };
 
 }  // namespace sprayd::daemon

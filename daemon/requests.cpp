@@ -299,8 +299,8 @@ json on_set_controller(RequestContext& c, Session& s, const json& req, const jso
     return ok("set_controller", {{"controller", name}}, id);
 }
 
-json on_history(RequestContext& c, Session&, const json& req, const json& id) {
-    return c.exports.history(req, id, c.clock.ms(now_t(c)));
+json on_history(RequestContext& c, Session& s, const json& req, const json& id) {
+    return c.exports.history(s, req, id, c.clock.ms(now_t(c)));
 }
 
 json on_export(RequestContext& c, Session& s, const json& req, const json& id) {

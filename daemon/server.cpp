@@ -47,7 +47,7 @@ Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
       intent_(initial_intent(cfg, active_controller)),
       history_(cfg, hist, clock_),
       telemetry_(cfg, rt, clock_, history_, intent_, std::move(controller_names)),
-      exports_(cfg, hist != nullptr),
+      exports_(io, cfg, hist != nullptr),
       requests_{cfg, rt, intent_, telemetry_, history_, exports_, clock_,
                 [this] { return sessions_.size(); }} {}
 

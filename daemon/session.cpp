@@ -93,6 +93,7 @@ void Session::read() {
 // Stops after a line whose replies filled the output (see kPauseBytes); write() resumes.
 void Session::take() {
     while (rbuf_pos_ < rbuf_n_ && !closed_) {
+        if (held_) return;
         const char c = rbuf_[rbuf_pos_++];
         if (c == '\n') {
             if (discarding_) {
@@ -120,11 +121,16 @@ void Session::take() {
             line_.push_back(c);
         }
     }
-    if (!closed_) read();
+    if (!closed_ && !held_) read();
+}
+
+void Session::resume() {
+    held_ = false;
+    if (!paused_ && !closed_) take();
 }
 
 void Session::check_partial_line(std::chrono::steady_clock::time_point now, double timeout_s) {
-    if (closed_ || paused_ || (line_.empty() && !discarding_)) return;
+    if (closed_ || paused_ || held_ || (line_.empty() && !discarding_)) return;
     if (std::chrono::duration<double>(now - line_since_).count() <= timeout_s) return;
     log::notice("closing client " + peer_.user + " (pid " + std::to_string(peer_.pid) +
                 "): a request line unfinished for " + config::format_number(timeout_s) + " s");

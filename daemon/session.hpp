@@ -56,12 +56,15 @@ class Session : public std::enable_shared_from_this<Session> {
     void send_frame(const std::string& line, std::chrono::steady_clock::time_point now);
     void close();
     bool closed() const { return closed_; }
+    /// A reply is being prepared elsewhere: no further request is taken until resume().
+    void hold() { held_ = true; }
+    void resume();
     /// Closes the connection if it has held an unfinished request line for `timeout_s`.
     void check_partial_line(std::chrono::steady_clock::time_point now, double timeout_s);
 
     const Peer& peer() const { return peer_; }
     Watch watch;
-    std::unique_ptr<ExportJob> exporting;
+    std::shared_ptr<ExportJob> exporting;
 
   private:
     void read();
@@ -75,6 +78,7 @@ class Session : public std::enable_shared_from_this<Session> {
     std::array<char, 4096> rbuf_{};
     std::size_t rbuf_n_ = 0, rbuf_pos_ = 0;  // read, and taken so far
     bool paused_ = false;  // replies are waiting: the rest of rbuf_ waits, nothing more is read
+    bool held_ = false;    // a reply is being prepared: the same
     std::string line_;
     bool discarding_ = false;
     std::chrono::steady_clock::time_point line_since_{};  // the first byte of the partial line

@@ -42,6 +42,7 @@ long rss_kib(pid_t pid) {
 struct Window {
     json before, after;
     double idle = 0.0;
+    long rss_before_kib = 0;
     double cycles() const {
         return after["rt"]["cycles"].get<double>() - before["rt"]["cycles"].get<double>();
     }
@@ -60,16 +61,18 @@ json status(Raw& r) {
 }
 
 // A second of nothing, then the window starts.
-Window start_window(Raw& r) {
+Window start_window(Raw& r, pid_t r_pid) {
     const json a = status(r);
     std::this_thread::sleep_for(1s);
-    Window w{status(r), {}, 0.0};
+    Window w{status(r), {}, 0.0, rss_kib(r_pid)};
     const double c = w.before["rt"]["cycles"].get<double>() - a["rt"]["cycles"].get<double>();
     const double m =
         w.before["rt"]["overruns"].get<double>() - a["rt"]["overruns"].get<double>();
     w.idle = c > 0 ? m / c : 0.0;
     return w;
 }
+
+constexpr long kGrowthLimitKiB = 4 * 1024;  // over one abuse
 
 // The loop kept its period, nothing was dropped, the file holds the samples of the window.
 void expect_unharmed(const DaemonProcess& d, const Window& w, long rss_limit_kib,
@@ -82,6 +85,7 @@ void expect_unharmed(const DaemonProcess& d, const Window& w, long rss_limit_kib
     EXPECT_LT(w.missed(), (2.0 * w.idle + 0.05) * w.cycles()) << what;
     EXPECT_GT(rss, 0);
     EXPECT_LT(rss, rss_limit_kib) << what;
+    EXPECT_LT(rss - w.rss_before_kib, kGrowthLimitKiB) << what << ": grew from " << w.rss_before_kib;
     ASSERT_TRUE(w.after.contains("history")) << w.after.dump();
     EXPECT_EQ(w.after["history"]["rows_dropped"], 0) << what;
 }
@@ -110,14 +114,16 @@ DaemonProcess realtime_daemon() {
     return DaemonProcess("", {}, {}, "", {}, true);
 }
 
-constexpr long kRssLimitKiB = 32 * 1024;  // the daemon idles at about 9 MiB
+// With mlockall every mapped page is resident, each thread's stack included: the daemon idles
+// at about 39 MiB so (9 MiB with --no-rt).
+constexpr long kRssLimitKiB = 48 * 1024;
 }  // namespace
 
 TEST(Abuse, HostileInputIsRefusedAndCostsNothing) {
     DaemonProcess d = realtime_daemon();
     Raw r(d.socket());
     r.line();
-    Window w = start_window(r);
+    Window w = start_window(r, d.pid());
     const long rss0 = rss_kib(d.pid());
     // A 100 MiB line with no newline: discarded as it comes, never held.
     {
@@ -167,7 +173,7 @@ TEST(Abuse, TenThousandConnectsAndDisconnects) {
     DaemonProcess d = realtime_daemon();
     Raw r(d.socket());
     r.line();
-    Window w = start_window(r);
+    Window w = start_window(r, d.pid());
     const auto t0 = std::chrono::steady_clock::now();
     int connected = 0;
     for (int i = 0; i < 10000; ++i) {
@@ -194,7 +200,7 @@ TEST(Abuse, TenThousandRequestsASecondFromOneClient) {
     DaemonProcess d = realtime_daemon();
     Raw r(d.socket());
     r.line();
-    Window w = start_window(r);
+    Window w = start_window(r, d.pid());
     Raw flood(d.socket());
     flood.line();
     std::atomic<bool> done{false};

@@ -234,3 +234,53 @@ TEST(Edges, AStalledExportEndsAndLetsGoOfTheDatabase) {
     std::error_code ec;
     std::filesystem::remove_all(dir, ec);
 }
+
+namespace {
+// A history file with `rows` samples at 100 Hz, an hour before now.
+void fill_samples(const std::string& db, std::int64_t rows) {
+    auto o = sprayd::history::open_for_writing(db, 1000);
+    o.db.exec("BEGIN");
+    sprayd::history::Stmt ins(o.db,
+                              "INSERT INTO samples VALUES (?1, 3.0, 3.0, 8.0, 71.5, 0.0, 2, 63, "
+                              "200.0, 198.5)");
+    const std::int64_t t0 = 1'765'000'000'000;
+    for (std::int64_t i = 0; i < rows; ++i)
+        ins.bind(1, t0 + 10 * i).run();
+    o.db.exec("COMMIT");
+}
+}  // namespace
+
+// A long export (an interval that is not whole seconds reads the raw rows) runs beside the io
+// thread: `status` is answered at once meanwhile (it waited 0.4 s per chunk on the io thread).
+TEST(Edges, ALongExportDoesNotDelayStatus) {
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    fill_samples(db, 1'000'000);
+    {
+        DaemonProcess d("", {}, {}, db);
+        Raw ex(d.socket()), ctl(d.socket());
+        ex.line();
+        ctl.line();
+        ex.send("{\"class\":\"export\",\"table\":\"samples\",\"every_s\":86399.999}\n");
+        std::this_thread::sleep_for(50ms);
+        double worst_ms = 0;
+        const auto end = std::chrono::steady_clock::now() + 1500ms;
+        while (std::chrono::steady_clock::now() < end) {
+            const auto t0 = std::chrono::steady_clock::now();
+            EXPECT_EQ(ctl.reply("{\"class\":\"status\"}\n")["class"], "status");
+            worst_ms = std::max(worst_ms, std::chrono::duration<double, std::milli>(
+                                              std::chrono::steady_clock::now() - t0)
+                                              .count());
+            std::this_thread::sleep_for(20ms);
+        }
+        std::printf("slowest status during the export: %.1f ms\n", worst_ms);
+        EXPECT_LT(worst_ms, 250.0);
+        // The export itself completes.
+        bool ended = false;
+        for (int i = 0; i < 200 && !ended; ++i)
+            ended = ex.line(5000).find("export_end") != std::string::npos;
+        EXPECT_TRUE(ended);
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+}
