@@ -1,6 +1,7 @@
 #include "request_fields.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <optional>
 
 #include "config/settings.hpp"
@@ -56,17 +57,29 @@ bool need_string(const json& req, const char* key, std::string& out, json& err, 
 namespace {
 // Times from 1970 to the end of 9999: beyond them a number is a mistake, not a time.
 constexpr std::int64_t kLastMs = 253402300799999;
+
+std::optional<std::int64_t> seconds_to_ms(double s) {
+    if (!std::isfinite(s) || s < 0.0 || s * 1000.0 > static_cast<double>(kLastMs))
+        return std::nullopt;
+    return std::llround(s * 1000.0);
+}
+
 }  // namespace
 
 bool need_time(const json& req, const char* key, std::int64_t& out, json& err, const json& id) {
     const json& v = req[key];
     std::optional<std::int64_t> t;
-    if (v.is_number()) {
-        const double s = v.get<double>();
-        if (std::isfinite(s) && s >= 0.0 && s * 1000.0 <= static_cast<double>(kLastMs))
-            t = std::llround(s * 1000.0);
+    if (v.is_number()) t = seconds_to_ms(v.get<double>());
+    if (v.is_string()) {
+        // Seconds written as text get the same range as a number, before any conversion.
+        const std::string& text = v.get_ref<const std::string&>();
+        char* end = nullptr;
+        const double s = std::strtod(text.c_str(), &end);
+        if (!text.empty() && end == text.c_str() + text.size())
+            t = seconds_to_ms(s);
+        else
+            t = history::parse_time_ms(text);
     }
-    if (v.is_string()) t = history::parse_time_ms(v.get<std::string>());
     if (!t || *t < 0 || *t > kLastMs) {
         err = protocol::error(id, Error::bad_value,
                               std::string("\"") + key +

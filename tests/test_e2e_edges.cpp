@@ -73,6 +73,14 @@ TEST(Edges, TimesThatAreNotTimesAndFlagsThatAreNotBoolsAreRefused) {
         while (j["class"] == "export" && r.line(500).find("export_end") == std::string::npos) {
         }
     }
+    // Real times still are times, as text or as numbers.
+    for (const char* from : {"\"1765000000\"", "1765000000.5", "\"2026-12-13T08:00:00Z\""}) {
+        const json j =
+            r.reply(std::string(R"({"class":"export","table":"events","from":)") + from + "}\n");
+        EXPECT_EQ(j["class"], "export") << from << ": " << j.dump();
+        while (j["class"] == "export" && r.line(500).find("export_end") == std::string::npos) {
+        }
+    }
     EXPECT_EQ(code_of(r.reply("{\"class\":\"set_controller\",\"name\":\"paper-smc\",\"force\":\"yes\"}\n")),
               "bad_value");
     EXPECT_EQ(code_of(r.reply("{\"class\":\"set_gains\",\"E\":2,\"force\":\"yes\"}\n")), "bad_value");
