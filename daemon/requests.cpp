@@ -25,14 +25,14 @@ json busy(const json& id) {
 double now_t(const RequestContext& c) {
     return c.telemetry.latest().t_s;
 }
-json ok(std::string_view cls, json fields, const json& id) {
-    fields["class"] = cls;
+// A write's reply; dispatch() names its class.
+json ok(json fields, const json& id) {
     fields["ok"] = true;
     return with_id(std::move(fields), id);
 }
 
 // The set-point and the rate: from their own requests and from nudge.
-json apply_setpoint(RequestContext& c, Session& s, double bar, std::string_view cls,
+json apply_setpoint(RequestContext& c, Session& s, double bar,
                     const std::optional<std::string>& note, const json& id) {
     if (!c.rt.push_command({RtCommand::Kind::set_pressure, 0, bar, 0, 0})) return busy(id);
     c.history.record("setpoint", s.peer().user, config::format_number(c.intent.setpoint_bar),
@@ -41,10 +41,10 @@ json apply_setpoint(RequestContext& c, Session& s, double bar, std::string_view 
     c.intent.setpoint_bar = bar;
     log::info((note ? *note + ": " : std::string()) + "pressure set-point " +
               config::format_number(bar) + " bar by " + s.peer().user);
-    return ok(cls, {{"setpoint_bar", bar}}, id);
+    return ok({{"setpoint_bar", bar}}, id);
 }
 
-json apply_rate(RequestContext& c, Session& s, double lha, std::string_view cls,
+json apply_rate(RequestContext& c, Session& s, double lha,
                 const std::optional<std::string>& note, const json& id) {
     if (!c.rt.push_command({RtCommand::Kind::set_rate, 0, lha, 0, 0})) return busy(id);
     c.history.record("rate", s.peer().user, config::format_number(c.intent.rate_lha),
@@ -53,7 +53,7 @@ json apply_rate(RequestContext& c, Session& s, double lha, std::string_view cls,
     c.intent.rate_lha = lha;
     log::info((note ? *note + ": " : std::string()) + "target rate " +
               config::format_number(lha) + " L/ha by " + s.peer().user);
-    return ok(cls, {{"target_rate_lha", lha}}, id);
+    return ok({{"target_rate_lha", lha}}, id);
 }
 
 json on_status(RequestContext& c, Session&, const json&, const json& id) {
@@ -86,7 +86,7 @@ json on_watch(RequestContext&, Session& s, const json& req, const json& id) {
     s.watch.hz = used;
     s.watch.left = count > 0 ? static_cast<long>(count) : -1;
     s.watch.next_frame = std::chrono::steady_clock::now();
-    json r = {{"class", "watch"}, {"enabled", used > 0}, {"hz", used}};
+    json r = {{"enabled", used > 0}, {"hz", used}};
     if (hz > protocol::kMaxWatchHz)
         r["note"] = "capped at " + std::to_string(protocol::kMaxWatchHz) + " Hz";
     return with_id(r, id);
@@ -106,7 +106,7 @@ json on_set_mode(RequestContext& c, Session& s, const json& req, const json& id)
                      std::nullopt, now_t(c));
     c.intent.mode = *mode;  // a following request sees the mode it asked for
     log::info("mode " + m + " by " + s.peer().user);
-    return ok("set_mode", {{"mode", m}}, id);
+    return ok({{"mode", m}}, id);
 }
 
 json on_set_pressure(RequestContext& c, Session& s, const json& req, const json& id) {
@@ -116,14 +116,14 @@ json on_set_pressure(RequestContext& c, Session& s, const json& req, const json&
     if (!need_number(req, "bar", r.min_bar, r.max_bar, "bar", bar, err, id,
                      " (the nozzles' range: regulation.min_bar to regulation.max_bar)"))
         return err;
-    return apply_setpoint(c, s, bar, "set_pressure", std::nullopt, id);
+    return apply_setpoint(c, s, bar, std::nullopt, id);
 }
 
 json on_set_rate(RequestContext& c, Session& s, const json& req, const json& id) {
     json err;
     double lha = 0;
     if (!need_number(req, "lha", 1.0, 2000.0, "L/ha", lha, err, id)) return err;
-    return apply_rate(c, s, lha, "set_rate", std::nullopt, id);
+    return apply_rate(c, s, lha, std::nullopt, id);
 }
 
 json on_set_speed(RequestContext& c, Session& s, const json& req, const json& id) {
@@ -134,7 +134,7 @@ json on_set_speed(RequestContext& c, Session& s, const json& req, const json& id
     c.history.record("speed", s.peer().user, std::nullopt, config::format_number(kmh), "typed",
                      now_t(c));
     log::info("typed speed " + config::format_number(kmh) + " km/h by " + s.peer().user);
-    return ok("set_speed", {{"speed_kmh", kmh}}, id);
+    return ok({{"speed_kmh", kmh}}, id);
 }
 
 json on_set_section(RequestContext& c, Session& s, const json& req, const json& id) {
@@ -167,7 +167,7 @@ json on_set_section(RequestContext& c, Session& s, const json& req, const json& 
     for (int i = 0; i < n_sections; ++i)
         sec.push_back(((mask >> i) & 1u) != 0);
     log::info("sections " + sec.dump() + " by " + s.peer().user);
-    return ok("set_section", {{"sections", sec}}, id);
+    return ok({{"sections", sec}}, id);
 }
 
 json on_jog(RequestContext& c, Session& s, const json& req, const json& id) {
@@ -186,7 +186,7 @@ json on_jog(RequestContext& c, Session& s, const json& req, const json& id) {
     if (!c.rt.push_command({RtCommand::Kind::jog, dir == "close" ? 1u : 0u, ms, 0, 0}))
         return busy(id);
     log::info("jog " + dir + " " + config::format_number(ms) + " ms by " + s.peer().user);
-    return ok("jog", {{"direction", dir}, {"ms", ms}}, id);
+    return ok({{"direction", dir}, {"ms", ms}}, id);
 }
 
 json on_nudge(RequestContext& c, Session& s, const json& req, const json& id) {
@@ -199,13 +199,13 @@ json on_nudge(RequestContext& c, Session& s, const json& req, const json& id) {
     const std::string note = "nudge " + dir;
     if (c.intent.mode == control::Mode::rate) {
         const double lha = std::clamp(units::round_to(c.intent.rate_lha * k, 0.1), 1.0, 2000.0);
-        return apply_rate(c, s, lha, "nudge", note, id);
+        return apply_rate(c, s, lha, note, id);
     }
     if (c.intent.mode == control::Mode::pressure) {
         const auto& r = c.cfg.regulation;
         const double bar =
             std::clamp(units::round_to(c.intent.setpoint_bar * k, 0.001), r.min_bar, r.max_bar);
-        return apply_setpoint(c, s, bar, "nudge", note, id);
+        return apply_setpoint(c, s, bar, note, id);
     }
     return protocol::error(id, Error::wrong_mode,
                            "nudge needs pressure or rate mode; the mode is " +
@@ -256,8 +256,7 @@ json on_set_gains(RequestContext& c, Session& s, const json& req, const json& id
         log::warning(what + ", FORCED beyond " + beyond);
     else
         log::info(what);
-    return ok("set_gains",
-              {{"forced", unstable}, {"gains", {{"E", E}, {"a", a}, {"hhat", hhat}, {"ud", g.ud}}}},
+    return ok({{"forced", unstable}, {"gains", {{"E", E}, {"a", a}, {"hhat", hhat}, {"ud", g.ud}}}},
               id);
 }
 
@@ -296,7 +295,7 @@ json on_set_controller(RequestContext& c, Session& s, const json& req, const jso
     c.history.remember("controller", name, now_t(c));
     c.intent.controller = idx;
     log::info("controller " + name + " by " + s.peer().user);
-    return ok("set_controller", {{"controller", name}}, id);
+    return ok({{"controller", name}}, id);
 }
 
 json on_history(RequestContext& c, Session& s, const json& req, const json& id) {
@@ -321,15 +320,14 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
                                        "\"name\" must be a text of 1 to 100 characters");
             name = req["name"].get<std::string>();
         }
-        return ok("job",
-                  {{"job", c.history.job_start(name, s.peer().user, latest,
+        return ok({{"job", c.history.job_start(name, s.peer().user, latest,
                                                c.telemetry.have_sample())}},
                   id);
     }
     if (action == "stop") {
         auto sum = c.history.job_stop(s.peer().user, latest);
         if (!sum) return protocol::error(id, Error::bad_value, "no job is running");
-        return ok("job", {{"stopped", std::move(*sum)}}, id);
+        return ok({{"stopped", std::move(*sum)}}, id);
     }
     return protocol::error(id, Error::bad_value, "action \"" + action + "\" is not start or stop");
 }
@@ -382,7 +380,10 @@ json dispatch(RequestContext& c, Session& s, const json& req) {
         return protocol::error(id, Error::not_authorized,
                                "user " + s.peer().user + " may only read; \"" + cls +
                                    "\" needs root or membership of group " + c.cfg.control_group);
-    return spec->handle(c, s, req, id);
+    json reply = spec->handle(c, s, req, id);
+    // A reply is named after its request: the table is the one place a name is written.
+    if (reply.is_object() && !reply.contains("class")) reply["class"] = spec->name;
+    return reply;
 }
 
 json banner(const DaemonConfig& cfg, const Peer& p) {

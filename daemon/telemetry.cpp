@@ -165,7 +165,6 @@ json Telemetry::status_json(std::size_t clients) const {
     const GainBound b = gain_bound(cfg_);
     const Intent& g = intent_;
     json j = {
-        {"class", "status"},
         {"time", clock_.iso(s.t_s)},
         {"uptime_s", round_to(s.t_s, 0.001)},
         {"mode", control::mode_name(s.mode)},

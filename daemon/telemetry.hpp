@@ -36,6 +36,7 @@ class Telemetry {
     bool have_sample() const { return have_sample_; }
     const std::vector<std::string>& controller_names() const { return controller_names_; }
 
+    /// The `status` reply's fields (the request table names its class).
     nlohmann::json status_json(std::size_t clients) const;
     std::string systemd_status() const;
 
