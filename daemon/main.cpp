@@ -22,6 +22,7 @@
 #include "rt_loop.hpp"
 #include "server.hpp"
 #include "sim_plant_io.hpp"
+#include "version.hpp"
 #include "speed_sources.hpp"
 #include "systemd_notify.hpp"
 
@@ -80,7 +81,7 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
     app.add_option("--check-config", o.check_file,
                    "Check a configuration file, print a summary and exit")
         ->check(CLI::ExistingFile);
-    app.set_version_flag("--version", "sprayd 0.1.0");
+    app.set_version_flag("--version", "sprayd " + std::string(release()));
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

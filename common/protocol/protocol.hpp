@@ -14,6 +14,8 @@ inline constexpr int kProtoMajor = 1;
 inline constexpr int kProtoMinor = 1;  // 1: history, export, job; event messages
 inline constexpr std::size_t kMaxLineBytes = 4096;
 inline constexpr int kMaxClients = 64;
+inline constexpr int kWriterRoom = 8;    // of kMaxClients, kept for root and the control group
+inline constexpr int kMaxPerUser = 32;   // connections of one uid other than root
 inline constexpr int kMaxWatchHz = 100;
 inline constexpr const char* kDefaultSocket = "/run/sprayd/sprayd.sock";
 
@@ -30,14 +32,12 @@ enum class Error {
     line_too_long,    // more than kMaxLineBytes before a newline
     busy,             // the daemon cannot take it now (command queue full, too many clients)
     no_history,       // history or export asked for, but the history database is not available
+    timeout,          // a request line left unfinished too long; the connection is closed
 };
 std::string_view error_code(Error e);
 
 /// {"class":"error","id":..,"code":..,"message":..}; `id` is left out when null.
 nlohmann::json error(const nlohmann::json& id, Error e, std::string_view message);
-
-/// Every request a read-only (monitor) peer may send; everything else is a write.
-bool is_read_only_command(std::string_view cls);
 
 /// One line on the wire.
 std::string to_line(const nlohmann::json& j);
