@@ -18,6 +18,7 @@ endif()
 option(SPRAYD_WERROR "Treat compiler warnings as errors (on when CI is set)" ${_werror_default})
 option(SPRAYD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPRAYD_BUILD_TESTS "Build the test suite" ON)
+option(SPRAYD_FUZZ "Build the fuzz targets (tests/fuzz) with libFuzzer, ASan and UBSan (clang)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -33,6 +34,16 @@ endif()
 
 if(SPRAYD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(SPRAYD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SPRAYD_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++, or run scripts/fuzz")
+  endif()
+  # Coverage for libFuzzer in every library the targets link; the targets add -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -56,6 +67,7 @@ add_subdirectory(bench)
 if(SPRAYD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- Installation in FHS places, and a .deb --------------------------------------------------

@@ -43,3 +43,33 @@ TEST(Candump, BadLinesSayWhy) {
     EXPECT_FALSE(parse_candump_line("(x) can0 123#00", &why));
     EXPECT_FALSE(parse_candump_line("(1.0) can0 12G#00", &why));
 }
+
+// An interface name longer than the line buffer once was: the line must still be whole (it
+// used to be cut short and padded with what lay beyond the buffer).
+TEST(Candump, LongInterfaceNamesAndTimestampsFormatWhole) {
+    const std::string name(200, 'i');
+    const std::string line = "(1700000000.123456) " + name + " 18FE4803#AE08000000000000";
+    const auto f = parse_candump_line(line);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->interface, name);
+    EXPECT_EQ(format_candump_line(*f), line);
+
+    LoggedFrame big;
+    big.t_s = 1e300;
+    big.interface = "can0";
+    big.frame.can_id = 0x123;
+    const std::string s = format_candump_line(big);
+    EXPECT_EQ(s.substr(0, 2), "(1");
+    const std::string tail = ".000000) can0 123#";
+    ASSERT_GT(s.size(), 300u);
+    EXPECT_EQ(s.substr(s.size() - tail.size()), tail);
+    const auto back = parse_candump_line(s);
+    ASSERT_TRUE(back);
+    EXPECT_DOUBLE_EQ(back->t_s, 1e300);
+}
+
+TEST(Candump, RemoteFramesFormatAsCandumpWritesThem) {
+    const auto r = parse_candump_line("(2.000000) can0 18FEF100#R");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(format_candump_line(*r), "(2.000000) can0 18FEF100#R");
+}

@@ -150,6 +150,15 @@ TEST(HistoryTime, IsoAndBack) {
     EXPECT_FALSE(parse_time_ms("2026-13-01"));
     EXPECT_FALSE(parse_time_ms("2026-12-13T25:00"));
     EXPECT_FALSE(parse_time_ms("2026-12-13T08:00+02:00"));  // UTC only: no silent shift
+    // Numbers no clock reaches, and nan, are refused (they used to come back as -2^63).
+    EXPECT_FALSE(parse_time_ms("1e308"));
+    EXPECT_FALSE(parse_time_ms(std::to_string(1e308)));
+    EXPECT_FALSE(parse_time_ms("nan"));
+    EXPECT_FALSE(parse_time_ms("inf"));
+    EXPECT_FALSE(parse_time_ms("2026-12-13T08:12:nan"));
+    EXPECT_FALSE(parse_time_ms("2026-12-13T08:12:nanZ"));
+    EXPECT_FALSE(parse_time_ms("-999-01-01"));
+    EXPECT_EQ(parse_time_ms("253402300799"), 253402300799000);  // 9999-12-31T23:59:59Z
 }
 
 TEST(HistoryWriter, BatchesSamplesEventsAlarmsAndAggregates) {
@@ -403,4 +412,73 @@ TEST(HistoryExport, RecentSeriesForTheDashboard) {
     EXPECT_EQ(s.t.size(), s.pressure_bar.size());
     EXPECT_NEAR(s.pressure_bar.front(), 2.0995, 1e-3);  // mean of the first 2 s
     EXPECT_NEAR(s.t.back(), -1.99, 0.01);
+}
+
+TEST(HistorySqlite, AFailedStepLeavesNoBindingBehind) {
+    TempDir d;
+    Db db(d.file("t.db"), SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+    db.exec("CREATE TABLE t(k INTEGER PRIMARY KEY, note TEXT)");
+    db.exec("INSERT INTO t VALUES (1, NULL)");
+    Stmt ins(db, "INSERT INTO t VALUES (?1, ?2)");
+    EXPECT_THROW(ins.bind(1, 1).bind(2, std::string_view("from the failed row")).run(), DbError);
+    ins.bind(1, 2).run();  // binds no note
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM t WHERE note IS NOT NULL"), 0);
+    EXPECT_EQ(ins.bind(1, 3).bind_or_null(2, std::nullopt).run(), 1);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM t WHERE note IS NOT NULL"), 0);
+}
+
+// A batch that fails half-way (here a trigger stands for the disk filling up at one event) is
+// tried again: the rows before the failing one must come out as they were handed in, with no
+// old/new/note of the row that failed.
+TEST(HistoryWriter, ARetriedBatchWritesEachEventsOwnFields) {
+    TempDir d;
+    WriterConfig c{d.file("h.db")};
+    c.commit_interval_s = 0.02;
+    Writer w(c);
+    w.open();
+    ASSERT_TRUE(w.status().open);
+    Db other(d.file("h.db"), SQLITE_OPEN_READWRITE);
+    other.exec(
+        "CREATE TABLE trouble(x); INSERT INTO trouble VALUES (1);"
+        "CREATE TRIGGER fail_job BEFORE INSERT ON events WHEN NEW.kind = 'job' AND "
+        "EXISTS (SELECT 1 FROM trouble) BEGIN SELECT RAISE(ABORT, 'disk trouble'); END");
+    w.start();
+    w.add_event({kT0, "startup", "startup", std::nullopt, "sprayd", std::nullopt});
+    w.add_event({kT0 + 1, "job", "root", "old job", "North field", "started"});
+    EXPECT_FALSE(w.flush(0.3));
+    EXPECT_GE(w.status().failures, 1u);
+    other.exec("DELETE FROM trouble");
+    ASSERT_TRUE(w.flush(5.0));
+    w.stop();
+    Stmt st(other, "SELECT kind, old, new, note FROM events ORDER BY t_ms");
+    ASSERT_TRUE(st.step());
+    EXPECT_EQ(st.text(0), "startup");
+    EXPECT_EQ(st.type(1), SQLITE_NULL) << st.text(1);
+    EXPECT_EQ(st.text(2), "sprayd");
+    EXPECT_EQ(st.type(3), SQLITE_NULL) << st.text(3);
+    ASSERT_TRUE(st.step());
+    EXPECT_EQ(st.text(0), "job");
+    EXPECT_EQ(st.text(1), "old job");
+    EXPECT_EQ(st.text(3), "started");
+    EXPECT_FALSE(st.step());
+}
+
+TEST(HistoryWriter, SamplesTheTableIgnoresCountAsDroppedNotWritten) {
+    TempDir d;
+    WriterConfig c{d.file("h.db")};
+    c.commit_interval_s = 0.02;
+    Writer w(c);
+    w.open();
+    w.start();
+    w.add_samples({sample(kT0, 3.0), sample(kT0 + 10, 3.0)});
+    ASSERT_TRUE(w.flush(5.0));
+    // The same times again (a second writer, a clock set back), and one new.
+    w.add_samples({sample(kT0, 2.0), sample(kT0 + 10, 2.0), sample(kT0 + 20, 3.0)});
+    ASSERT_TRUE(w.flush(5.0));
+    w.stop();
+    EXPECT_EQ(w.status().rows_written, 3u);
+    EXPECT_EQ(w.status().rows_dropped, 2u);
+    Db db(d.file("h.db"), SQLITE_OPEN_READONLY);
+    EXPECT_EQ(count(db, "samples"), 3);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM samples WHERE pressure_bar = 2.0"), 0);
 }

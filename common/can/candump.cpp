@@ -1,5 +1,6 @@
 #include "can/candump.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
@@ -69,12 +70,21 @@ std::optional<LoggedFrame> parse_candump_line(std::string_view line, std::string
 }
 
 std::string format_candump_line(const LoggedFrame& f) {
-    char buf[96];
+    // Each piece is formatted on its own into a buffer that holds its longest form (a double
+    // in %.6f is at most 317 characters): nothing from the line, the interface name least of
+    // all, can make a piece longer than its buffer.
+    char buf[400];
+    std::string s = "(";
+    const int n = std::snprintf(buf, sizeof buf, "%.6f", f.t_s);
+    s.append(buf, static_cast<std::size_t>(std::clamp(n, 0, static_cast<int>(sizeof buf) - 1)));
+    s += ") ";
+    s += f.interface;
+    s += ' ';
     const bool eff = f.frame.can_id & CAN_EFF_FLAG;
-    int n =
-        std::snprintf(buf, sizeof buf, eff ? "(%.6f) %s %08X#" : "(%.6f) %s %03X#", f.t_s,
-                      f.interface.c_str(), f.frame.can_id & (eff ? CAN_EFF_MASK : CAN_SFF_MASK));
-    std::string s(buf, static_cast<std::size_t>(n));
+    std::snprintf(buf, sizeof buf, eff ? "%08X#" : "%03X#",
+                  f.frame.can_id & (eff ? CAN_EFF_MASK : CAN_SFF_MASK));
+    s += buf;
+    if (f.frame.can_id & CAN_RTR_FLAG) return s + "R";  // as candump writes a remote frame
     for (int i = 0; i < f.frame.can_dlc && i < 8; ++i) {
         std::snprintf(buf, sizeof buf, "%02X", f.frame.data[i]);
         s += buf;

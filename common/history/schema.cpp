@@ -89,6 +89,9 @@ std::string utc_stamp() {
     return buf;
 }
 
+// 10000-01-01T00:00:00Z, s since 1970: the first time four digits of year cannot write.
+constexpr double kEndOfYear9999_s = 253402300800.0;
+
 bool is_corruption(const DbError& e) {
     return e.primary() == SQLITE_CORRUPT || e.primary() == SQLITE_NOTADB;
 }
@@ -187,8 +190,12 @@ std::optional<std::int64_t> parse_time_ms(const std::string& s) {
     {
         char* end = nullptr;
         const double v = std::strtod(s.c_str(), &end);
-        if (end == s.c_str() + s.size() && std::isfinite(v) && s.find('-') == std::string::npos)
+        if (end == s.c_str() + s.size() && s.find('-') == std::string::npos) {
+            // Up to the end of year 9999, as the ISO form: 1e308 or nan is no time (llround
+            // would make it -2^63).
+            if (!(v >= 0.0 && v < kEndOfYear9999_s)) return std::nullopt;
             return static_cast<std::int64_t>(std::llround(v * 1000.0));
+        }
     }
     int Y = 0, M = 0, D = 0, h = 0, m = 0, n = 0;
     double sec = 0.0;
@@ -214,7 +221,9 @@ std::optional<std::int64_t> parse_time_ms(const std::string& s) {
         p += 6;
     }
     if (*p != '\0') return std::nullopt;
-    if (M < 1 || M > 12 || D < 1 || D > 31 || h > 23 || m > 59 || sec < 0 || sec >= 61)
+    // Written so that nan seconds fail too.
+    if (Y < 0 || M < 1 || M > 12 || D < 1 || D > 31 || h < 0 || h > 23 || m < 0 || m > 59 ||
+        !(sec >= 0.0 && sec < 61.0))
         return std::nullopt;
     std::tm tm{};
     tm.tm_year = Y - 1900;

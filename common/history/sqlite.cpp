@@ -96,20 +96,28 @@ Stmt& Stmt::bind_null(int i) {
     sqlite3_bind_null(st_, i);
     return *this;
 }
+Stmt& Stmt::bind_or_null(int i, const std::optional<std::string>& v) {
+    return v ? bind(i, std::string_view(*v)) : bind_null(i);
+}
 
 bool Stmt::step() {
     const int rc = sqlite3_step(st_);
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
     const std::string sql = sqlite3_sql(st_) != nullptr ? sqlite3_sql(st_) : "";
-    sqlite3_reset(st_);
-    fail(db_, rc, "\"" + sql.substr(0, 60) + "\"");
+    // The message first: the reset below would replace it.
+    const int code = sqlite3_extended_errcode(db_);
+    const std::string msg = sqlite3_errmsg(db_);
+    reset();
+    throw DbError(code, "\"" + sql.substr(0, 60) + "\": " + msg);
 }
 
-void Stmt::run() {
+int Stmt::run() {
     while (step()) {
     }
+    const int changed = sqlite3_changes(db_);
     reset();
+    return changed;
 }
 
 void Stmt::reset() {

@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -62,10 +63,15 @@ class Stmt {
     Stmt& bind(int i, double v);
     Stmt& bind(int i, std::string_view v);
     Stmt& bind_null(int i);
-    /// Steps once: true while there is a row. Throws DbError.
+    /// The text, or NULL when there is none: an optional field is always bound, so that no
+    /// value of an earlier row can stay behind in it.
+    Stmt& bind_or_null(int i, const std::optional<std::string>& v);
+    /// Steps once: true while there is a row. Throws DbError, after a reset that also clears
+    /// the bindings (the next use starts from nothing, however this one ended).
     bool step();
-    /// Steps a statement without rows to its end and resets it.
-    void run();
+    /// Steps a statement without rows to its end and resets it; the rows it changed (an
+    /// INSERT OR IGNORE that ignored its row changed 0).
+    int run();
     void reset();
 
     int columns() const { return sqlite3_column_count(st_); }

@@ -320,12 +320,14 @@ bool Writer::commit_batch(bool final) {
     // The aggregates and the job advance only when the batch commits: work on copies.
     Agg a1 = agg1s_, a60 = agg1m_;
     std::optional<JobTrack> job = job_;
-    std::size_t samples_done = 0;
+    std::size_t samples_done = 0, samples_ignored = 0;
     try {
         db_.exec("BEGIN IMMEDIATE");
         std::vector<Agg> closed1, closed60;
         auto apply_sample = [&](const SampleRow& r) {
-            ins_sample_.bind(1, r.t_ms)
+            // A sample whose time is already stored (a second writer, a clock set back) is
+            // ignored by the table: it counts as dropped, not written.
+            const int stored = ins_sample_.bind(1, r.t_ms)
                 .bind(2, round_to(r.pressure_bar, 1e-4))
                 .bind(3, round_to(r.setpoint_bar, 1e-4))
                 .bind(4, round_to(r.speed_kmh, 1e-3))
@@ -336,8 +338,14 @@ bool Writer::commit_batch(bool final) {
                 .bind(9, round_to(r.target_rate_lha, 0.1))
                 .bind(10, round_to(r.actual_rate_lha, 0.1))
                 .run();
-            add_to(a1, r, 1000, closed1);
-            add_to(a60, r, 60000, closed60);
+            if (stored == 0) {
+                ++samples_ignored;
+            } else {
+                ++samples_done;
+                add_to(a1, r, 1000, closed1);
+                add_to(a60, r, 60000, closed60);
+            }
+            // The totals are the daemon's own, whatever the table kept.
             if (job) {
                 if (!job->have_ref) {
                     job->ref_area = r.area_ha_total;
@@ -347,15 +355,16 @@ bool Writer::commit_batch(bool final) {
                 job->area = job->base_area + (r.area_ha_total - job->ref_area);
                 job->volume = job->base_volume + (r.volume_l_total - job->ref_volume);
             }
-            ++samples_done;
         };
         auto apply_op = [&](const Op& op) {
             if (const auto* e = std::get_if<EventRow>(&op)) {
-                ins_event_.bind(1, e->t_ms).bind(2, e->kind).bind(3, e->actor);
-                if (e->old_value) ins_event_.bind(4, *e->old_value);
-                if (e->new_value) ins_event_.bind(5, *e->new_value);
-                if (e->note) ins_event_.bind(6, *e->note);
-                ins_event_.run();
+                ins_event_.bind(1, e->t_ms)
+                    .bind(2, e->kind)
+                    .bind(3, e->actor)
+                    .bind_or_null(4, e->old_value)
+                    .bind_or_null(5, e->new_value)
+                    .bind_or_null(6, e->note)
+                    .run();
             } else if (const auto* u = std::get_if<AlarmUp>(&op)) {
                 ins_alarm_.bind(1, u->code).bind(2, u->t_ms).bind(3, u->message).run();
             } else if (const auto* d = std::get_if<AlarmDown>(&op)) {
@@ -443,6 +452,7 @@ bool Writer::commit_batch(bool final) {
     status_.ok = true;
     status_.problem.clear();
     status_.rows_written += samples_done;
+    status_.rows_dropped += samples_ignored;
     ++status_.commits;
     status_.backlog = 0;
     committed_upto_ = upto;
