@@ -114,7 +114,10 @@ TEST(HistorySchema, ACorruptFileIsSetAsideAndANewOneStarted) {
     EXPECT_EQ(o.db.scalar_int("PRAGMA user_version"), kSchemaVersion);
 }
 
-TEST(HistorySchema, DamagedPagesAreFoundByTheCheck) {
+// Damage deep in the file is found by the check in the background, not at open: a large
+// history must not hold up start-up (PRAGMA quick_check reads every page). It is reported as
+// a failure at once, and the next start-up sets the file aside.
+TEST(HistorySchema, DamagedPagesAreFoundByTheBackgroundCheckAndSetAsideNextTime) {
     TempDir d;
     {
         Opened o = open_for_writing(d.file("h.db"), 50);
@@ -132,9 +135,46 @@ TEST(HistorySchema, DamagedPagesAreFoundByTheCheck) {
         const std::string junk(20000, '\x5a');
         f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
     }
-    Opened o = open_for_writing(d.file("h.db"), 50);
-    EXPECT_TRUE(o.set_aside_as);
-    EXPECT_EQ(count(o.db, "events"), 0);
+    {
+        Writer w(WriterConfig{d.file("h.db")});
+        w.open();
+        EXPECT_TRUE(w.status().open) << w.status().problem;
+        EXPECT_FALSE(w.status().set_aside_as);  // not checked yet: opening is quick
+        w.start();
+        const auto t0 = std::chrono::steady_clock::now();
+        while (w.status().check != "damaged" && std::chrono::steady_clock::now() - t0 < 5s)
+            std::this_thread::sleep_for(10ms);
+        const WriterStatus st = w.status();
+        EXPECT_EQ(st.check, "damaged");
+        EXPECT_FALSE(st.ok);
+        EXPECT_NE(st.problem.find("quick_check found damage in " + d.file("h.db")),
+                  std::string::npos)
+            << st.problem;
+        EXPECT_TRUE(fs::exists(damage_marker(d.file("h.db"))));
+        w.stop();
+    }
+    Writer w(WriterConfig{d.file("h.db")});
+    w.open();
+    ASSERT_TRUE(w.status().set_aside_as);
+    EXPECT_TRUE(fs::exists(*w.status().set_aside_as + ".damaged"));
+    EXPECT_FALSE(fs::exists(damage_marker(d.file("h.db"))));
+    w.start();
+    const auto t0 = std::chrono::steady_clock::now();
+    while (w.status().check == "running" && std::chrono::steady_clock::now() - t0 < 5s)
+        std::this_thread::sleep_for(10ms);
+    EXPECT_EQ(w.status().check, "ok");
+    EXPECT_TRUE(w.status().ok) << w.status().problem;
+    w.stop();
+}
+
+TEST(HistoryWriter, TheIntegrityCheckStopsWithTheWriter) {
+    TempDir d;
+    Writer w(WriterConfig{d.file("h.db")});
+    w.open();
+    w.start();
+    w.stop();
+    const std::string check = w.status().check;
+    EXPECT_TRUE(check == "ok" || check == "stopped") << check;
 }
 
 TEST(HistoryTime, IsoAndBack) {
@@ -481,4 +521,66 @@ TEST(HistoryWriter, SamplesTheTableIgnoresCountAsDroppedNotWritten) {
     Db db(d.file("h.db"), SQLITE_OPEN_READONLY);
     EXPECT_EQ(count(db, "samples"), 3);
     EXPECT_EQ(db.scalar_int("SELECT count(*) FROM samples WHERE pressure_bar = 2.0"), 0);
+}
+
+// Two writers on one file would both report ok while the table silently kept only one of two
+// samples with the same time: the second is refused, and told who has the file.
+TEST(HistoryWriter, ASecondWriterOnTheSameFileIsRefusedAndToldWho) {
+    TempDir d;
+    WriterConfig c{d.file("h.db")};
+    auto first = std::make_unique<Writer>(c);
+    first->open();
+    ASSERT_TRUE(first->status().open);
+    {
+        Writer second(c);
+        second.open();
+        const WriterStatus st = second.status();
+        EXPECT_FALSE(st.open);
+        EXPECT_FALSE(st.ok);
+        EXPECT_NE(st.problem.find(d.file("h.db") + " is in use by another sprayd"),
+                  std::string::npos)
+            << st.problem;
+        EXPECT_NE(st.problem.find("pid " + std::to_string(::getpid())), std::string::npos)
+            << st.problem;
+        second.start();
+        second.add_samples({sample(kT0, 3.0)});
+        EXPECT_TRUE(second.flush(2.0));
+        EXPECT_EQ(second.status().rows_dropped, 1u);
+    }
+    first.reset();  // the lock goes with the writer
+    Writer third(c);
+    third.open();
+    EXPECT_TRUE(third.status().open) << third.status().problem;
+}
+
+TEST(HistoryWriter, APathThatCannotHoldADatabaseIsRefusedClearly) {
+    TempDir d;
+    const bool had_journal = fs::exists("/dev/null-journal") || fs::exists("/dev/null-wal");
+    {
+        Writer w(WriterConfig{"/dev/null"});
+        w.open();
+        EXPECT_FALSE(w.status().open);
+        EXPECT_NE(w.status().problem.find("/dev/null is a character device"), std::string::npos)
+            << w.status().problem;
+    }
+    if (!had_journal) {
+        EXPECT_FALSE(fs::exists("/dev/null-journal"));
+        EXPECT_FALSE(fs::exists("/dev/null-wal"));
+    }
+    {
+        Writer w(WriterConfig{d.path});
+        w.open();
+        EXPECT_NE(w.status().problem.find(d.path + " is a directory"), std::string::npos)
+            << w.status().problem;
+    }
+    {
+        Writer w(WriterConfig{d.file("no/such/dir/h.db")});
+        w.open();
+        EXPECT_NE(w.status().problem.find("the directory " + d.file("no/such/dir") +
+                                          " does not exist"),
+                  std::string::npos)
+            << w.status().problem;
+    }
+    EXPECT_FALSE(database_path_problem(d.file("new.db")));  // missing, in a directory: fine
+    EXPECT_FALSE(fs::exists(d.file("new.db")));
 }

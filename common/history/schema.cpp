@@ -3,8 +3,10 @@
 #include <sys/stat.h>
 
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <stdexcept>
@@ -124,31 +126,78 @@ void configure_for_writing(Db& db, int busy_timeout_ms) {
     db.exec("PRAGMA wal_autocheckpoint=1000");
 }
 
+std::optional<std::string> database_path_problem(const std::string& path) {
+    const std::string fix =
+        "; give the path of a regular file (created if missing) in an existing directory, e.g. "
+        "/var/lib/sprayd/history.db";
+    if (path.empty()) return "the history database path is empty" + fix;
+    struct stat st {};
+    if (::stat(path.c_str(), &st) == 0) {
+        if (S_ISREG(st.st_mode)) return std::nullopt;
+        const char* kind = S_ISDIR(st.st_mode)    ? "a directory"
+                           : S_ISCHR(st.st_mode)  ? "a character device"
+                           : S_ISBLK(st.st_mode)  ? "a block device"
+                           : S_ISFIFO(st.st_mode) ? "a FIFO"
+                           : S_ISSOCK(st.st_mode) ? "a socket"
+                                                  : "not a regular file";
+        return path + " is " + kind + ", not a file a history database can be kept in" + fix;
+    }
+    if (errno != ENOENT) return path + ": " + std::strerror(errno) + fix;
+    std::string dir = std::filesystem::path(path).parent_path().string();
+    if (dir.empty()) dir = ".";
+    if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+        return path + ": the directory " + dir + " does not exist" + fix;
+    return std::nullopt;
+}
+
+std::string damage_marker(const std::string& path) {
+    return path + ".damaged";
+}
+
+std::string quick_check(Db& db) {
+    Stmt st(db, "PRAGMA quick_check(5)");
+    std::string out;
+    while (st.step()) {
+        if (!out.empty()) out += "; ";
+        out += st.text(0);
+    }
+    return out;
+}
+
 Opened open_for_writing(const std::string& path, int busy_timeout_ms) {
+    if (const auto why = database_path_problem(path)) throw DbError(SQLITE_CANTOPEN, *why);
     Opened out;
     auto try_open = [&]() {
         Db db(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX);
         configure_for_writing(db, busy_timeout_ms);
-        const std::string check = db.scalar_text("PRAGMA quick_check");
-        if (check != "ok") throw DbError(SQLITE_CORRUPT, "quick_check: " + check);
+        // Reading the schema finds a file that is no database at all; damage deeper in a large
+        // file is the background check's (PRAGMA quick_check reads every page: 30 s for 1.2 GB).
         migrate(db);
         return db;
     };
-    try {
-        out.db = try_open();
-        return out;
-    } catch (const DbError& e) {
-        if (!is_corruption(e)) throw;
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    bool marked = fs::exists(damage_marker(path), ec);
+    if (marked && !fs::exists(path, ec)) {  // the damaged file is gone already
+        fs::remove(damage_marker(path), ec);
+        marked = false;
+    }
+    if (!marked) {
+        try {
+            out.db = try_open();
+            return out;
+        } catch (const DbError& e) {
+            if (!is_corruption(e)) throw;
+        }
     }
     // Set the damaged file aside, with its journal, and start a new one.
-    namespace fs = std::filesystem;
     const std::string aside = path + ".corrupt-" + utc_stamp();
-    std::error_code ec;
     fs::rename(path, aside, ec);
     if (ec) throw DbError(SQLITE_CANTOPEN, "cannot set aside " + path + ": " + ec.message());
     for (const char* suffix : {"-wal", "-shm"}) {
         if (fs::exists(path + suffix)) fs::rename(path + suffix, aside + suffix, ec);
     }
+    if (marked) fs::rename(damage_marker(path), aside + ".damaged", ec);
     out.set_aside_as = aside;
     out.db = try_open();
     return out;

@@ -25,10 +25,25 @@ struct Opened {
     std::optional<std::string> set_aside_as;  // the corrupt file's new name, if it was one
 };
 
-/// Opens (creating) `path` for the writer and migrates it. A file that is not a database or
-/// fails PRAGMA quick_check is renamed `<path>.corrupt-<UTC time>` (with its -wal and -shm)
-/// and a new one is started. Throws DbError when even a new file cannot be made.
+/// Why `path` cannot hold a history database, or nullopt if it can: it must be a regular file,
+/// or name a missing one in an existing directory (a device such as /dev/null would have
+/// SQLite put its journal beside it, as /dev/null-journal).
+std::optional<std::string> database_path_problem(const std::string& path);
+
+/// Opens (creating) `path` for the writer and migrates it, quickly whatever its size: the
+/// integrity check is left to the caller (quick_check, in the background). A file that is not
+/// a database, or that an earlier check found damaged (`<path>.damaged` beside it), is renamed
+/// `<path>.corrupt-<UTC time>` (with its -wal and -shm) and a new one is started. Throws
+/// DbError for a path that cannot hold a database, or when even a new file cannot be made.
 Opened open_for_writing(const std::string& path, int busy_timeout_ms);
+
+/// The name of the marker a failed integrity check leaves beside `path`: the next start-up sets
+/// the file aside.
+std::string damage_marker(const std::string& path);
+
+/// PRAGMA quick_check on `db`: "ok", or what it found (its first lines). Throws DbError, e.g.
+/// SQLITE_INTERRUPT when a progress handler stops it.
+std::string quick_check(Db& db);
 
 /// Opens `path` read-only (fine while the daemon writes: WAL readers never block it).
 Db open_read_only(const std::string& path);

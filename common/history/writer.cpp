@@ -1,11 +1,18 @@
 #include "history/writer.hpp"
 
+#include <fcntl.h>
 #include <pthread.h>
+#include <sys/file.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 
 #include "history/schema.hpp"
 
@@ -24,10 +31,56 @@ Writer::Writer(WriterConfig c) : cfg_(std::move(c)) {
 
 Writer::~Writer() {
     stop();
+    if (lock_fd_ >= 0) ::close(lock_fd_);  // lets the next sprayd have the database
+}
+
+namespace {
+// "pid 1234 (sprayd)" from the lock file the holder wrote, or "" when it cannot be told.
+std::string lock_holder(const std::string& lock_path) {
+    std::ifstream in(lock_path);
+    long pid = 0;
+    if (!(in >> pid) || pid <= 0) return "";
+    std::string out = "pid " + std::to_string(pid);
+    std::ifstream comm("/proc/" + std::to_string(pid) + "/comm");
+    std::string name;
+    if (std::getline(comm, name) && !name.empty()) out += " (" + name + ")";
+    return out;
+}
+}  // namespace
+
+void Writer::lock_database() {
+    if (lock_fd_ >= 0) return;
+    // flock, not SQLite's own fcntl locks: it holds for the writer's lifetime (not one
+    // transaction), between two writers of one process too, and goes with the process.
+    const std::string lock_path = cfg_.path + ".lock";
+    const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+        throw DbError(SQLITE_CANTOPEN, "cannot open the lock file " + lock_path + ": " +
+                                           std::strerror(errno));
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int err = errno;
+        ::close(fd);
+        if (err != EWOULDBLOCK)
+            throw DbError(SQLITE_CANTOPEN, "cannot lock " + lock_path + ": " + std::strerror(err));
+        const std::string holder = lock_holder(lock_path);
+        throw DbError(SQLITE_BUSY, cfg_.path + " is in use by another sprayd" +
+                                       (holder.empty() ? "" : " (" + holder + ")") +
+                                       ": two daemons must not write one history; stop the "
+                                       "other one, or give this one a database of its own");
+    }
+    // Who holds it, for the message above; the lock itself is what counts.
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd, 0) != 0 ||
+        ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+        // Not fatal: only the other process's message loses the pid.
+    }
+    lock_fd_ = fd;
 }
 
 void Writer::open() {
     try {
+        if (const auto why = database_path_problem(cfg_.path)) throw DbError(SQLITE_CANTOPEN, *why);
+        lock_database();
         Opened o = open_for_writing(cfg_.path, cfg_.busy_timeout_ms);
         db_ = std::move(o.db);
         status_.set_aside_as = o.set_aside_as;
@@ -69,6 +122,8 @@ void Writer::open() {
         status_.problem.clear();
     } catch (const std::exception& e) {
         db_.close();
+        if (lock_fd_ >= 0) ::close(lock_fd_);
+        lock_fd_ = -1;
         std::lock_guard lk(m_);
         status_.open = false;
         status_.ok = false;
@@ -115,6 +170,11 @@ void Writer::start() {
     running_ = true;
     stop_ = false;
     thread_ = std::thread([this] { run(); });
+    if (db_) {
+        check_stop_ = false;
+        status_.check = "running";
+        check_thread_ = std::thread([this] { run_check(); });
+    }
 }
 
 void Writer::stop() {
@@ -123,10 +183,38 @@ void Writer::stop() {
         if (!running_) return;
         stop_ = true;
     }
+    check_stop_ = true;
     cv_.notify_all();
     if (thread_.joinable()) thread_.join();
+    if (check_thread_.joinable()) check_thread_.join();
     std::lock_guard lk(m_);
     running_ = false;
+}
+
+void Writer::run_check() {
+    // Last in line for the CPU: the check may take half a minute on a large file, and the
+    // daemon's io thread must not wait behind it.
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
+    std::string state = "ok", found;
+    try {
+        Db db(cfg_.path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX);
+        sqlite3_progress_handler(
+            db.get(), 10000,
+            [](void* stop) -> int { return static_cast<std::atomic<bool>*>(stop)->load() ? 1 : 0; },
+            &check_stop_);
+        found = quick_check(db);
+        if (found != "ok") state = "damaged";
+    } catch (const DbError& e) {
+        const bool corrupt = e.primary() == SQLITE_CORRUPT || e.primary() == SQLITE_NOTADB;
+        state = corrupt && !check_stop_ ? "damaged" : "stopped";
+        found = e.what();
+    }
+    std::lock_guard lk(m_);
+    status_.check = state;
+    if (state != "damaged") return;
+    std::ofstream(damage_marker(cfg_.path)) << found << "\n";
+    damage_ = "PRAGMA quick_check found damage in " + cfg_.path + " (" + found +
+              "); sprayd goes on writing to it and sets it aside at the next start";
 }
 
 void Writer::add_samples(const std::vector<SampleRow>& rows) {
@@ -176,7 +264,12 @@ void Writer::job_stop(std::int64_t t_ms) {
 
 WriterStatus Writer::status() const {
     std::lock_guard lk(m_);
-    return status_;
+    WriterStatus s = status_;
+    if (damage_) {  // whatever the commits do, the file is not sound
+        s.ok = false;
+        s.problem = *damage_ + (s.problem.empty() ? "" : "; " + s.problem);
+    }
+    return s;
 }
 
 double Writer::cpu_seconds() const {

@@ -6,6 +6,7 @@
 // beyond it the oldest are dropped and counted.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -55,6 +56,9 @@ struct WriterStatus {
     std::uint64_t rows_written = 0, rows_dropped = 0, commits = 0, failures = 0;
     std::size_t backlog = 0;                  // samples waiting
     std::optional<std::string> set_aside_as;  // a corrupt file found at start-up, renamed
+    /// The background integrity check: "running", "ok", "damaged" or "stopped" (not run to
+    /// its end); empty before start(). Damage keeps `ok` false and says so in `problem`.
+    std::string check;
     std::string path;
 };
 
@@ -78,14 +82,21 @@ class Writer {
     Writer(const Writer&) = delete;
     Writer& operator=(const Writer&) = delete;
 
-    /// Opens the file, setting a corrupt one aside. Never throws: a file that cannot be opened
-    /// leaves the writer without a database (status().open false, problem says why), and the
-    /// rows are counted as dropped.
+    /// Takes the database for this writer alone (an exclusive lock on `<path>.lock`, held
+    /// until the writer is destroyed), then opens the file, setting a corrupt one aside. Never
+    /// throws: a file that cannot be opened, or that another sprayd holds, leaves the writer
+    /// without a database (status().open false, problem says why and names the other
+    /// process), and the rows are counted as dropped.
     void open();
     const Restored& restored() const { return restored_; }
 
+    /// Starts the writer thread, and the integrity check (PRAGMA quick_check on a connection
+    /// of its own, at low priority) beside it: on a large file that takes long, and nothing
+    /// waits for it. Damage found is reported through status() and marked for the next
+    /// start-up to set the file aside.
     void start();
-    /// Commits what is left (one last try) and stops the thread.
+    /// Commits what is left (one last try) and stops the threads (an unfinished check is
+    /// interrupted).
     void stop();
 
     // The daemon's side: thread-safe, never block on the database.
@@ -142,6 +153,8 @@ class Writer {
 
     void push(Op op);  // into the inbox
     void run();
+    void run_check();
+    void lock_database();
     bool commit_batch(bool final);
     void prepare();
     void add_to(Agg& a, const SampleRow& r, std::int64_t period_ms, std::vector<Agg>& closed) const;
@@ -169,6 +182,11 @@ class Writer {
     std::optional<JobTrack> job_;
     std::uint64_t batches_ = 0;
     std::thread thread_;
+
+    int lock_fd_ = -1;  // flock(LOCK_EX) on <path>.lock while this writer has the database
+    std::thread check_thread_;
+    std::atomic<bool> check_stop_{false};
+    std::optional<std::string> damage_;  // what the check found (under m_)
 };
 
 }  // namespace sprayd::history

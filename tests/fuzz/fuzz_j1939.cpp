@@ -27,9 +27,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
     if (const auto m = j::decode_speed_distance(f)) {
         if (m->speed_validity == j::Validity::valid &&
-            !(m->speed_mps >= 0.0 && m->speed_mps <= 64.255))
+            !(m->speed_mps >= 0.0 && m->speed_mps <= 0xFAFF * 0.001))
             std::abort();
-        if (m->distance_valid && !(m->distance_m >= 0.0 && m->distance_m <= 4211081.215))
+        if (m->distance_valid && !(m->distance_m >= 0.0 && m->distance_m <= 0xFAFFFFFFu * 0.001))
             std::abort();
         if (const auto v = j::forward_speed_kmh(*m); v && !std::isfinite(*v)) std::abort();
         const auto back = j::decode_speed_distance(j::encode_speed_distance(*m));
@@ -42,7 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if (const auto c = j::decode_ccvs(f)) {
         if (c->speed_validity == j::Validity::valid &&
-            !(c->speed_kmh >= 0.0 && c->speed_kmh <= 250.996))
+            !(c->speed_kmh >= 0.0 && c->speed_kmh <= 0xFAFF / 256.0))
             std::abort();
         const auto back = j::decode_ccvs(j::encode_ccvs(*c));
         if (!back || back->speed_validity != c->speed_validity || back->speed_kmh != c->speed_kmh)
