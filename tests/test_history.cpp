@@ -584,3 +584,41 @@ TEST(HistoryWriter, APathThatCannotHoldADatabaseIsRefusedClearly) {
     EXPECT_FALSE(database_path_problem(d.file("new.db")));  // missing, in a directory: fine
     EXPECT_FALSE(fs::exists(d.file("new.db")));
 }
+
+// Job names, notes and actors are typed by users: an export opened in a spreadsheet must show
+// them as text, never run them as formulas, and a NUL or newline in one must not reach the
+// file raw. Numbers, negative ones too, stay numbers.
+TEST(HistoryExport, CsvTextCannotBecomeAFormulaOrCarryControlBytes) {
+    TempDir d;
+    {
+        Writer w(WriterConfig{d.file("h.db")});
+        w.open();
+        w.start();
+        w.add_event({kT0, "job", "=cmd|' /C calc'!A0", std::nullopt, "+1+1", "@SUM(A1:A9)"});
+        w.add_event({kT0 + 1, "job", "root", "-2", std::string("a\0b", 3), "\tx"});
+        w.add_event({kT0 + 2, "job", "root", "\rcr", "line\nbreak", "fine, \"quoted\""});
+        SampleRow r = sample(kT0, 3.0);
+        r.voltage_v = -1.5;
+        w.add_samples({r});
+        ASSERT_TRUE(w.flush(5.0));
+        w.stop();
+    }
+    Db db = open_read_only(d.file("h.db"));
+    Query q;
+    q.table = Table::events;
+    const std::string csv = export_text(db, q, "csv");
+    EXPECT_EQ(csv,
+              "time,kind,actor,old,new,note\n"
+              "2026-12-13T08:00:00.000Z,job,\"'=cmd|' /C calc'!A0\",,\"'+1+1\",\"'@SUM(A1:A9)\"\n"
+              "2026-12-13T08:00:00.001Z,job,root,\"'-2\",a\\x00b,\"'\\x09x\"\n"
+              "2026-12-13T08:00:00.002Z,job,root,\"'\\x0dcr\",line\\x0abreak,"
+              "\"fine, \"\"quoted\"\"\"\n");
+    for (const char c : csv)
+        EXPECT_TRUE(c == '\n' || static_cast<unsigned char>(c) >= 0x20) << int(c);
+    q.table = Table::samples;
+    EXPECT_NE(export_text(db, q, "csv").find(",-1.5,rate,"), std::string::npos);
+    // JSON keeps the text as it was (JSON escapes control characters itself).
+    q.table = Table::events;
+    const json arr = json::parse(export_text(db, q, "json"));
+    EXPECT_EQ(arr[1]["new"], std::string("a\0b", 3));
+}

@@ -300,3 +300,44 @@ TEST(HistoryE2E, HistoryOffMeansNoFileAndAClearRefusal) {
     EXPECT_NE(r["message"].get<std::string>().find("enabled = false"), std::string::npos);
     EXPECT_FALSE(fs::exists(d.db()));
 }
+
+// Two daemons on one database: the second runs (control does not depend on the history) but
+// is refused the file, says who holds it, and raises history_failing; the first goes on
+// writing alone.
+TEST(HistoryE2E, ASecondDaemonOnTheSameDatabaseIsRefusedIt) {
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    DaemonProcess first("", {}, {}, db);
+    DaemonProcess second("", {}, {}, db);
+    Client c2(second.socket());
+    json st2;
+    ASSERT_TRUE(wait_for(
+        [&] {
+            st2 = c2.request({{"class", "status"}});
+            return has_alarm(st2, "history_failing");
+        },
+        5000ms))
+        << st2.dump();
+    EXPECT_FALSE(st2["history"]["ok"].get<bool>());
+    const std::string problem = st2["history"].value("problem", "");
+    EXPECT_NE(problem.find(db + " is in use by another sprayd (pid " +
+                           std::to_string(first.pid())),
+              std::string::npos)
+        << problem;
+    EXPECT_NE(second.log().find("in use by another sprayd"), std::string::npos) << second.log();
+    Client c1(first.socket());
+    json st1;
+    ASSERT_TRUE(wait_for(
+        [&] {
+            st1 = c1.request({{"class", "status"}});
+            return st1["history"]["rows_written"].get<std::uint64_t>() > 50;
+        },
+        5000ms))
+        << st1.dump();
+    EXPECT_TRUE(st1["history"]["ok"].get<bool>()) << st1.dump();
+    EXPECT_FALSE(has_alarm(st1, "history_failing"));
+    EXPECT_EQ(st2["history"]["rows_written"], 0);
+    second.stop();
+    first.stop();
+    fs::remove_all(dir);
+}

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "history/schema.hpp"
@@ -297,17 +298,7 @@ class CsvWriter final : public RowWriter {
             first = false;
             if (v.is_null()) continue;
             if (v.is_string()) {
-                const auto& s = v.get_ref<const std::string&>();
-                if (s.find_first_of(",\"\n\r") == std::string::npos) {
-                    out_ << s;
-                } else {
-                    out_ << '"';
-                    for (char c : s) {
-                        if (c == '"') out_ << '"';
-                        out_ << c;
-                    }
-                    out_ << '"';
-                }
+                text(v.get_ref<const std::string&>());
             } else if (v.is_number_float()) {
                 char buf[32];
                 auto r = std::to_chars(buf, buf + sizeof buf, v.get<double>());
@@ -321,6 +312,36 @@ class CsvWriter final : public RowWriter {
     void end() override { out_.flush(); }
 
   private:
+    // A text cell (job names, notes and actors come from users): a spreadsheet must not take
+    // it for a formula, so one that starts like one gets a ' in front and quotes, as the CSV
+    // injection guidance says; control bytes (NUL, newline, ...) are written as \xNN, never
+    // raw. Numbers are written as numbers, minus sign and all.
+    void text(const std::string& s) {
+        const bool formula = !s.empty() && std::string_view("=+-@\t\r\n").find(s[0]) !=
+                                               std::string_view::npos;
+        std::string t = formula ? "'" : "";
+        for (const char c : s) {
+            const auto u = static_cast<unsigned char>(c);
+            if (u < 0x20 || u == 0x7F) {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "\\x%02x", u);
+                t += buf;
+            } else {
+                t += c;
+            }
+        }
+        if (!formula && t.find_first_of(",\"") == std::string::npos) {
+            out_ << t;
+            return;
+        }
+        out_ << '"';
+        for (const char c : t) {
+            if (c == '"') out_ << '"';
+            out_ << c;
+        }
+        out_ << '"';
+    }
+
     std::ostream& out_;
 };
 
@@ -337,7 +358,8 @@ class JsonWriter final : public RowWriter {
         for (std::size_t i = 0; i < names_.size() && i < values.size(); ++i)
             o[names_[i]] = values[i];
         if (!lines_) out_ << (first_ ? "\n" : ",\n");
-        out_ << o.dump();
+        // Text from a file sprayd did not write may not be UTF-8: replaced, never a throw.
+        out_ << o.dump(-1, ' ', false, json::error_handler_t::replace);
         if (lines_) out_ << '\n';
         first_ = false;
     }
