@@ -576,9 +576,9 @@ TEST(HistoryWriter, APathThatCannotHoldADatabaseIsRefusedClearly) {
     {
         Writer w(WriterConfig{d.file("no/such/dir/h.db")});
         w.open();
-        EXPECT_NE(w.status().problem.find("the directory " + d.file("no/such/dir") +
-                                          " does not exist"),
-                  std::string::npos)
+        EXPECT_NE(
+            w.status().problem.find("the directory " + d.file("no/such/dir") + " does not exist"),
+            std::string::npos)
             << w.status().problem;
     }
     EXPECT_FALSE(database_path_problem(d.file("new.db")));  // missing, in a directory: fine

@@ -320,8 +320,7 @@ TEST(HistoryE2E, ASecondDaemonOnTheSameDatabaseIsRefusedIt) {
         << st2.dump();
     EXPECT_FALSE(st2["history"]["ok"].get<bool>());
     const std::string problem = st2["history"].value("problem", "");
-    EXPECT_NE(problem.find(db + " is in use by another sprayd (pid " +
-                           std::to_string(first.pid())),
+    EXPECT_NE(problem.find(db + " is in use by another sprayd (pid " + std::to_string(first.pid())),
               std::string::npos)
         << problem;
     EXPECT_NE(second.log().find("in use by another sprayd"), std::string::npos) << second.log();

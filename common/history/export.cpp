@@ -317,8 +317,8 @@ class CsvWriter final : public RowWriter {
     // injection guidance says; control bytes (NUL, newline, ...) are written as \xNN, never
     // raw. Numbers are written as numbers, minus sign and all.
     void text(const std::string& s) {
-        const bool formula = !s.empty() && std::string_view("=+-@\t\r\n").find(s[0]) !=
-                                               std::string_view::npos;
+        const bool formula =
+            !s.empty() && std::string_view("=+-@\t\r\n").find(s[0]) != std::string_view::npos;
         std::string t = formula ? "'" : "";
         for (const char c : s) {
             const auto u = static_cast<unsigned char>(c);

@@ -55,8 +55,8 @@ void Writer::lock_database() {
     const std::string lock_path = cfg_.path + ".lock";
     const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0)
-        throw DbError(SQLITE_CANTOPEN, "cannot open the lock file " + lock_path + ": " +
-                                           std::strerror(errno));
+        throw DbError(SQLITE_CANTOPEN,
+                      "cannot open the lock file " + lock_path + ": " + std::strerror(errno));
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
         const int err = errno;
         ::close(fd);
@@ -421,16 +421,16 @@ bool Writer::commit_batch(bool final) {
             // A sample whose time is already stored (a second writer, a clock set back) is
             // ignored by the table: it counts as dropped, not written.
             const int stored = ins_sample_.bind(1, r.t_ms)
-                .bind(2, round_to(r.pressure_bar, 1e-4))
-                .bind(3, round_to(r.setpoint_bar, 1e-4))
-                .bind(4, round_to(r.speed_kmh, 1e-3))
-                .bind(5, round_to(r.valve_deg, 1e-4))
-                .bind(6, round_to(r.voltage_v, 1e-3))
-                .bind(7, r.mode)
-                .bind(8, static_cast<std::int64_t>(r.sections))
-                .bind(9, round_to(r.target_rate_lha, 0.1))
-                .bind(10, round_to(r.actual_rate_lha, 0.1))
-                .run();
+                                   .bind(2, round_to(r.pressure_bar, 1e-4))
+                                   .bind(3, round_to(r.setpoint_bar, 1e-4))
+                                   .bind(4, round_to(r.speed_kmh, 1e-3))
+                                   .bind(5, round_to(r.valve_deg, 1e-4))
+                                   .bind(6, round_to(r.voltage_v, 1e-3))
+                                   .bind(7, r.mode)
+                                   .bind(8, static_cast<std::int64_t>(r.sections))
+                                   .bind(9, round_to(r.target_rate_lha, 0.1))
+                                   .bind(10, round_to(r.actual_rate_lha, 0.1))
+                                   .run();
             if (stored == 0) {
                 ++samples_ignored;
             } else {

@@ -1,13 +1,13 @@
 // The configuration reader (common/config and sprayd.toml's daemon tables): any text. A file
 // is either refused with a config::ConfigError that lists its problems, or it loads into
-// settings the daemon can start from (the gain bound computed from them is a number).
+// settings the daemon can start from (the gain bound computed from them is a number). The
+// model tables ([plant], [design], [controller]) are read through the same reader.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <string_view>
 
-#include "config/settings.hpp"
 #include "config/toml_reader.hpp"
 #include "daemon_config.hpp"
 
@@ -20,15 +20,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (std::isnan(b.e_max)) std::abort();
     } catch (const config::ConfigError& e) {
         if (std::string_view(e.what()).empty()) std::abort();
-    }
-    // The model tables alone, as spraybench and sprayctl read them.
-    try {
-        std::vector<config::Problem> problems;
-        const toml::table doc = config::parse_text(text, "<fuzz>");
-        config::TableReader root(&doc, "", problems);
-        config::ModelSettings s;
-        config::read_model_settings(root, s);
-    } catch (const config::ConfigError&) {
     }
     return 0;
 }

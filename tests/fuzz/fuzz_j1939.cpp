@@ -36,8 +36,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (!back || back->pgn != m->pgn || back->source_address != m->source_address ||
             back->speed_validity != m->speed_validity || back->speed_mps != m->speed_mps)
             std::abort();
-        if (f.can_dlc >= 8 && (back->direction != m->direction ||
-                               back->speed_source != m->speed_source))
+        if (f.can_dlc >= 8 &&
+            (back->direction != m->direction || back->speed_source != m->speed_source))
             std::abort();
     }
     if (const auto c = j::decode_ccvs(f)) {

@@ -63,7 +63,8 @@ void one_line(std::string_view text) {
     if (const auto t = req.find("table"); t != req.end() && t->is_string())
         (void)history::parse_table(t->get<std::string>());
     // The reply echoes the id and quotes the class back: any text, any bytes.
-    check_reply(protocol::error(id, protocol::Error::unknown_command, "no request \"" + cls + "\""));
+    check_reply(
+        protocol::error(id, protocol::Error::unknown_command, "no request \"" + cls + "\""));
     (void)check_line(req);
 }
 }  // namespace

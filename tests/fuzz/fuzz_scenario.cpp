@@ -25,8 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const double lt = sc.local_time(t);
         const double v = sc.speed_kmh(t);
         if (!std::isfinite(lt) || !std::isfinite(v) || v < 0.0 || v > 60.0) std::abort();
-        for (auto k : {sim::FaultKind::pressure_open, sim::FaultKind::rt_stall,
-                       sim::FaultKind::speed_lost})
+        for (auto k :
+             {sim::FaultKind::pressure_open, sim::FaultKind::rt_stall, sim::FaultKind::speed_lost})
             (void)sc.fault_active(k, t);
     }
     return 0;
