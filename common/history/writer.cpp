@@ -184,6 +184,11 @@ void Writer::stop() {
         stop_ = true;
     }
     check_stop_ = true;
+    {
+        // PRAGMA quick_check is one long step: only an interrupt ends it early.
+        std::lock_guard lk(m_);
+        if (check_db_ != nullptr) sqlite3_interrupt(check_db_);
+    }
     cv_.notify_all();
     if (thread_.joinable()) thread_.join();
     if (check_thread_.joinable()) check_thread_.join();
@@ -198,8 +203,24 @@ void Writer::run_check() {
     std::string state = "ok", found;
     try {
         Db db(cfg_.path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX);
+        // stop() may interrupt the connection while it is here, and only then.
+        struct Registered {
+            Writer& w;
+            Registered(Writer& writer, sqlite3* c) : w(writer) {
+                std::lock_guard lk(w.m_);
+                w.check_db_ = c;
+            }
+            ~Registered() {
+                std::lock_guard lk(w.m_);
+                w.check_db_ = nullptr;
+            }
+            Registered(const Registered&) = delete;
+            Registered& operator=(const Registered&) = delete;
+        } registered(*this, db.get());
+        // A stop that comes before the check's long step is caught here, one during it by
+        // sqlite3_interrupt in stop().
         sqlite3_progress_handler(
-            db.get(), 10000,
+            db.get(), 1,
             [](void* stop) -> int { return static_cast<std::atomic<bool>*>(stop)->load() ? 1 : 0; },
             &check_stop_);
         found = quick_check(db);

@@ -186,6 +186,7 @@ class Writer {
     int lock_fd_ = -1;  // flock(LOCK_EX) on <path>.lock while this writer has the database
     std::thread check_thread_;
     std::atomic<bool> check_stop_{false};
+    sqlite3* check_db_ = nullptr;        // the check's connection while it runs (under m_)
     std::optional<std::string> damage_;  // what the check found (under m_)
 };
 
