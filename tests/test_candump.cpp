@@ -73,3 +73,12 @@ TEST(Candump, RemoteFramesFormatAsCandumpWritesThem) {
     ASSERT_TRUE(r);
     EXPECT_EQ(format_candump_line(*r), "(2.000000) can0 18FEF100#R");
 }
+
+// Found by fuzzing: the interface name was written with %s, so a NUL in it cut the line.
+TEST(Candump, AnInterfaceNameWithANulFormatsWhole) {
+    const std::string line = std::string("(1.500000) vcan0\0x", 18) + " 214#DEAD";
+    const auto f = parse_candump_line(line);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->interface.size(), 7u);
+    EXPECT_EQ(format_candump_line(*f), line);
+}
