@@ -482,11 +482,15 @@ TEST(HistoryWriter, ARetriedBatchWritesEachEventsOwnFields) {
         "CREATE TABLE trouble(x); INSERT INTO trouble VALUES (1);"
         "CREATE TRIGGER fail_job BEFORE INSERT ON events WHEN NEW.kind = 'job' AND "
         "EXISTS (SELECT 1 FROM trouble) BEGIN SELECT RAISE(ABORT, 'disk trouble'); END");
+    sqlite3_busy_timeout(other.get(), 2000);  // the writer may be in a batch just then
     w.start();
     w.add_event({kT0, "startup", "startup", std::nullopt, "sprayd", std::nullopt});
     w.add_event({kT0 + 1, "job", "root", "old job", "North field", "started"});
-    EXPECT_FALSE(w.flush(0.3));
-    EXPECT_GE(w.status().failures, 1u);
+    const auto t0 = std::chrono::steady_clock::now();
+    while (w.status().failures == 0 && std::chrono::steady_clock::now() - t0 < 5s)
+        std::this_thread::sleep_for(5ms);
+    ASSERT_GE(w.status().failures, 1u);
+    EXPECT_FALSE(w.flush(0.1));
     other.exec("DELETE FROM trouble");
     ASSERT_TRUE(w.flush(5.0));
     w.stop();
