@@ -114,7 +114,10 @@ TEST(HistorySchema, ACorruptFileIsSetAsideAndANewOneStarted) {
     EXPECT_EQ(o.db.scalar_int("PRAGMA user_version"), kSchemaVersion);
 }
 
-TEST(HistorySchema, DamagedPagesAreFoundByTheCheck) {
+// Damage deep in the file is found by the check in the background, not at open: a large
+// history must not hold up start-up (PRAGMA quick_check reads every page). It is reported as
+// a failure at once, and the next start-up sets the file aside.
+TEST(HistorySchema, DamagedPagesAreFoundByTheBackgroundCheckAndSetAsideNextTime) {
     TempDir d;
     {
         Opened o = open_for_writing(d.file("h.db"), 50);
@@ -132,9 +135,46 @@ TEST(HistorySchema, DamagedPagesAreFoundByTheCheck) {
         const std::string junk(20000, '\x5a');
         f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
     }
-    Opened o = open_for_writing(d.file("h.db"), 50);
-    EXPECT_TRUE(o.set_aside_as);
-    EXPECT_EQ(count(o.db, "events"), 0);
+    {
+        Writer w(WriterConfig{d.file("h.db")});
+        w.open();
+        EXPECT_TRUE(w.status().open) << w.status().problem;
+        EXPECT_FALSE(w.status().set_aside_as);  // not checked yet: opening is quick
+        w.start();
+        const auto t0 = std::chrono::steady_clock::now();
+        while (w.status().check != "damaged" && std::chrono::steady_clock::now() - t0 < 5s)
+            std::this_thread::sleep_for(10ms);
+        const WriterStatus st = w.status();
+        EXPECT_EQ(st.check, "damaged");
+        EXPECT_FALSE(st.ok);
+        EXPECT_NE(st.problem.find("quick_check found damage in " + d.file("h.db")),
+                  std::string::npos)
+            << st.problem;
+        EXPECT_TRUE(fs::exists(damage_marker(d.file("h.db"))));
+        w.stop();
+    }
+    Writer w(WriterConfig{d.file("h.db")});
+    w.open();
+    ASSERT_TRUE(w.status().set_aside_as);
+    EXPECT_TRUE(fs::exists(*w.status().set_aside_as + ".damaged"));
+    EXPECT_FALSE(fs::exists(damage_marker(d.file("h.db"))));
+    w.start();
+    const auto t0 = std::chrono::steady_clock::now();
+    while (w.status().check == "running" && std::chrono::steady_clock::now() - t0 < 5s)
+        std::this_thread::sleep_for(10ms);
+    EXPECT_EQ(w.status().check, "ok");
+    EXPECT_TRUE(w.status().ok) << w.status().problem;
+    w.stop();
+}
+
+TEST(HistoryWriter, TheIntegrityCheckStopsWithTheWriter) {
+    TempDir d;
+    Writer w(WriterConfig{d.file("h.db")});
+    w.open();
+    w.start();
+    w.stop();
+    const std::string check = w.status().check;
+    EXPECT_TRUE(check == "ok" || check == "stopped") << check;
 }
 
 TEST(HistoryTime, IsoAndBack) {
@@ -150,6 +190,15 @@ TEST(HistoryTime, IsoAndBack) {
     EXPECT_FALSE(parse_time_ms("2026-13-01"));
     EXPECT_FALSE(parse_time_ms("2026-12-13T25:00"));
     EXPECT_FALSE(parse_time_ms("2026-12-13T08:00+02:00"));  // UTC only: no silent shift
+    // Numbers no clock reaches, and nan, are refused (they used to come back as -2^63).
+    EXPECT_FALSE(parse_time_ms("1e308"));
+    EXPECT_FALSE(parse_time_ms(std::to_string(1e308)));
+    EXPECT_FALSE(parse_time_ms("nan"));
+    EXPECT_FALSE(parse_time_ms("inf"));
+    EXPECT_FALSE(parse_time_ms("2026-12-13T08:12:nan"));
+    EXPECT_FALSE(parse_time_ms("2026-12-13T08:12:nanZ"));
+    EXPECT_FALSE(parse_time_ms("-999-01-01"));
+    EXPECT_EQ(parse_time_ms("253402300799"), 253402300799000);  // 9999-12-31T23:59:59Z
 }
 
 TEST(HistoryWriter, BatchesSamplesEventsAlarmsAndAggregates) {
@@ -403,4 +452,177 @@ TEST(HistoryExport, RecentSeriesForTheDashboard) {
     EXPECT_EQ(s.t.size(), s.pressure_bar.size());
     EXPECT_NEAR(s.pressure_bar.front(), 2.0995, 1e-3);  // mean of the first 2 s
     EXPECT_NEAR(s.t.back(), -1.99, 0.01);
+}
+
+TEST(HistorySqlite, AFailedStepLeavesNoBindingBehind) {
+    TempDir d;
+    Db db(d.file("t.db"), SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+    db.exec("CREATE TABLE t(k INTEGER PRIMARY KEY, note TEXT)");
+    db.exec("INSERT INTO t VALUES (1, NULL)");
+    Stmt ins(db, "INSERT INTO t VALUES (?1, ?2)");
+    EXPECT_THROW(ins.bind(1, 1).bind(2, std::string_view("from the failed row")).run(), DbError);
+    ins.bind(1, 2).run();  // binds no note
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM t WHERE note IS NOT NULL"), 0);
+    EXPECT_EQ(ins.bind(1, 3).bind_or_null(2, std::nullopt).run(), 1);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM t WHERE note IS NOT NULL"), 0);
+}
+
+// A batch that fails half-way (here a trigger stands for the disk filling up at one event) is
+// tried again: the rows before the failing one must come out as they were handed in, with no
+// old/new/note of the row that failed.
+TEST(HistoryWriter, ARetriedBatchWritesEachEventsOwnFields) {
+    TempDir d;
+    WriterConfig c{d.file("h.db")};
+    c.commit_interval_s = 0.02;
+    Writer w(c);
+    w.open();
+    ASSERT_TRUE(w.status().open);
+    Db other(d.file("h.db"), SQLITE_OPEN_READWRITE);
+    other.exec(
+        "CREATE TABLE trouble(x); INSERT INTO trouble VALUES (1);"
+        "CREATE TRIGGER fail_job BEFORE INSERT ON events WHEN NEW.kind = 'job' AND "
+        "EXISTS (SELECT 1 FROM trouble) BEGIN SELECT RAISE(ABORT, 'disk trouble'); END");
+    sqlite3_busy_timeout(other.get(), 2000);  // the writer may be in a batch just then
+    w.start();
+    w.add_event({kT0, "startup", "startup", std::nullopt, "sprayd", std::nullopt});
+    w.add_event({kT0 + 1, "job", "root", "old job", "North field", "started"});
+    const auto t0 = std::chrono::steady_clock::now();
+    while (w.status().failures == 0 && std::chrono::steady_clock::now() - t0 < 5s)
+        std::this_thread::sleep_for(5ms);
+    ASSERT_GE(w.status().failures, 1u);
+    EXPECT_FALSE(w.flush(0.1));
+    other.exec("DELETE FROM trouble");
+    ASSERT_TRUE(w.flush(5.0));
+    w.stop();
+    Stmt st(other, "SELECT kind, old, new, note FROM events ORDER BY t_ms");
+    ASSERT_TRUE(st.step());
+    EXPECT_EQ(st.text(0), "startup");
+    EXPECT_EQ(st.type(1), SQLITE_NULL) << st.text(1);
+    EXPECT_EQ(st.text(2), "sprayd");
+    EXPECT_EQ(st.type(3), SQLITE_NULL) << st.text(3);
+    ASSERT_TRUE(st.step());
+    EXPECT_EQ(st.text(0), "job");
+    EXPECT_EQ(st.text(1), "old job");
+    EXPECT_EQ(st.text(3), "started");
+    EXPECT_FALSE(st.step());
+}
+
+TEST(HistoryWriter, SamplesTheTableIgnoresCountAsDroppedNotWritten) {
+    TempDir d;
+    WriterConfig c{d.file("h.db")};
+    c.commit_interval_s = 0.02;
+    Writer w(c);
+    w.open();
+    w.start();
+    w.add_samples({sample(kT0, 3.0), sample(kT0 + 10, 3.0)});
+    ASSERT_TRUE(w.flush(5.0));
+    // The same times again (a second writer, a clock set back), and one new.
+    w.add_samples({sample(kT0, 2.0), sample(kT0 + 10, 2.0), sample(kT0 + 20, 3.0)});
+    ASSERT_TRUE(w.flush(5.0));
+    w.stop();
+    EXPECT_EQ(w.status().rows_written, 3u);
+    EXPECT_EQ(w.status().rows_dropped, 2u);
+    Db db(d.file("h.db"), SQLITE_OPEN_READONLY);
+    EXPECT_EQ(count(db, "samples"), 3);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM samples WHERE pressure_bar = 2.0"), 0);
+}
+
+// Two writers on one file would both report ok while the table silently kept only one of two
+// samples with the same time: the second is refused, and told who has the file.
+TEST(HistoryWriter, ASecondWriterOnTheSameFileIsRefusedAndToldWho) {
+    TempDir d;
+    WriterConfig c{d.file("h.db")};
+    auto first = std::make_unique<Writer>(c);
+    first->open();
+    ASSERT_TRUE(first->status().open);
+    {
+        Writer second(c);
+        second.open();
+        const WriterStatus st = second.status();
+        EXPECT_FALSE(st.open);
+        EXPECT_FALSE(st.ok);
+        EXPECT_NE(st.problem.find(d.file("h.db") + " is in use by another sprayd"),
+                  std::string::npos)
+            << st.problem;
+        EXPECT_NE(st.problem.find("pid " + std::to_string(::getpid())), std::string::npos)
+            << st.problem;
+        second.start();
+        second.add_samples({sample(kT0, 3.0)});
+        EXPECT_TRUE(second.flush(2.0));
+        EXPECT_EQ(second.status().rows_dropped, 1u);
+    }
+    first.reset();  // the lock goes with the writer
+    Writer third(c);
+    third.open();
+    EXPECT_TRUE(third.status().open) << third.status().problem;
+}
+
+TEST(HistoryWriter, APathThatCannotHoldADatabaseIsRefusedClearly) {
+    TempDir d;
+    const bool had_journal = fs::exists("/dev/null-journal") || fs::exists("/dev/null-wal");
+    {
+        Writer w(WriterConfig{"/dev/null"});
+        w.open();
+        EXPECT_FALSE(w.status().open);
+        EXPECT_NE(w.status().problem.find("/dev/null is a character device"), std::string::npos)
+            << w.status().problem;
+    }
+    if (!had_journal) {
+        EXPECT_FALSE(fs::exists("/dev/null-journal"));
+        EXPECT_FALSE(fs::exists("/dev/null-wal"));
+    }
+    {
+        Writer w(WriterConfig{d.path});
+        w.open();
+        EXPECT_NE(w.status().problem.find(d.path + " is a directory"), std::string::npos)
+            << w.status().problem;
+    }
+    {
+        Writer w(WriterConfig{d.file("no/such/dir/h.db")});
+        w.open();
+        EXPECT_NE(
+            w.status().problem.find("the directory " + d.file("no/such/dir") + " does not exist"),
+            std::string::npos)
+            << w.status().problem;
+    }
+    EXPECT_FALSE(database_path_problem(d.file("new.db")));  // missing, in a directory: fine
+    EXPECT_FALSE(fs::exists(d.file("new.db")));
+}
+
+// Job names, notes and actors are typed by users: an export opened in a spreadsheet must show
+// them as text, never run them as formulas, and a NUL or newline in one must not reach the
+// file raw. Numbers, negative ones too, stay numbers.
+TEST(HistoryExport, CsvTextCannotBecomeAFormulaOrCarryControlBytes) {
+    TempDir d;
+    {
+        Writer w(WriterConfig{d.file("h.db")});
+        w.open();
+        w.start();
+        w.add_event({kT0, "job", "=cmd|' /C calc'!A0", std::nullopt, "+1+1", "@SUM(A1:A9)"});
+        w.add_event({kT0 + 1, "job", "root", "-2", std::string("a\0b", 3), "\tx"});
+        w.add_event({kT0 + 2, "job", "root", "\rcr", "line\nbreak", "fine, \"quoted\""});
+        SampleRow r = sample(kT0, 3.0);
+        r.voltage_v = -1.5;
+        w.add_samples({r});
+        ASSERT_TRUE(w.flush(5.0));
+        w.stop();
+    }
+    Db db = open_read_only(d.file("h.db"));
+    Query q;
+    q.table = Table::events;
+    const std::string csv = export_text(db, q, "csv");
+    EXPECT_EQ(csv,
+              "time,kind,actor,old,new,note\n"
+              "2026-12-13T08:00:00.000Z,job,\"'=cmd|' /C calc'!A0\",,\"'+1+1\",\"'@SUM(A1:A9)\"\n"
+              "2026-12-13T08:00:00.001Z,job,root,\"'-2\",a\\x00b,\"'\\x09x\"\n"
+              "2026-12-13T08:00:00.002Z,job,root,\"'\\x0dcr\",line\\x0abreak,"
+              "\"fine, \"\"quoted\"\"\"\n");
+    for (const char c : csv)
+        EXPECT_TRUE(c == '\n' || static_cast<unsigned char>(c) >= 0x20) << int(c);
+    q.table = Table::samples;
+    EXPECT_NE(export_text(db, q, "csv").find(",-1.5,rate,"), std::string::npos);
+    // JSON keeps the text as it was (JSON escapes control characters itself).
+    q.table = Table::events;
+    const json arr = json::parse(export_text(db, q, "json"));
+    EXPECT_EQ(arr[1]["new"], std::string("a\0b", 3));
 }

@@ -1,11 +1,18 @@
 #include "history/writer.hpp"
 
+#include <fcntl.h>
 #include <pthread.h>
+#include <sys/file.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 
 #include "history/schema.hpp"
 #include "units/round.hpp"
@@ -23,10 +30,56 @@ Writer::Writer(WriterConfig c) : cfg_(std::move(c)) {
 
 Writer::~Writer() {
     stop();
+    if (lock_fd_ >= 0) ::close(lock_fd_);  // lets the next sprayd have the database
+}
+
+namespace {
+// "pid 1234 (sprayd)" from the lock file the holder wrote, or "" when it cannot be told.
+std::string lock_holder(const std::string& lock_path) {
+    std::ifstream in(lock_path);
+    long pid = 0;
+    if (!(in >> pid) || pid <= 0) return "";
+    std::string out = "pid " + std::to_string(pid);
+    std::ifstream comm("/proc/" + std::to_string(pid) + "/comm");
+    std::string name;
+    if (std::getline(comm, name) && !name.empty()) out += " (" + name + ")";
+    return out;
+}
+}  // namespace
+
+void Writer::lock_database() {
+    if (lock_fd_ >= 0) return;
+    // flock, not SQLite's own fcntl locks: it holds for the writer's lifetime (not one
+    // transaction), between two writers of one process too, and goes with the process.
+    const std::string lock_path = cfg_.path + ".lock";
+    const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+        throw DbError(SQLITE_CANTOPEN,
+                      "cannot open the lock file " + lock_path + ": " + std::strerror(errno));
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int err = errno;
+        ::close(fd);
+        if (err != EWOULDBLOCK)
+            throw DbError(SQLITE_CANTOPEN, "cannot lock " + lock_path + ": " + std::strerror(err));
+        const std::string holder = lock_holder(lock_path);
+        throw DbError(SQLITE_BUSY, cfg_.path + " is in use by another sprayd" +
+                                       (holder.empty() ? "" : " (" + holder + ")") +
+                                       ": two daemons must not write one history; stop the "
+                                       "other one, or give this one a database of its own");
+    }
+    // Who holds it, for the message above; the lock itself is what counts.
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd, 0) != 0 ||
+        ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+        // Not fatal: only the other process's message loses the pid.
+    }
+    lock_fd_ = fd;
 }
 
 void Writer::open() {
     try {
+        if (const auto why = database_path_problem(cfg_.path)) throw DbError(SQLITE_CANTOPEN, *why);
+        lock_database();
         Opened o = open_for_writing(cfg_.path, cfg_.busy_timeout_ms);
         db_ = std::move(o.db);
         status_.set_aside_as = o.set_aside_as;
@@ -68,6 +121,8 @@ void Writer::open() {
         status_.problem.clear();
     } catch (const std::exception& e) {
         db_.close();
+        if (lock_fd_ >= 0) ::close(lock_fd_);
+        lock_fd_ = -1;
         std::lock_guard lk(m_);
         status_.open = false;
         status_.ok = false;
@@ -114,6 +169,11 @@ void Writer::start() {
     running_ = true;
     stop_ = false;
     thread_ = std::thread([this] { run(); });
+    if (db_) {
+        check_stop_ = false;
+        status_.check = "running";
+        check_thread_ = std::thread([this] { run_check(); });
+    }
 }
 
 void Writer::stop() {
@@ -122,10 +182,59 @@ void Writer::stop() {
         if (!running_) return;
         stop_ = true;
     }
+    check_stop_ = true;
+    {
+        // PRAGMA quick_check is one long step: only an interrupt ends it early.
+        std::lock_guard lk(m_);
+        if (check_db_ != nullptr) sqlite3_interrupt(check_db_);
+    }
     cv_.notify_all();
     if (thread_.joinable()) thread_.join();
+    if (check_thread_.joinable()) check_thread_.join();
     std::lock_guard lk(m_);
     running_ = false;
+}
+
+void Writer::run_check() {
+    // Last in line for the CPU: the check may take half a minute on a large file, and the
+    // daemon's io thread must not wait behind it.
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
+    std::string state = "ok", found;
+    try {
+        Db db(cfg_.path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX);
+        // stop() may interrupt the connection while it is here, and only then.
+        struct Registered {
+            Writer& w;
+            Registered(Writer& writer, sqlite3* c) : w(writer) {
+                std::lock_guard lk(w.m_);
+                w.check_db_ = c;
+            }
+            ~Registered() {
+                std::lock_guard lk(w.m_);
+                w.check_db_ = nullptr;
+            }
+            Registered(const Registered&) = delete;
+            Registered& operator=(const Registered&) = delete;
+        } registered(*this, db.get());
+        // A stop that comes before the check's long step is caught here, one during it by
+        // sqlite3_interrupt in stop().
+        sqlite3_progress_handler(
+            db.get(), 1,
+            [](void* stop) -> int { return static_cast<std::atomic<bool>*>(stop)->load() ? 1 : 0; },
+            &check_stop_);
+        found = quick_check(db);
+        if (found != "ok") state = "damaged";
+    } catch (const DbError& e) {
+        const bool corrupt = e.primary() == SQLITE_CORRUPT || e.primary() == SQLITE_NOTADB;
+        state = corrupt && !check_stop_ ? "damaged" : "stopped";
+        found = e.what();
+    }
+    std::lock_guard lk(m_);
+    status_.check = state;
+    if (state != "damaged") return;
+    std::ofstream(damage_marker(cfg_.path)) << found << "\n";
+    damage_ = "PRAGMA quick_check found damage in " + cfg_.path + " (" + found +
+              "); sprayd goes on writing to it and sets it aside at the next start";
 }
 
 void Writer::add_samples(const std::vector<SampleRow>& rows) {
@@ -175,7 +284,12 @@ void Writer::job_stop(std::int64_t t_ms) {
 
 WriterStatus Writer::status() const {
     std::lock_guard lk(m_);
-    return status_;
+    WriterStatus s = status_;
+    if (damage_) {  // whatever the commits do, the file is not sound
+        s.ok = false;
+        s.problem = *damage_ + (s.problem.empty() ? "" : "; " + s.problem);
+    }
+    return s;
 }
 
 double Writer::cpu_seconds() const {
@@ -319,24 +433,32 @@ bool Writer::commit_batch(bool final) {
     // The aggregates and the job advance only when the batch commits: work on copies.
     Agg a1 = agg1s_, a60 = agg1m_;
     std::optional<JobTrack> job = job_;
-    std::size_t samples_done = 0;
+    std::size_t samples_done = 0, samples_ignored = 0;
     try {
         db_.exec("BEGIN IMMEDIATE");
         std::vector<Agg> closed1, closed60;
         auto apply_sample = [&](const SampleRow& r) {
-            ins_sample_.bind(1, r.t_ms)
-                .bind(2, round_to(r.pressure_bar, 1e-4))
-                .bind(3, round_to(r.setpoint_bar, 1e-4))
-                .bind(4, round_to(r.speed_kmh, 1e-3))
-                .bind(5, round_to(r.valve_deg, 1e-4))
-                .bind(6, round_to(r.voltage_v, 1e-3))
-                .bind(7, r.mode)
-                .bind(8, static_cast<std::int64_t>(r.sections))
-                .bind(9, round_to(r.target_rate_lha, 0.1))
-                .bind(10, round_to(r.actual_rate_lha, 0.1))
-                .run();
-            add_to(a1, r, 1000, closed1);
-            add_to(a60, r, 60000, closed60);
+            // A sample whose time is already stored (a second writer, a clock set back) is
+            // ignored by the table: it counts as dropped, not written.
+            const int stored = ins_sample_.bind(1, r.t_ms)
+                                   .bind(2, round_to(r.pressure_bar, 1e-4))
+                                   .bind(3, round_to(r.setpoint_bar, 1e-4))
+                                   .bind(4, round_to(r.speed_kmh, 1e-3))
+                                   .bind(5, round_to(r.valve_deg, 1e-4))
+                                   .bind(6, round_to(r.voltage_v, 1e-3))
+                                   .bind(7, r.mode)
+                                   .bind(8, static_cast<std::int64_t>(r.sections))
+                                   .bind(9, round_to(r.target_rate_lha, 0.1))
+                                   .bind(10, round_to(r.actual_rate_lha, 0.1))
+                                   .run();
+            if (stored == 0) {
+                ++samples_ignored;
+            } else {
+                ++samples_done;
+                add_to(a1, r, 1000, closed1);
+                add_to(a60, r, 60000, closed60);
+            }
+            // The totals are the daemon's own, whatever the table kept.
             if (job) {
                 if (!job->have_ref) {
                     job->ref_area = r.area_ha_total;
@@ -346,15 +468,16 @@ bool Writer::commit_batch(bool final) {
                 job->area = job->base_area + (r.area_ha_total - job->ref_area);
                 job->volume = job->base_volume + (r.volume_l_total - job->ref_volume);
             }
-            ++samples_done;
         };
         auto apply_op = [&](const Op& op) {
             if (const auto* e = std::get_if<EventRow>(&op)) {
-                ins_event_.bind(1, e->t_ms).bind(2, e->kind).bind(3, e->actor);
-                if (e->old_value) ins_event_.bind(4, *e->old_value);
-                if (e->new_value) ins_event_.bind(5, *e->new_value);
-                if (e->note) ins_event_.bind(6, *e->note);
-                ins_event_.run();
+                ins_event_.bind(1, e->t_ms)
+                    .bind(2, e->kind)
+                    .bind(3, e->actor)
+                    .bind_or_null(4, e->old_value)
+                    .bind_or_null(5, e->new_value)
+                    .bind_or_null(6, e->note)
+                    .run();
             } else if (const auto* u = std::get_if<AlarmUp>(&op)) {
                 ins_alarm_.bind(1, u->code).bind(2, u->t_ms).bind(3, u->message).run();
             } else if (const auto* d = std::get_if<AlarmDown>(&op)) {
@@ -442,6 +565,7 @@ bool Writer::commit_batch(bool final) {
     status_.ok = true;
     status_.problem.clear();
     status_.rows_written += samples_done;
+    status_.rows_dropped += samples_ignored;
     ++status_.commits;
     status_.backlog = 0;
     committed_upto_ = upto;
