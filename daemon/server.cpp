@@ -64,8 +64,8 @@ void Server::prepare_socket_dir() {
     if (ec)
         throw std::runtime_error("cannot create " + path.parent_path().string() + ": " +
                                  ec.message());
-    ::chmod(path.parent_path().c_str(), 0770);
-    // Group sprayd may enter, as the unit's RuntimeDirectory would have it.
+    // As the unit's RuntimeDirectory: everyone may enter and read, writes are decided per peer.
+    ::chmod(path.parent_path().c_str(), 0755);
     if (control_gid_ != static_cast<gid_t>(-1))
         if (::chown(path.parent_path().c_str(), static_cast<uid_t>(-1), control_gid_) != 0)
             log::warning("cannot give " + path.parent_path().string() + " to group " +
@@ -93,7 +93,7 @@ void Server::start() {
     acceptor_.bind(local::endpoint(cfg_.socket));
     bound_ = true;
     acceptor_.listen(protocol::kMaxClients);
-    // The directory's permissions are the lock (0770, group sprayd); the socket itself is open.
+    // Every local user may connect; what a peer may change is decided from its credentials.
     ::chmod(cfg_.socket.c_str(), 0666);
     if (control_gid_ == static_cast<gid_t>(-1))
         log::notice("control group \"" + cfg_.control_group +

@@ -57,7 +57,6 @@ void one_line(std::string_view text) {
     std::string cls;
     if (const auto c = req.find("class"); c != req.end() && c->is_string())
         cls = c->get<std::string>();
-    (void)protocol::is_read_only_command(cls);
     for (const char* key : {"from", "to"})
         if (const auto v = req.find(key); v != req.end()) time_field(*v);
     if (const auto t = req.find("table"); t != req.end() && t->is_string())
