@@ -9,6 +9,7 @@ add_library(sprayd_common STATIC
   model/reduced_model.cpp
   control/paper_smc.cpp
   control/sprayd_controller.cpp
+  control/ripple_period.cpp
   control/pid.cpp
   control/valvecal.cpp
   control/oracle.cpp

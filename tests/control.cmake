@@ -9,3 +9,4 @@ set_tests_properties(bench.control_once PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPR
 add_test(NAME bench.control_table COMMAND ${SPRAYBENCH} control --quick --scenario step --controller sprayd --controller oracle)
 set_tests_properties(bench.control_table PROPERTIES PASS_REGULAR_EXPRESSION
   "### step.*\\| controller \\| settle_s \\|.*\\| sprayd \\| 0\\.[0-9]+ \\|.*\\| oracle \\| 0\\.[0-9]+ \\|")
+sprayd_test(test_sprayd_regressions)

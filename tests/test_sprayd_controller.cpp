@@ -52,12 +52,56 @@ Result step(control::Controller& c, double from_bar, double to_bar, int nozzles 
 TEST(SpraydController, SettlesBothStepsFastWithoutSteadyStateError) {
     for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{1.0, 5.0}}) {
         control::SpraydController c{control::SpraydParams{}};
+        // A 1 -> 5 bar step is fast once the controller has met the valve (the first move up
+        // on an unknown valve is cautious: FirstMoveUpToNearTheLimitIsCautious).
+        if (b == 5.0) step(c, 2.0, 3.0);
         const Result r = step(c, a, b);
         // The boom cannot answer before the mount's delay (0.15 / 0.23 s) plus the hydraulics.
         EXPECT_LT(r.settle_s, 0.8) << a << " -> " << b;
         EXPECT_NEAR(r.error_pct, 0.0, 0.6) << a << " -> " << b;
         EXPECT_EQ(r.reversals_late, 0) << a << " -> " << b;  // quiet at the set-point
         EXPECT_LT(r.active_late, 0.01) << a << " -> " << b;
+    }
+}
+
+TEST(SpraydController, FirstMoveUpToNearTheLimitIsCautious) {
+    // 1 -> 5 bar on a valve it has not met: a valve three times faster than the model would pass
+    // the overpressure limit on a blind move, so the first move goes part of the way, measures
+    // the valve, and the second one lands. Learnt, the same step is then as fast as any.
+    control::SpraydController c{control::SpraydParams{}};
+    const Result first = step(c, 1.0, 5.0);
+    EXPECT_GT(first.settle_s, 0.8);
+    EXPECT_LT(first.settle_s, 1.8);
+    EXPECT_NEAR(first.error_pct, 0.0, 0.6);
+    EXPECT_EQ(c.side(0).moves, 2);
+    const Result again = step(c, 1.0, 5.0);
+    EXPECT_LT(again.settle_s, 0.8);
+    EXPECT_NEAR(again.error_pct, 0.0, 0.6);
+}
+
+TEST(SpraydController, LearnsTheDeadZonePerDirectionApartFromTheSpeed) {
+    // A valve with K_m 30 % low and its dead zone 30 % wide, after a few steps each way: the
+    // learnt speed and stop voltage of each direction are near the plant's, each within its
+    // bounds.
+    control::SpraydController c{control::SpraydParams{}};
+    const model::PlantParams pp = model::perturbed(model::PlantParams{}, 0.7, 1.3);
+    for (int k = 0; k < 3; ++k) {
+        for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.0, 2.1},
+                            std::pair{2.1, 2.0}}) {
+            model::EvaluationModel plant{pp};
+            plant.reset_steady(plant.steady_angle_deg(a * 1e5));
+            c.reset(plant.measured_pressure_pa());
+            sim::Profile prof;
+            prof.duration_s = 3.0;
+            prof.setpoint_pa = [=](double t) { return (t < 0.5 ? a : b) * 1e5; };
+            sim::run(plant, &c, prof, [](const sim::Sample&) {});
+        }
+    }
+    for (int i : {0, 1}) {
+        EXPECT_NEAR(c.side(i).speed_scale, 0.7, 0.12) << i;
+        EXPECT_NEAR(c.side(i).stop_v, 1.3 * 2.72, 0.6) << i;
+        EXPECT_GE(c.side(i).start_v, c.side(i).stop_v) << i;
+        EXPECT_GE(c.side(i).moves, 3) << i;
     }
 }
 

@@ -10,35 +10,63 @@ namespace sprayd::control {
 void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("hydraulic_lag_s", p.hydraulic_lag_s, 0.0, 1.0, "s");
     t.number("window_s", p.window_s, 0.001, 0.5, "s");
+    t.number("ripple_min_s", p.ripple_min_s, 0.002, 0.5, "s");
+    t.number("ripple_max_s", p.ripple_max_s, 0.004, 0.5, "s");
     t.number("kp_v_per_deg", p.kp_v_per_deg, 1.0, 10000.0, "V/deg");
     t.number("tolerance_pct", p.tolerance_pct, 0.0, 10.0, "% of the set-point");
     t.number("restart_pct", p.restart_pct, 0.0, 20.0, "% of the set-point");
+    t.number("band_scale_max", p.band_scale_max, 1.0, 10.0);
     t.number("bias_rate_rest", p.bias_rate_rest, 0.0, 500.0, "1/s");
     t.number("bias_rate_moving", p.bias_rate_moving, 0.0, 500.0, "1/s");
     t.number("in_flight_deg", p.in_flight_deg, 0.0, 5.0, "deg");
     t.number("section_holdoff_s", p.section_holdoff_s, 0.0, 5.0, "s");
     t.number("speed_learning", p.speed_learning, 0.0, 1.0);
     t.number("learn_min_deg", p.learn_min_deg, 0.0, 10.0, "deg");
-    t.number("speed_scale_min", p.speed_scale_min, 0.1, 1.0);
+    t.number("speed_scale_min", p.speed_scale_min, 0.05, 1.0);
     t.number("speed_scale_max", p.speed_scale_max, 1.0, 10.0);
+    t.number("deadzone_scale_min", p.deadzone_scale_min, 0.0, 1.0);
+    t.number("deadzone_scale_max", p.deadzone_scale_max, 1.0, 20.0);
+    t.number("stall_margin_s", p.stall_margin_s, 0.0, 2.0, "s");
+    t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
+    t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
     if (p.restart_pct < p.tolerance_pct)
         t.problem("restart_pct", "is " + config::format_number(p.restart_pct) +
                                      "; must be at least tolerance_pct (" +
                                      config::format_number(p.tolerance_pct) + ")");
+    if (p.ripple_max_s <= p.ripple_min_s)
+        t.problem("ripple_max_s", "is " + config::format_number(p.ripple_max_s) +
+                                      "; must be more than ripple_min_s (" +
+                                      config::format_number(p.ripple_min_s) + ")");
     t.finish();
 }
+
+namespace {
+// Prior spread of what is learnt: the speed within a factor of about 2 of the model's, the stop
+// voltage within about 2 V (the population of real valves, docs/CONTROL.md).
+constexpr double kSpeedVar = 0.25;
+constexpr double kStopVar = 4.0;
+}  // namespace
 
 SpraydController::SpraydController(const SpraydParams& p, double dt_s)
     : p_(p),
       dt_s_(dt_s),
-      delay_(p.design.delay_closing_s, p.design.delay_opening_s, p.design.delay_slew, dt_s) {
-    const auto n = static_cast<std::size_t>(std::max(1.0, std::round(p.window_s / dt_s)));
+      delay_(p.design.delay_closing_s, p.design.delay_opening_s, p.design.delay_slew, dt_s),
+      ripple_(p.ripple_min_s, p.ripple_max_s, p.window_s, dt_s) {
+    window_ = ripple_.period_samples();
+    const std::size_t n = std::max(ripple_.max_samples(), window_) + 1;
     ring_meas_.assign(n, 0.0);
     ring_model_.assign(n, 0.0);
     lag_gain_ = p.hydraulic_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.hydraulic_lag_s) : 1.0;
     quiet_needed_s_ = p.window_s + 2.0 * p.hydraulic_lag_s;
-    reset(2.0e5);
+    for (auto& s : side_) {
+        s.speed_scale = 1.0;
+        s.stop_v = p.design.c0_v;
+        s.start_v = p.design.c1_v;
+        s.cov = {kSpeedVar, 0.0, kStopVar};
+    }
+    caution_ratio_ = p.first_move_ratio;
+    start_at(model::angle_of_pressure(p_.design, 2.0e5));
 }
 
 model::ReducedParams SpraydController::map_for(int open, int total) const {
@@ -54,38 +82,85 @@ model::ReducedParams SpraydController::map_for(int open, int total) const {
     return r;
 }
 
-double SpraydController::mean_push(std::vector<double>& ring, double& sum, double v) {
-    sum += v - ring[ring_pos_];
-    ring[ring_pos_] = v;
-    return sum / static_cast<double>(ring.size());
+void SpraydController::push_rings(double meas, double model) {
+    const std::size_t n = ring_meas_.size();
+    const std::size_t old = (ring_pos_ + n - window_) % n;  // leaves the window now
+    sum_meas_ += meas - ring_meas_[old];
+    sum_model_ += model - ring_model_[old];
+    ring_meas_[ring_pos_] = meas;
+    ring_model_[ring_pos_] = model;
+    ring_pos_ = (ring_pos_ + 1) % n;
+    // A new ripple period: the sums over the new window, from the ring (bounded work, rare).
+    const std::size_t w = ripple_.period_samples();
+    if (w != window_) {
+        window_ = std::min(w, n - 1);
+        sum_meas_ = sum_model_ = 0.0;
+        for (std::size_t i = 1; i <= window_; ++i) {
+            sum_meas_ += ring_meas_[(ring_pos_ + n - i) % n];
+            sum_model_ += ring_model_[(ring_pos_ + n - i) % n];
+        }
+    }
 }
 
+double SpraydController::mean_meas() const { return sum_meas_ / static_cast<double>(window_); }
+double SpraydController::mean_seen() const { return sum_model_ / static_cast<double>(window_); }
+
 void SpraydController::start_at(double angle_deg) {
-    xhat_ = angle_deg;
+    // The valve's learnt quantities and the bias survive; the run's state does not. The
+    // prediction starts where the measurement puts the valve.
+    xhat_ = angle_deg - bias_;
     seen_ = xhat_;
-    bias_ = 0.0;
-    x_d_ = xhat_;
+    x_d_ = angle_deg;
+    aim_ = angle_deg;
     delay_.reset(t_s_, xhat_);
-    std::fill(ring_meas_.begin(), ring_meas_.end(), xhat_);
+    std::fill(ring_meas_.begin(), ring_meas_.end(), angle_deg);
     std::fill(ring_model_.begin(), ring_model_.end(), xhat_);
-    sum_meas_ = sum_model_ = xhat_ * static_cast<double>(ring_meas_.size());
+    sum_meas_ = angle_deg * static_cast<double>(window_);
+    sum_model_ = xhat_ * static_cast<double>(window_);
     ring_pos_ = 0;
+    ripple_.clear();
     holdoff_s_ = 0.0;
     moving_ = false;
     quiet_s_ = 0.0;
     trusted_ = false;
     move_pending_ = false;
+    stall_side_ = -1;
+    last_correction_side_ = -1;
 }
 
 void SpraydController::reset(double pressure_pa) {
+    if (move_pending_ && move_time_s_[0] > 0.0) {
+        // A move up was cut short from outside (overpressure drove the valve open, or the mode
+        // went off): the valve may be faster than that move assumed. The next first move up is
+        // cautious again, and more so each time (bounded).
+        side_[0].moves = 0;
+        caution_ratio_ = std::min(4.0 * p_.first_move_ratio, 2.0 * caution_ratio_);
+    }
     start_at(model::angle_of_pressure(p_.design, pressure_pa));
     needs_init_ = true;
+}
+
+void SpraydController::reseat() {
+    // The valve is where the boom shows it: the prediction of a move that did not happen goes.
+    xhat_ = mean_meas() - bias_;
+    seen_ = xhat_;
+    delay_.reset(t_s_, xhat_);
+    std::fill(ring_model_.begin(), ring_model_.end(), xhat_);
+    sum_model_ = xhat_ * static_cast<double>(window_);
+}
+
+void SpraydController::begin_move(int nozzles_open) {
+    move_pending_ = true;
+    move_from_deg_ = xhat_;
+    move_bias_deg_ = bias_;
+    move_nozzles_ = nozzles_open;
+    move_volt_s_ = {0.0, 0.0};
+    move_time_s_ = {0.0, 0.0};
 }
 
 double SpraydController::update(const ControlInput& in) {
     // The period just held: longer than one after missed periods (the plant moved on).
     const double dt = std::clamp(in.dt_s, dt_s_, 1.0);
-    const auto& d = p_.design;
     if (in.nozzles_open != last_nozzles_) {
         if (last_nozzles_ >= 0) holdoff_s_ = p_.section_holdoff_s;
         last_nozzles_ = in.nozzles_open;
@@ -103,10 +178,10 @@ double SpraydController::update(const ControlInput& in) {
         needs_init_ = false;
     }
     x_d_ = model::angle_of_pressure(map, in.setpoint_pa);  // (23), live map
-    const double x_meas =
-        mean_push(ring_meas_, sum_meas_, model::angle_of_pressure(map, in.pressure_pa));
-    const double x_seen = mean_push(ring_model_, sum_model_, seen_);
-    ring_pos_ = (ring_pos_ + 1) % ring_meas_.size();
+    ripple_.push(in.pressure_pa);
+    push_rings(model::angle_of_pressure(map, in.pressure_pa), seen_);
+    const double x_meas = mean_meas();
+    const double x_seen = mean_seen();
 
     // Learn the bias from what the boom shows against what the prediction says it shows.
     bool settled = false;
@@ -122,20 +197,19 @@ double SpraydController::update(const ControlInput& in) {
         bias_ += std::min(1.0, dt * rate) * innovation;
     }
 
-    // Position the predicted valve with a dead-zone inverse; a quiet band at the target.
     // The bands are set in pressure and turned into angle by the local slope of (20).
-    const double e = x_d_ - (xhat_ + bias_);
     const double den = x_d_ + map.gamma_deg;
     const double dsqrtp_dx = den > 0.0 ? (map.alpha * map.gamma_deg - map.beta) / (den * den) : 0.0;
     const double dp_dx = 2.0 * std::sqrt(std::max(in.setpoint_pa, 0.0)) * dsqrtp_dx;  // Pa/deg
     const double pa_per_pct = 0.01 * std::max(in.setpoint_pa, 0.2e5);
-    const double tol = dp_dx > 0.0 ? p_.tolerance_pct * pa_per_pct / dp_dx : 0.0;
-    const double restart = dp_dx > 0.0 ? p_.restart_pct * pa_per_pct / dp_dx : 0.0;
+    const double deg_per_pct = dp_dx > 0.0 ? pa_per_pct / dp_dx : 0.0;
+    const double tol = p_.tolerance_pct * deg_per_pct * band_scale_;
+    const double restart = p_.restart_pct * deg_per_pct * band_scale_;
     // The bias has learnt the boom once the innovation has stayed small for a while.
     quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt : 0.0;
     if (quiet_s_ >= quiet_needed_s_) {
         trusted_ = true;
-        learn_speed();
+        learn_move();
     }
     if (!trusted_) {
         // Just started (perhaps on a transient: sections opening as regulation begins): hold
@@ -144,55 +218,179 @@ double SpraydController::update(const ControlInput& in) {
         advance(0.0, dt);
         return 0.0;
     }
-    if (!moving_ && std::abs(e) > restart) {
+    check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
+
+    const double x_now = xhat_ + bias_;
+    if (!moving_ && std::abs(x_d_ - x_now) > restart) {
         // A new target (set-point, or the map of other nozzles) is acted on at once. An error
         // that the bias has revealed is acted on only once the bias has finished learning it:
         // half-learnt, it would send the valve on a staircase of small moves.
         const bool new_target = std::abs(x_d_ - target_acted_) > restart;
         if (new_target || quiet_s_ >= quiet_needed_s_) {
-            moving_ = true;
-            if (!move_pending_) {
-                // Remember where this move starts, to learn the valve's speed when it is seen.
-                move_pending_ = true;
-                move_from_deg_ = xhat_;
-                move_bias_deg_ = bias_;
-                move_nozzles_ = in.nozzles_open;
+            const int s = side_of(x_d_ - x_now);
+            if (!new_target) {
+                // Corrections that alternate in direction hunt: the valve cannot be placed
+                // inside the band. Widen it (bounded) until one correction lands.
+                // One reversal is a correction of a correction; two in a row are hunting.
+                alternations_ =
+                    last_correction_side_ >= 0 && last_correction_side_ != s ? alternations_ + 1 : 0;
+                if (alternations_ >= 2)
+                    band_scale_ = std::min(p_.band_scale_max, band_scale_ * 1.4);
+                last_correction_side_ = s;
+            } else {
+                last_correction_side_ = -1;
+                alternations_ = 0;
             }
+            moving_ = true;
+            aim_ = x_d_;
+            if (s == 0 && side_[0].moves == 0) {
+                // First move up on a valve not yet measured: aimed so that a valve
+                // first_move_ratio times faster than predicted stops under the limit.
+                const double x_lim = model::angle_of_pressure(map, p_.first_move_limit_bar * 1e5);
+                const double room = (x_lim - x_now) / caution_ratio_;
+                if (x_now + caution_ratio_ * (x_d_ - x_now) > x_lim)
+                    aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
+            }
+            if (!move_pending_) begin_move(in.nozzles_open);
+            stall_side_ = -2;  // armed: advance() starts the watch on the first drive
             target_acted_ = x_d_;
         }
     }
-    if (moving_ && std::abs(x_d_ - target_acted_) > restart) target_acted_ = x_d_;
+    if (moving_ && std::abs(x_d_ - target_acted_) > restart) {
+        // The target moved on during the move (a ramp, a section): follow it, unless this is a
+        // cautious first move that has not been measured yet.
+        const bool cautious = aim_ != target_acted_;
+        target_acted_ = x_d_;
+        if (!cautious) aim_ = x_d_;
+    }
+    const double e = aim_ - (xhat_ + bias_);
     if (std::abs(e) < tol) moving_ = false;
     double u = 0.0;
     if (moving_) {
-        u = (e > 0.0 ? d.c1_v : -d.c1_v) + p_.kp_v_per_deg * e;
-        u = std::clamp(u, -p_.u_max_v, p_.u_max_v);
+        const ValveSide& sd = side_[static_cast<std::size_t>(side_of(e))];
+        const double mag = std::min(sd.start_v + p_.kp_v_per_deg * std::abs(e), p_.u_max_v);
+        // The last push: stop where the predicted valve lands closest to the aim.
+        const double step =
+            dt * sd.speed_scale * p_.design.km_deg_per_vs * std::max(0.0, mag - sd.stop_v);
+        if (step > 2.0 * std::abs(e)) {
+            moving_ = false;
+        } else {
+            u = e > 0.0 ? mag : -mag;
+        }
     }
-
     advance(u, dt);
     return u;
 }
 
-void SpraydController::learn_speed() {
+void SpraydController::check_stall(double x_meas, double x_seen, double thresh_deg) {
+    // A drive whose predicted motion the boom should show by now but does not: the valve did not
+    // start (its start voltage is above the drive), or stopped (its stop voltage is). The
+    // predicted motion never happened, so it is taken back (the prediction and the bias as
+    // they were before the drive) instead of being learnt into the bias, and the drive is
+    // raised. Watched until the boom shows the drive, also after the drive has ended.
+    if (stall_side_ < 0) return;
+    const double dir = stall_side_ == 0 ? 1.0 : -1.0;
+    const double seen_move = dir * (x_seen - stall_seen_from_);
+    if (stall_seen_at_s_ < 0.0) {
+        if (seen_move > thresh_deg) stall_seen_at_s_ = t_s_;
+        return;
+    }
+    const double meas_move = dir * (x_meas - stall_meas_from_);
+    if (meas_move > 0.25 * thresh_deg) {
+        stall_side_ = -2;  // the boom shows the drive: watch the rest of it afresh
+        return;
+    }
+    if (t_s_ - stall_seen_at_s_ < p_.stall_margin_s) return;
+    ValveSide& sd = side_[static_cast<std::size_t>(stall_side_)];
+    const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
+    sd.start_v = std::min(cap, std::max(sd.start_v, stall_u_max_) * 1.5 + 0.3);
+    ++sd.stalls;
+    bias_ = stall_bias_from_;
+    reseat();
+    begin_move(move_nozzles_);
+    moving_ = true;  // the move is not done: the valve has not made it
+    stall_side_ = -2;
+}
+
+void SpraydController::learn_move() {
     // The boom now shows the valve at rest: what the move really did is the predicted travel
-    // plus what the bias had to learn. Their ratio is the valve's speed against the model (K_m
-    // and the dead zone together); later moves are predicted with it. Only moves long enough to
-    // tell, with the same nozzles throughout (a new map also moves the bias).
+    // plus what the bias had to learn. One move of one direction gives one equation
+    //   travel = K_m (s U - s c0 T),  U = integral |u| dt, T = time driven,
+    // linear in (s, s c0): recursive least squares with the prior of the model, then both
+    // kept within their bounds. Moves at full voltage (long) and near the dead zone (short)
+    // together tell the speed s from the stop voltage c0.
     if (!move_pending_ || moving_) return;
     move_pending_ = false;
     if (p_.speed_learning <= 0.0 || move_nozzles_ != last_nozzles_) return;
+    if (move_time_s_[0] > 0.0 && move_time_s_[1] > 0.0) return;  // a reversal: not one side
+    const std::size_t i = move_time_s_[0] > 0.0 ? 0 : 1;
+    if (move_time_s_[i] <= 0.0) return;
     const double predicted = xhat_ - move_from_deg_;
-    if (std::abs(predicted) < p_.learn_min_deg) return;
-    const double ratio = std::clamp((predicted + bias_ - move_bias_deg_) / predicted, 0.5, 2.0);
-    speed_scale_ = std::clamp(speed_scale_ * std::pow(ratio, p_.speed_learning), p_.speed_scale_min,
-                              p_.speed_scale_max);
+    const double travel = predicted + bias_ - move_bias_deg_;
+    if (std::abs(predicted) < p_.learn_min_deg && std::abs(travel) < p_.learn_min_deg) return;
+    ValveSide& sd = side_[i];
+    const double dir = i == 0 ? 1.0 : -1.0;
+    const double km = p_.design.km_deg_per_vs;
+    const double phi0 = km * move_volt_s_[i], phi1 = -km * move_time_s_[i];
+    double th0 = sd.speed_scale, th1 = sd.speed_scale * sd.stop_v;
+    auto& P = sd.cov;
+    const double err = dir * travel - (phi0 * th0 + phi1 * th1);
+    // Measurement noise: the ripple mean and the model's unmodelled lags, a share of the travel.
+    const double r = std::pow(0.005 + 0.1 * std::abs(travel), 2);
+    const double p0 = P[0] * phi0 + P[1] * phi1, p1 = P[1] * phi0 + P[2] * phi1;
+    const double den = r + phi0 * p0 + phi1 * p1;
+    const double g0 = p0 / den, g1 = p1 / den;
+    th0 += p_.speed_learning * g0 * err;
+    th1 += p_.speed_learning * g1 * err;
+    P = {P[0] - g0 * p0, P[1] - g0 * p1, P[2] - g1 * p1};
+    // A little process noise keeps it able to follow a valve that wears, and the covariance
+    // never above its prior: bounded.
+    P[0] = std::min(P[0] + 1e-3, kSpeedVar);
+    P[2] = std::min(P[2] + 1e-2, kStopVar);
+    P[1] = std::clamp(P[1], -std::sqrt(P[0] * P[2]), std::sqrt(P[0] * P[2]));
+    sd.speed_scale = std::clamp(th0, p_.speed_scale_min, p_.speed_scale_max);
+    const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
+    sd.stop_v = std::clamp(th1 / sd.speed_scale, p_.deadzone_scale_min * p_.design.c0_v, cap);
+    // A valve that keeps moving down to stop_v starts at least there.
+    sd.start_v = std::clamp(std::max(sd.start_v, sd.stop_v), sd.stop_v, cap);
+    ++sd.moves;
+    // One valve, one motor: until the other direction has moved, what this one learnt is the
+    // best guess for it too (and the prior it will learn from).
+    ValveSide& other = side_[1 - i];
+    if (other.moves == 0) {
+        other.speed_scale = sd.speed_scale;
+        other.stop_v = sd.stop_v;
+        other.start_v = std::max(other.start_v, sd.start_v);
+        other.cov = sd.cov;
+    }
 }
 
 void SpraydController::advance(double u, double dt) {
-    // The prediction under the voltage applied: (16)-(17) with the learnt speed, the mount's
-    // delay, the lag.
-    const auto& d = p_.design;
-    const double v = speed_scale_ * d.km_deg_per_vs * model::dead_zone(u, d.c0_v, d.c1_v);
+    // The prediction under the voltage applied: (16)-(17) with what was learnt of this
+    // direction, the mount's delay, the lag.
+    double v = 0.0;
+    if (u != 0.0) {
+        const int s = side_of(u);
+        const ValveSide& sd = side_[static_cast<std::size_t>(s)];
+        const double mag = std::abs(u);
+        v = mag > sd.stop_v ? sd.speed_scale * p_.design.km_deg_per_vs * (mag - sd.stop_v) : 0.0;
+        if (u < 0.0) v = -v;
+        const auto k = static_cast<std::size_t>(s);
+        if (move_pending_ && v != 0.0) {
+            move_volt_s_[k] += mag * dt;
+            move_time_s_[k] += dt;
+        }
+        if (stall_side_ == -2 || (stall_side_ >= 0 && stall_side_ != s)) {
+            // A new drive to watch: from what the boom and the prediction show now.
+            stall_side_ = s;
+            stall_meas_from_ = mean_meas();
+            stall_seen_from_ = mean_seen();
+            stall_bias_from_ = bias_;
+            stall_seen_at_s_ = -1.0;
+            stall_u_max_ = 0.0;
+        }
+        if (stall_side_ == s) stall_u_max_ = std::max(stall_u_max_, mag);
+    }
     xhat_ += dt * v;
     t_s_ += dt;
     delay_.push(t_s_, xhat_, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));

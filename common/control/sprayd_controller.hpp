@@ -1,4 +1,4 @@
-// sprayd's own pressure controller: a delay-aware predictor with a dead-zone inverse.
+// sprayd's own pressure controller: a delay-aware predictor of a valve it learns as it goes.
 //
 // The paper's observer (21) compares the measured, delayed angle with the estimate at
 // t - h-hat; its sign() term then switches the motor across the dead zone every period, and
@@ -8,21 +8,30 @@
 //     and what the boom will *see* of it: the direction-dependent delay of the mount and the
 //     hydraulic lag, exactly as the plant delays it;
 //   - reads the angle from the pressure through the map (20) for the nozzles open *now*, so a
-//     section switch moves the target angle in the same period (feed-forward);
+//     section switch moves the target angle in the same period (feed-forward), averaged over
+//     one ripple period of the pump, a period it measures from the signal;
 //   - corrects the prediction by a bias b, learnt from the difference between the measured
 //     and the predicted *seen* angle: that comparison has no delay in it, so b cannot destabilise
 //     the loop; it is learnt fast once the valve has been at rest long enough for the boom to
 //     show where it is, and slowly while it moves;
+//   - learns the valve per direction: its speed and the voltage at which it stops (a least-squares
+//     fit over finished moves) and the voltage at which it starts (raised when a drive shows
+//     nothing at the boom: a stall), every one of them bounded; kept across reset();
 //   - drives x-hat + b to the target with the dead-zone inverse c1 sign(e) + k_p e, and stops
-//     inside a small band (with hysteresis) so that at the set-point the motor is quiet.
+//     inside a small band (with hysteresis) so that at the set-point the motor is quiet; the
+//     band widens (bounded) when corrections hunt;
+//   - aims its first move towards higher pressure short of the target where a valve faster than
+//     the model could carry it past the overpressure limit.
 // At rest x-hat + b equals the measured angle, so stopping at the target angle means y = p_d
 // whatever the error of the map: no steady-state error. docs/CONTROL.md has the argument.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "config/toml_reader.hpp"
 #include "control/controller.hpp"
+#include "control/ripple_period.hpp"
 #include "model/direction_delay.hpp"
 #include "model/plant_params.hpp"
 
@@ -31,53 +40,85 @@ namespace sprayd::control {
 struct SpraydParams {
     model::ReducedParams design;     // K_m, dead zone, map (20), the two delays
     double hydraulic_lag_s = 0.08;   // first-order lag from return to boom
-    double window_s = 1.0 / 23.0;    // moving mean over one ripple period of the pump
+    double window_s = 1.0 / 23.0;    // the ripple period assumed until one is measured
+    double ripple_min_s = 0.025;     // the ripple period is searched in this range: a two-piston
+    double ripple_max_s = 0.08;      // pump at 375-1200 rpm
     double kp_v_per_deg = 60.0;      // position gain beyond the dead-zone inverse
     double tolerance_pct = 0.25;     // stop inside this band around the set-point ...
     double restart_pct = 0.6;        // ... and start again beyond this one
+    double band_scale_max = 3.0;     // the bands widen up to this factor on a valve that hunts
     double bias_rate_rest = 40.0;    // 1/s, once the boom shows the resting valve
     double bias_rate_moving = 0.5;   // 1/s, while the boom still shows a move
     double in_flight_deg = 0.01;     // "at rest": less than this still in the delay and lag
     double section_holdoff_s = 0.3;  // bias frozen this long after a section switch
-    double speed_learning = 1.0;     // share of a move's measured speed error learnt (0: off)
-    double learn_min_deg = 0.1;      // moves shorter than this teach nothing
-    double speed_scale_min = 0.4;    // the learnt speed stays within these factors of the
-    double speed_scale_max = 2.5;    // model's K_m (16)
+    double speed_learning = 1.0;     // share of a move's travel error learnt (0: off)
+    double learn_min_deg = 0.005;     // moves shorter than this teach nothing
+    double speed_scale_min = 0.3;    // the learnt speed stays within these factors of the
+    double speed_scale_max = 3.0;    // model's K_m (16)
+    double deadzone_scale_min = 0.3;  // the learnt stop and start voltages stay within these
+    double deadzone_scale_max = 4.5;  // factors of the model's c1 (17) (and under u_max - 1 V)
+    double stall_margin_s = 0.12;     // a drive unseen this long after the boom should show it
+    double first_move_ratio = 3.0;    // a first move up is aimed as if the valve were this fast
+    double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
     double u_max_v = 14.0;
 };
 
 void read_sprayd_params(config::TableReader& t, SpraydParams& p);
+
+/// What the controller has learnt of one direction of the valve (0: closing, pressure up;
+/// 1: opening).
+struct ValveSide {
+    double speed_scale = 1.0;  // K_m of this direction as a factor on the model's
+    double stop_v = 0.0;       // below this a moving valve stops (c0 of (17))
+    double start_v = 0.0;      // above this a resting valve starts (c1 of (17))
+    int moves = 0;             // finished moves it has learnt from
+    int stalls = 0;            // drives that the boom showed nothing of
+    std::array<double, 3> cov{};  // covariance of (speed_scale, speed_scale stop_v): xx, xy, yy
+};
 
 class SpraydController final : public Controller {
   public:
     explicit SpraydController(const SpraydParams& p, double dt_s = 0.001);
 
     std::string_view name() const override { return "sprayd"; }
+    /// A new run on the same valve: what was learnt of the valve (both sides, the bias, the
+    /// ripple period, the bands) is kept.
     void reset(double pressure_pa) override;
     double update(const ControlInput& in) override;
     ControllerTelemetry telemetry() const override;
 
     double bias_deg() const { return bias_; }
-    /// The valve's speed learnt from completed moves, as a factor on the model's.
-    double speed_scale() const { return speed_scale_; }
+    const ValveSide& side(int i) const { return side_[static_cast<std::size_t>(i)]; }
+    /// The ripple period in use, s.
+    double window_s() const { return static_cast<double>(window_) * dt_s_; }
+    double band_scale() const { return band_scale_; }
 
   private:
     model::ReducedParams map_for(int nozzles_open, int nozzles_total) const;
-    double mean_push(std::vector<double>& ring, double& sum, double v);
+    void push_rings(double meas, double model);
+    double mean_meas() const;  // the measured angle over one ripple period
+    double mean_seen() const;  // the predicted seen angle, likewise
     void start_at(double angle_deg);
+    void reseat();
+    void begin_move(int nozzles_open);
     void advance(double u, double dt);
-    void learn_speed();
+    void learn_move();
+    void check_stall(double x_meas, double x_seen, double thresh_deg);
+    static int side_of(double u) { return u > 0.0 ? 0 : 1; }
 
     SpraydParams p_;
     double dt_s_;
     model::DirectionDelay delay_;
-    std::vector<double> ring_meas_, ring_model_;  // window_s of samples, sized once
+    RipplePeriod ripple_;
+    std::size_t window_;                          // samples of the means, the ripple period
+    std::vector<double> ring_meas_, ring_model_;  // the last ripple_max_s of samples, sized once
     double sum_meas_ = 0, sum_model_ = 0;
     std::size_t ring_pos_ = 0;
     double xhat_ = 0;  // predicted valve angle
     double seen_ = 0;  // predicted angle as the boom shows it (delayed, lagged)
     double bias_ = 0;
     double x_d_ = 0;
+    double aim_ = 0;   // the angle the current move drives to (x_d_, or short of it)
     double holdoff_s_ = 0;
     bool moving_ = false;
     int last_nozzles_ = -1;
@@ -87,11 +128,25 @@ class SpraydController final : public Controller {
     double quiet_needed_s_ = 0;
     bool trusted_ = false;  // the bias has agreed with the boom once since the start
     double lag_gain_ = 1.0;
-    double speed_scale_ = 1.0;   // learnt; kept across reset(): it is the valve's, not the run's
-    bool move_pending_ = false;  // a move whose outcome the boom has not shown yet
+    std::array<ValveSide, 2> side_{};
+    double band_scale_ = 1.0;
+    double caution_ratio_ = 1.0;  // first_move_ratio, raised by moves cut short from outside
+    int last_correction_side_ = -1;  // the side of the last correction (not a new target)
+    int alternations_ = 0;           // corrections in a row that reversed the one before
+    // The move whose outcome the boom has not shown yet.
+    bool move_pending_ = false;
     double move_from_deg_ = 0.0;
     double move_bias_deg_ = 0.0;
     int move_nozzles_ = -1;
+    std::array<double, 2> move_volt_s_{};  // integral of |u| while driven, per side (V s)
+    std::array<double, 2> move_time_s_{};  // time driven, per side
+    // The stall watch of the current drive.
+    double stall_meas_from_ = 0.0;
+    double stall_seen_from_ = 0.0;
+    double stall_seen_at_s_ = -1.0;  // when the prediction said the boom shows the drive
+    double stall_bias_from_ = 0.0;
+    double stall_u_max_ = 0.0;
+    int stall_side_ = -1;
     double t_s_ = 0;
 };
 

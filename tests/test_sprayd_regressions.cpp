@@ -1,0 +1,159 @@
+// The ways sprayd's controller once failed on real sprayers, each on one plant of its class,
+// through the supervisor as the daemon runs it (pressure mode, every section open).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "control/sprayd_controller.hpp"
+#include "control/supervisor.hpp"
+#include "model/evaluation_model.hpp"
+#include "sim/metrics.hpp"
+
+using namespace sprayd;
+
+namespace {
+constexpr double kDt = 0.001;
+
+struct Outcome {
+    double settle_s = std::numeric_limits<double>::infinity();  // after the change, +-2 %
+    double late_error_pct = 0;  // mean over the last second, against the final set-point
+    bool overpressure = false;  // the alarm was raised at any time after the change
+    int pulses_late = 0;        // motor starts (0 -> driven) over the last `quiet_s`
+    double min_bar = 1e9, max_bar = 0;  // true boom pressure after the change
+};
+
+// Starts at rest at `from_bar` in pressure mode, holds it for 3 s (regulation starts and the
+// controller meets the valve), then follows `setpoint(t)` (t from the change) for `run_s`.
+template <class Setpoint>
+Outcome run(const model::PlantParams& pp, double from_bar, Setpoint setpoint, double run_s,
+            double final_bar, double quiet_s = 3.0) {
+    model::EvaluationModel plant{pp};
+    plant.reset_steady(plant.steady_angle_deg(from_bar * 1e5));
+    control::SpraydController ctl{control::SpraydParams{}, kDt};
+    control::Supervisor sup{control::SafetyParams{}, control::RegulationParams{},
+                            rate::NozzleRating{}};
+    sup.set_controller(&ctl);
+    sup.set_sections(0x3F);
+    sup.set_pressure_setpoint(from_bar);
+    sup.set_mode(control::Mode::pressure);
+    Outcome o;
+    sim::Trace tr;
+    const double t_change = 3.0, t_end = t_change + run_s;
+    double last_u = 0.0;
+    for (long k = 0;; ++k) {
+        const double t = static_cast<double>(k) * kDt;
+        if (t >= t_end) break;
+        if (t >= t_change) sup.set_pressure_setpoint(setpoint(t - t_change));
+        control::SupervisorInput in;
+        in.t_s = t;
+        in.dt_s = kDt;
+        in.pressure_pa = plant.measured_pressure_pa();
+        in.nozzles_total = plant.nozzles_total();
+        in.nozzles_for_sections = plant.nozzles_open();
+        const auto out = sup.step(in);
+        if (t >= t_change) {
+            tr.t_s.push_back(t);
+            tr.pressure_pa.push_back(in.pressure_pa);
+            o.overpressure = o.overpressure || sup.alarm(control::Alarm::overpressure);
+            const double bar = plant.sensor_pressure_true_pa() * 1e-5;
+            o.min_bar = std::min(o.min_bar, bar);
+            o.max_bar = std::max(o.max_bar, bar);
+            if (t >= t_end - quiet_s && last_u == 0.0 && out.voltage_v != 0.0) ++o.pulses_late;
+        }
+        last_u = out.voltage_v;
+        plant.step(out.voltage_v, kDt);
+    }
+    if (const auto ts = sim::settle_time(tr, t_change, final_bar * 1e5)) o.settle_s = *ts - t_change;
+    o.late_error_pct = 100.0 * (sim::mean_pressure(tr, t_end - 1.0, t_end) / (final_bar * 1e5) - 1.0);
+    return o;
+}
+
+Outcome step(const model::PlantParams& pp, double from_bar, double to_bar, double run_s = 12.0) {
+    return run(pp, from_bar, [=](double) { return to_bar; }, run_s, to_bar);
+}
+}  // namespace
+
+// 1. Stall with the motor energised: the valve's breakaway is above the design's c1, so the
+// near-target drive c1 + k_p e does not move it. The controller must see that the boom shows
+// nothing of the drive and raise it, not learn the motion that never happened into its bias.
+TEST(SpraydRegression, StallAboveTheDesignDeadZoneOnAStepDown) {
+    model::PlantParams pp = model::perturbed(model::PlantParams{}, 0.7, 1.3);
+    pp.valve.delay_opening_s = 0.22;
+    const Outcome o = step(pp, 5.0, 1.0);
+    EXPECT_LT(o.settle_s, 4.0);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);  // not stuck 10 s after the change
+}
+
+TEST(SpraydRegression, StallOnARampDownWithAWiderDeadZone) {
+    const model::PlantParams pp = model::perturbed(model::PlantParams{}, 1.0, 1.2);
+    // 4 -> 1.5 bar at 1 bar/s, then held.
+    const Outcome o =
+        run(pp, 4.0, [](double t) { return std::max(1.5, 4.0 - t); }, 10.0, 1.5);
+    EXPECT_LT(o.settle_s, 5.0);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
+}
+
+TEST(SpraydRegression, StallWhenStaticFrictionIsTwiceCoulomb) {
+    model::PlantParams pp;
+    pp.motor.stiction_nm = 2.0 * pp.motor.coulomb_nm;
+    for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.0, 2.1},
+                        std::pair{1.0, 0.8}}) {
+        const Outcome o = step(pp, a, b, 8.0);
+        EXPECT_LT(o.settle_s, 3.0) << a << " -> " << b;
+        EXPECT_NEAR(o.late_error_pct, 0.0, 1.0) << a << " -> " << b;
+    }
+}
+
+// 2. Pump speed: a 1/23 s mean does not average out the ripple of a pump at 540 rpm (18 Hz),
+// and the start-up trust gate that waits for a quiet innovation never opened.
+TEST(SpraydRegression, PumpAt540RpmRegulates) {
+    model::PlantParams pp;
+    pp.pump.speed_rpm = 540.0;
+    const Outcome o = step(pp, 3.0, 2.0, 6.0);
+    EXPECT_LT(o.settle_s, 1.5);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 1.0);
+}
+
+TEST(SpraydRegression, PumpAt1000RpmRegulates) {
+    model::PlantParams pp;
+    pp.pump.speed_rpm = 1000.0;
+    const Outcome o = step(pp, 2.0, 3.0, 6.0);
+    EXPECT_LT(o.settle_s, 1.5);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 1.0);
+}
+
+// 3. Overpressure limit cycle: a blind first move on a fast valve overshot past 6.5 bar; the
+// supervisor drove the valve open and reset the controller, which forgot the valve and did it
+// again (a 0.3-6.7 bar cycle). The first move must stay under the limit and the step settle.
+TEST(SpraydRegression, FastValveStepsUpWithoutOverpressure) {
+    const model::PlantParams pp = model::perturbed(model::PlantParams{}, 2.0, 1.0);
+    const Outcome o = step(pp, 1.0, 5.0, 8.0);
+    EXPECT_FALSE(o.overpressure);
+    EXPECT_LT(o.max_bar, 6.5);
+    EXPECT_LT(o.settle_s, 4.0);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 1.0);
+}
+
+TEST(SpraydRegression, SmallerNozzlesStepUpWithoutOverpressure) {
+    model::PlantParams pp;
+    pp.nozzle.flow_lpm *= 0.5;
+    const Outcome o = step(pp, 1.0, 5.0, 8.0);
+    EXPECT_FALSE(o.overpressure);
+    EXPECT_LT(o.max_bar, 6.5);
+    EXPECT_LT(o.settle_s, 4.0);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 1.0);
+}
+
+// 4. A dead zone far from the design's: one speed scalar wandered to its clamp, moves
+// overshot, and at the set-point the motor pulsed 1.7 times a second with a +2.9 % offset.
+TEST(SpraydRegression, DeadZoneTwiceTheDesignIsQuietAtTheSetPoint) {
+    const model::PlantParams pp = model::perturbed(model::PlantParams{}, 1.0, 2.0);
+    for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{1.0, 5.0}}) {
+        const Outcome o = step(pp, a, b, 10.0);
+        EXPECT_FALSE(o.overpressure) << a << " -> " << b;
+        EXPECT_LT(o.settle_s, 4.0) << a << " -> " << b;
+        EXPECT_NEAR(o.late_error_pct, 0.0, 1.0) << a << " -> " << b;
+        EXPECT_EQ(o.pulses_late, 0) << a << " -> " << b;  // quiet over the last 3 s
+    }
+}
