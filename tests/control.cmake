@@ -10,3 +10,8 @@ add_test(NAME bench.control_table COMMAND ${SPRAYBENCH} control --quick --scenar
 set_tests_properties(bench.control_table PROPERTIES PASS_REGULAR_EXPRESSION
   "### step.*\\| controller \\| settle_s \\|.*\\| sprayd \\| 0\\.[0-9]+ \\|.*\\| oracle \\| 0\\.[0-9]+ \\|")
 sprayd_test(test_sprayd_regressions)
+# The daemon in rate mode on a valve that is not the design's.
+sprayd_daemon_test(test_sprayd_rate_e2e SERIAL)
+target_link_libraries(test_sprayd_rate_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_sprayd_rate_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_sprayd_rate_e2e sprayd)
