@@ -27,6 +27,7 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("deadzone_scale_min", p.deadzone_scale_min, 0.0, 1.0);
     t.number("deadzone_scale_max", p.deadzone_scale_max, 1.0, 20.0);
     t.number("stall_margin_s", p.stall_margin_s, 0.0, 2.0, "s");
+    t.number("idle_guard_s", p.idle_guard_s, 0.1, 60.0, "s");
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
@@ -46,6 +47,7 @@ namespace {
 // voltage within about 2 V (the population of real valves, docs/CONTROL.md).
 constexpr double kSpeedVar = 0.25;
 constexpr double kStopVar = 4.0;
+constexpr double kStallFloorPa = 0.3e5;  // below this the map (20) is too flat to see a stall
 }  // namespace
 
 SpraydController::SpraydController(const SpraydParams& p, double dt_s)
@@ -122,6 +124,7 @@ void SpraydController::start_at(double angle_deg) {
     holdoff_s_ = 0.0;
     moving_ = false;
     quiet_s_ = 0.0;
+    idle_s_ = 0.0;
     trusted_ = false;
     move_pending_ = false;
     stall_side_ = -1;
@@ -218,7 +221,11 @@ double SpraydController::update(const ControlInput& in) {
         advance(0.0, dt);
         return 0.0;
     }
+    // Near 0 bar the map is flat: the boom shows no move there, stalled or not.
+    const double x_floor = model::angle_of_pressure(map, kStallFloorPa);
+    if (x_meas < x_floor || x_seen < x_floor) stall_side_ = -1;
     check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
+    idle_s_ = moving_ ? 0.0 : idle_s_ + dt;
 
     const double x_now = xhat_ + bias_;
     if (!moving_ && std::abs(x_d_ - x_now) > restart) {
@@ -226,7 +233,11 @@ double SpraydController::update(const ControlInput& in) {
         // that the bias has revealed is acted on only once the bias has finished learning it:
         // half-learnt, it would send the valve on a staircase of small moves.
         const bool new_target = std::abs(x_d_ - target_acted_) > restart;
-        if (new_target || quiet_s_ >= quiet_needed_s_) {
+        // The boom may never look quiet (noise, a reading near 0 bar where the map (20) is flat):
+        // an error beyond the band is then acted on after idle_guard_s whatever the bias says.
+        if (new_target || quiet_s_ >= quiet_needed_s_ || idle_s_ >= p_.idle_guard_s) {
+            // Past the guard the valve has long been at rest: the last move teaches as well.
+            if (idle_s_ >= p_.idle_guard_s) learn_move();
             const int s = side_of(x_d_ - x_now);
             if (!new_target) {
                 // Corrections that alternate in direction hunt: the valve cannot be placed

@@ -57,7 +57,8 @@ struct SpraydParams {
     double speed_scale_max = 3.0;    // model's K_m (16)
     double deadzone_scale_min = 0.3;  // the learnt stop and start voltages stay within these
     double deadzone_scale_max = 4.5;  // factors of the model's c1 (17) (and under u_max - 1 V)
-    double stall_margin_s = 0.12;     // a drive unseen this long after the boom should show it
+    double stall_margin_s = 0.2;      // a drive unseen this long after the boom should show it
+    double idle_guard_s = 1.0;        // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;    // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
     double u_max_v = 14.0;
@@ -125,6 +126,7 @@ class SpraydController final : public Controller {
     bool needs_init_ = true;
     double target_acted_ = 0;  // the target angle the last move was started for
     double quiet_s_ = 0;       // how long the bias has agreed with the boom
+    double idle_s_ = 0;        // how long since the last move ended
     double quiet_needed_s_ = 0;
     bool trusted_ = false;  // the bias has agreed with the boom once since the start
     double lag_gain_ = 1.0;
