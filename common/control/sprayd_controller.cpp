@@ -47,7 +47,10 @@ namespace {
 // voltage within about 2 V (the population of real valves, docs/CONTROL.md).
 constexpr double kSpeedVar = 0.25;
 constexpr double kStopVar = 4.0;
-constexpr double kStallFloorPa = 0.3e5;  // below this the map (20) is too flat to see a stall
+constexpr double kStallFloorPa = 0.3e5;
+// The map (20) of any nozzles the population fits is within this of the design's: a bias
+// beyond it is not the map's error.
+constexpr double kBiasMaxDeg = 20.0;  // below this the map (20) is too flat to see a stall
 }  // namespace
 
 SpraydController::SpraydController(const SpraydParams& p, double dt_s)
@@ -197,7 +200,7 @@ double SpraydController::update(const ControlInput& in) {
         settled = std::abs(xhat_ - x_seen) < p_.in_flight_deg;
         const double rate = settled ? p_.bias_rate_rest : p_.bias_rate_moving;
         innovation = x_meas - (x_seen + bias_);
-        bias_ += std::min(1.0, dt * rate) * innovation;
+        bias_ = std::clamp(bias_ + std::min(1.0, dt * rate) * innovation, -kBiasMaxDeg, kBiasMaxDeg);
     }
 
     // The bands are set in pressure and turned into angle by the local slope of (20).
@@ -263,7 +266,9 @@ double SpraydController::update(const ControlInput& in) {
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
             }
             if (!move_pending_) begin_move(in.nozzles_open);
-            stall_side_ = -2;  // armed: advance() starts the watch on the first drive
+            // Armed: advance() starts the watch on the first drive. A watch of this direction
+            // that the boom has not answered yet goes on: small drives (a slow ramp) add up.
+            if (stall_side_ != s) stall_side_ = -2;
             target_acted_ = x_d_;
         }
     }
