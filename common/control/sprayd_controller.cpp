@@ -12,6 +12,7 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("window_s", p.window_s, 0.001, 0.5, "s");
     t.number("ripple_min_s", p.ripple_min_s, 0.002, 0.5, "s");
     t.number("ripple_max_s", p.ripple_max_s, 0.004, 0.5, "s");
+    t.number("motor_lag_s", p.motor_lag_s, 0.0, 0.1, "s");
     t.number("kp_v_per_deg", p.kp_v_per_deg, 1.0, 10000.0, "V/deg");
     t.number("tolerance_pct", p.tolerance_pct, 0.0, 10.0, "% of the set-point");
     t.number("restart_pct", p.restart_pct, 0.0, 20.0, "% of the set-point");
@@ -63,6 +64,7 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
     ring_meas_.assign(n, 0.0);
     ring_model_.assign(n, 0.0);
     lag_gain_ = p.hydraulic_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.hydraulic_lag_s) : 1.0;
+    motor_gain_ = p.motor_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.motor_lag_s) : 1.0;
     quiet_needed_s_ = p.window_s + 2.0 * p.hydraulic_lag_s;
     for (auto& s : side_) {
         s.speed_scale = 1.0;
@@ -114,6 +116,7 @@ void SpraydController::start_at(double angle_deg) {
     // The valve's learnt quantities and the bias survive; the run's state does not. The
     // prediction starts where the measurement puts the valve.
     xhat_ = angle_deg - bias_;
+    vel_ = 0.0;
     seen_ = xhat_;
     x_d_ = angle_deg;
     aim_ = angle_deg;
@@ -149,6 +152,7 @@ void SpraydController::reset(double pressure_pa) {
 void SpraydController::reseat() {
     // The valve is where the boom shows it: the prediction of a move that did not happen goes.
     xhat_ = mean_meas() - bias_;
+    vel_ = 0.0;
     seen_ = xhat_;
     delay_.reset(t_s_, xhat_);
     std::fill(ring_model_.begin(), ring_model_.end(), xhat_);
@@ -285,10 +289,12 @@ double SpraydController::update(const ControlInput& in) {
     if (moving_) {
         const ValveSide& sd = side_[static_cast<std::size_t>(side_of(e))];
         const double mag = std::min(sd.start_v + p_.kp_v_per_deg * std::abs(e), p_.u_max_v);
-        // The last push: stop where the predicted valve lands closest to the aim.
+        // The last push: stop where the predicted valve lands closest to the aim, counting the
+        // coast of the motor after the cut.
         const double step =
             dt * sd.speed_scale * p_.design.km_deg_per_vs * std::max(0.0, mag - sd.stop_v);
-        if (step > 2.0 * std::abs(e)) {
+        const double coast = std::abs(vel_) * p_.motor_lag_s;
+        if (coast + 0.5 * step >= std::abs(e)) {
             moving_ = false;
         } else {
             u = e > 0.0 ? mag : -mag;
@@ -407,7 +413,12 @@ void SpraydController::advance(double u, double dt) {
         }
         if (stall_side_ == s) stall_u_max_ = std::max(stall_u_max_, mag);
     }
-    xhat_ += dt * v;
+    // The motor reaches the speed of (16) through its electrical and mechanical lags: a pulse of
+    // a few periods moves the valve less than (16) says, and it coasts after the cut.
+    vel_ += motor_gain_ * (v - vel_);
+    if (u == 0.0 && std::abs(vel_) < 1e-3) vel_ = 0.0;
+    xhat_ += dt * vel_;
+    v = vel_;
     t_s_ += dt;
     delay_.push(t_s_, xhat_, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));
     seen_ += lag_gain_ * (delay_.output() - seen_);

@@ -43,6 +43,7 @@ struct SpraydParams {
     double window_s = 1.0 / 23.0;    // the ripple period assumed until one is measured
     double ripple_min_s = 0.025;     // the ripple period is searched in this range: a two-piston
     double ripple_max_s = 0.08;      // pump at 375-1200 rpm
+    double motor_lag_s = 0.0014;     // the motor's electrical plus mechanical time constants
     double kp_v_per_deg = 60.0;      // position gain beyond the dead-zone inverse
     double tolerance_pct = 0.25;     // stop inside this band around the set-point ...
     double restart_pct = 0.6;        // ... and start again beyond this one
@@ -130,6 +131,8 @@ class SpraydController final : public Controller {
     double quiet_needed_s_ = 0;
     bool trusted_ = false;  // the bias has agreed with the boom once since the start
     double lag_gain_ = 1.0;
+    double motor_gain_ = 1.0;
+    double vel_ = 0.0;  // predicted valve speed, deg/s
     std::array<ValveSide, 2> side_{};
     double band_scale_ = 1.0;
     double caution_ratio_ = 1.0;  // first_move_ratio, raised by moves cut short from outside
