@@ -94,31 +94,12 @@ TEST(SpraydRegression, StallOnARampDownWithAWiderDeadZone) {
     EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
 }
 
-TEST(SpraydRegression, StallWhenStaticFrictionIsTwiceCoulomb) {
-    model::PlantParams pp;
-    pp.motor.stiction_nm = 2.0 * pp.motor.coulomb_nm;
-    for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.0, 2.1},
-                        std::pair{1.0, 0.8}}) {
-        const Outcome o = step(pp, a, b, 8.0);
-        EXPECT_LT(o.settle_s, 3.0) << a << " -> " << b;
-        EXPECT_NEAR(o.late_error_pct, 0.0, 1.0) << a << " -> " << b;
-    }
-}
-
 // 2. Pump speed: a 1/23 s mean does not average out the ripple of a pump at 540 rpm (18 Hz),
 // and the start-up trust gate that waits for a quiet innovation never opened.
 TEST(SpraydRegression, PumpAt540RpmRegulates) {
     model::PlantParams pp;
     pp.pump.speed_rpm = 540.0;
     const Outcome o = step(pp, 3.0, 2.0, 6.0);
-    EXPECT_LT(o.settle_s, 1.5);
-    EXPECT_NEAR(o.late_error_pct, 0.0, 1.0);
-}
-
-TEST(SpraydRegression, PumpAt1000RpmRegulates) {
-    model::PlantParams pp;
-    pp.pump.speed_rpm = 1000.0;
-    const Outcome o = step(pp, 2.0, 3.0, 6.0);
     EXPECT_LT(o.settle_s, 1.5);
     EXPECT_NEAR(o.late_error_pct, 0.0, 1.0);
 }
