@@ -4,6 +4,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -42,7 +43,7 @@ struct Drive {
     Scenario course;      // speed and sections over time (rate mode, section switching)
     std::uint32_t initial_sections = kAllSections;
     std::uint32_t steady_sections = kAllSections;  // where the plant starts at rest
-    double rate_lha = kRateTarget;  // rate mode's target
+    double rate_lha = kRateTarget;                 // rate mode's target
 };
 
 // The recorded run, every period.
@@ -464,8 +465,7 @@ BenchmarkResult run_robust_point(const RobustPoint& g, std::string_view controll
 BenchmarkResult run_control_scenario(std::string_view scenario, std::string_view controller,
                                      const BenchmarkOptions& options,
                                      std::vector<TracePoint>* trace, int trace_every) {
-    if (scenario == "population")
-        return run_population({std::string(controller)}, options).front();
+    if (scenario == "population") return run_population({std::string(controller)}, options).front();
     model::PlantParams plant = options.plant;
     plant.sensor.seed = options.seed;
     if (scenario != "robust") {
@@ -530,27 +530,24 @@ std::uint32_t lowest_sections(int n) {
     return (1u << static_cast<unsigned>(std::clamp(n, 0, kSections))) - 1u;
 }
 
-// A pair of steps, there and back (or one step when `back` is false), at rest before the first.
-Drive pair_drive(const PopulationStep& st, bool back, std::uint32_t sections) {
+// One step, at rest at its first set-point for kLeadS, then held kHoldS.
+Drive step_drive_from_rest(const PopulationStep& st, std::uint32_t sections) {
     Drive d;
     d.initial_bar = st.from_bar;
     d.setpoints = {{0.0, st.from_bar}, {kLeadS, st.to_bar}};
-    if (back) d.setpoints.push_back({kLeadS + kHoldS, st.from_bar});
-    d.duration_s = kLeadS + (back ? 2.0 : 1.0) * kHoldS;
+    d.duration_s = kLeadS + kHoldS;
     d.initial_sections = d.steady_sections = sections;
     return d;
 }
 
-// A ramp down and the ramp back up at the same rate, each end held for kHoldS.
-Drive ramp_drive(const PopulationRamp& down, std::uint32_t sections) {
+// One ramp, at rest at its first set-point for kLeadS, its end held kHoldS.
+Drive ramp_drive_from_rest(const PopulationRamp& rp, std::uint32_t sections) {
     Drive d;
     d.ramped = true;
-    d.initial_bar = down.from_bar;
-    const double ramp_s = std::abs(down.to_bar - down.from_bar) / down.bar_per_s;
-    const double t1 = kLeadS + ramp_s, t2 = t1 + kHoldS, t3 = t2 + ramp_s;
-    d.setpoints = {{0.0, down.from_bar}, {kLeadS, down.from_bar}, {t1, down.to_bar},
-                   {t2, down.to_bar},    {t3, down.from_bar}};
-    d.duration_s = t3 + kHoldS;
+    d.initial_bar = rp.from_bar;
+    const double t1 = kLeadS + std::abs(rp.to_bar - rp.from_bar) / rp.bar_per_s;
+    d.setpoints = {{0.0, rp.from_bar}, {kLeadS, rp.from_bar}, {t1, rp.to_bar}};
+    d.duration_s = t1 + kHoldS;
     d.initial_sections = d.steady_sections = sections;
     return d;
 }
@@ -589,6 +586,21 @@ double iae_bar_s(const Record& r, double window_s) {
     return iae;
 }
 
+std::string bar_name(double bar) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", bar);
+    return buf;
+}
+
+void keep_trace(const Record& r, std::string name, const BenchmarkOptions& options,
+                PopulationRun& run) {
+    if (options.trace_every <= 0) return;
+    std::vector<TracePoint> tr;
+    for (std::size_t k = 0; k < r.t.size(); k += static_cast<std::size_t>(options.trace_every))
+        tr.push_back(trace_point(r, k));
+    run.traces.emplace_back(std::move(name), std::move(tr));
+}
+
 PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view controller,
                                    const BenchmarkOptions& options) {
     const model::PlantParams params = population_params(pp, options.plant);
@@ -597,42 +609,33 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
     PopulationRun run;
     run.controller = std::string(controller);
 
-    // Steps: the pairs there and back in one run each (2 <-> 3, 1 <-> 5), the small ones alone.
-    const auto steps = population_steps();
-    for (std::size_t i = 0; i < steps.size(); ++i) {
-        const bool pair = i + 1 < steps.size() && steps[i + 1].from_bar == steps[i].to_bar &&
-                          steps[i + 1].to_bar == steps[i].from_bar;
-        const Record r = run_drive(pair_drive(steps[i], pair, sections), controller, params,
-                                   options.controllers);
+    // Every step and every ramp on its own, from rest: one does not start where another failed.
+    for (const auto& st : population_steps()) {
+        const Record r =
+            run_drive(step_drive_from_rest(st, sections), controller, params, options.controllers);
         const Trace tr = trace_of(r);
-        for (std::size_t j = 0; j < (pair ? 2u : 1u); ++j) {
-            const PopulationStep& st = steps[i + j];
-            const double t0 = kLeadS + static_cast<double>(j) * kHoldS;
-            const StepFigures f = step_figures(tr, t0, t0 + kHoldS, st.from_bar * kPa,
-                                               st.to_bar * kPa, kBand, window_s);
-            run.settle_s.push_back(f.settle_s);
-            run.overshoot_pct.push_back(f.overshoot_pct);
-            run.step_error_pct.push_back(error_after_pct(tr, t0, st.to_bar * kPa));
-        }
+        const StepFigures f = step_figures(tr, kLeadS, kLeadS + kHoldS, st.from_bar * kPa,
+                                           st.to_bar * kPa, kBand, window_s);
+        run.settle_s.push_back(f.settle_s);
+        run.overshoot_pct.push_back(f.overshoot_pct);
+        run.step_error_pct.push_back(error_after_pct(tr, kLeadS, st.to_bar * kPa));
         count_quiet_reversals(r, run);
         run.iae_bar_s += iae_bar_s(r, window_s);
-        if (pair) ++i;
+        keep_trace(r, "step_" + bar_name(st.from_bar) + "-" + bar_name(st.to_bar), options, run);
     }
-
-    // Ramps: down and back up at each rate in one run.
-    const auto ramps = population_ramps();
-    for (std::size_t i = 0; i < ramps.size(); i += 2) {
-        const Drive d = ramp_drive(ramps[i], sections);
+    for (const auto& rp : population_ramps()) {
+        const Drive d = ramp_drive_from_rest(rp, sections);
         const Record r = run_drive(d, controller, params, options.controllers);
         const Trace tr = trace_of(r);
-        for (std::size_t j = 0; j < 2; ++j) {
-            const double t0 = d.setpoints[1 + 2 * j].first, t1 = d.setpoints[2 + 2 * j].first;
-            run.ramp_error_pct.push_back(tracking_error_pct(tr, t0, t1, window_s));
-            run.ramp_end_error_pct.push_back(
-                error_after_pct(tr, t1, d.setpoints[2 + 2 * j].second * kPa));
-        }
+        const double t_end = d.setpoints.back().first;
+        run.ramp_error_pct.push_back(tracking_error_pct(tr, kLeadS, t_end, window_s));
+        run.ramp_end_error_pct.push_back(error_after_pct(tr, t_end, rp.to_bar * kPa));
         count_quiet_reversals(r, run);
         run.iae_bar_s += iae_bar_s(r, window_s);
+        keep_trace(r,
+                   "ramp_" + bar_name(rp.from_bar) + "-" + bar_name(rp.to_bar) + "_" +
+                       bar_name(rp.bar_per_s) + "bar_s",
+                   options, run);
     }
 
     // The field run in rate mode on the whole boom, at a rate the nozzles are sized for.
@@ -645,6 +648,7 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view c
         if (m.name == "area_within_10_pct") run.area_within_10_pct = m.value.value_or(0.0);
     }
     count_quiet_reversals(r, run);
+    keep_trace(r, "field", options, run);
     return run;
 }
 
@@ -661,8 +665,7 @@ std::optional<double> finite(double v) {
 // sprayd at least as good as `other` on step `i`: it settled no later, or neither settled and
 // it ended no further off.
 bool at_least_as_good(const PopulationRun& mine, const PopulationRun& other, std::size_t i) {
-    if (mine.settle_s[i])
-        return !other.settle_s[i] || *mine.settle_s[i] <= *other.settle_s[i];
+    if (mine.settle_s[i]) return !other.settle_s[i] || *mine.settle_s[i] <= *other.settle_s[i];
     if (other.settle_s[i]) return false;
     const double e_mine = mine.step_error_pct[i] ? std::abs(*mine.step_error_pct[i]) : 1e9;
     const double e_other = other.step_error_pct[i] ? std::abs(*other.step_error_pct[i]) : 1e9;
@@ -676,7 +679,6 @@ std::vector<PopulationStep> population_steps() {
 }
 
 std::vector<PopulationRamp> population_ramps() {
-    // In pairs: down, then back up at the same rate (one run each pair).
     return {{4.0, 1.5, 1.0}, {1.5, 4.0, 1.0}, {4.0, 1.5, 0.25}, {1.5, 4.0, 0.25}};
 }
 
@@ -725,7 +727,10 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
                                             const BenchmarkOptions& options,
                                             PopulationDetail* detail) {
     PopulationDetail d;
-    d.plants = population_plants(options.plants, options.seed);
+    if (options.only_plant >= 0)
+        d.plants = {population_plants(options.only_plant + 1, options.seed).back()};
+    else
+        d.plants = population_plants(options.plants, options.seed);
     for (const auto& c : controllers)
         if (c != "oracle") d.controllers.push_back(c);
     d.controllers.emplace_back("oracle");
@@ -741,8 +746,8 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
 
     // A pool over the plants: each worker takes the next plant and runs every controller on it.
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    const auto jobs = static_cast<std::size_t>(options.jobs > 0 ? static_cast<unsigned>(options.jobs)
-                                                               : cores);
+    const auto jobs =
+        static_cast<std::size_t>(options.jobs > 0 ? static_cast<unsigned>(options.jobs) : cores);
     std::atomic<std::size_t> next{0};
     std::exception_ptr failure;
     std::mutex failure_mutex;
@@ -840,9 +845,8 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
             }
         }
         const auto plants = static_cast<double>(d.runs.size());
-        const double worst_ratio =
-            ratios.empty() ? std::numeric_limits<double>::quiet_NaN()
-                           : *std::max_element(ratios.begin(), ratios.end());
+        const double worst_ratio = ratios.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                  : *std::max_element(ratios.begin(), ratios.end());
         if (all_settled && cells > 0) res.settle_s = worst_settle;
         res.reversals_per_s =
             reversal_rates.empty()
@@ -868,14 +872,13 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
             {"area_within_5_worst_pct", finite(area5_min)},
             {"area_within_10_pct", plants > 0 ? std::optional(area10 / plants) : std::nullopt},
             {"reversals_worst_per_s",
-             reversal_rates.empty() ? std::nullopt
-                                    : std::optional(*std::max_element(reversal_rates.begin(),
-                                                                      reversal_rates.end()))},
+             reversal_rates.empty()
+                 ? std::nullopt
+                 : std::optional(*std::max_element(reversal_rates.begin(), reversal_rates.end()))},
             {"cells_at_least_baselines_pct",
              compare ? pct(good_cells, cells) : std::optional<double>()},
             {"plants_area_5_at_least_best_baseline_pct",
-             compare ? pct(good_plants, static_cast<int>(d.runs.size()))
-                     : std::optional<double>()},
+             compare ? pct(good_plants, static_cast<int>(d.runs.size())) : std::optional<double>()},
             {"cells_without_oracle", static_cast<double>(no_yardstick)},
         };
         out.push_back(std::move(res));
