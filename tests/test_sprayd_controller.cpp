@@ -86,8 +86,8 @@ TEST(SpraydController, LearnsTheDeadZonePerDirectionApartFromTheSpeed) {
     control::SpraydController c{control::SpraydParams{}};
     const model::PlantParams pp = model::perturbed(model::PlantParams{}, 0.7, 1.3);
     for (int k = 0; k < 3; ++k) {
-        for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.0, 2.1},
-                            std::pair{2.1, 2.0}}) {
+        for (auto [a, b] :
+             {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.0, 2.1}, std::pair{2.1, 2.0}}) {
             model::EvaluationModel plant{pp};
             plant.reset_steady(plant.steady_angle_deg(a * 1e5));
             c.reset(plant.measured_pressure_pa());

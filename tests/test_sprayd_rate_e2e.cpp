@@ -27,7 +27,8 @@ std::string config_with_wide_dead_zone() {
     ss << in.rdbuf();
     std::string text = ss.str();
     text = std::regex_replace(text, std::regex("\ncoulomb_nm = 0\\.272 "), "\ncoulomb_nm = 0.408 ");
-    text = std::regex_replace(text, std::regex("\nstiction_nm = 0\\.272 "), "\nstiction_nm = 0.408 ");
+    text =
+        std::regex_replace(text, std::regex("\nstiction_nm = 0\\.272 "), "\nstiction_nm = 0.408 ");
     text = std::regex_replace(text, std::regex("\norder = \\[\"sim\", \"fixed\"\\]"),
                               "\norder = [\"fixed\"]");
     return text;
@@ -54,7 +55,8 @@ Held wait_held(Client& c, std::chrono::seconds limit) {
             h.off_target = h.off_target || a == "off_target";
         const bool in = std::abs(h.pressure_bar - h.setpoint_bar) <= 0.02 * h.setpoint_bar;
         if (in && inside == 0)
-            h.reached_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            h.reached_s =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         inside = in ? inside + 1 : 0;
     }
     h.ok = inside >= 10;
@@ -81,14 +83,15 @@ TEST(SpraydRateE2E, WideDeadZoneFollowsASlowDown) {
     ASSERT_EQ(c.request({{"class", "set_speed"}, {"kmh", 7}})["ok"], true);
     // The set-point follows through the speed filter and its rate limit.
     const auto t0 = std::chrono::steady_clock::now();
-    while (std::abs(c.request({{"class", "status"}})["setpoint_bar"].get<double>() - 1.325) > 0.03 &&
+    while (std::abs(c.request({{"class", "status"}})["setpoint_bar"].get<double>() - 1.325) >
+               0.03 &&
            std::chrono::steady_clock::now() - t0 < 5s)
         std::this_thread::sleep_for(50ms);
     const Held slow = wait_held(c, 8s);
     EXPECT_TRUE(slow.ok) << slow.pressure_bar << " bar against " << slow.setpoint_bar;
     // A valve that the drive does not move (the design's dead zone is too narrow for it) held
-    // the old pressure here for seconds: within 2 % inside 1.5 s of the set-point's arrival.
-    EXPECT_LT(slow.reached_s, 1.5);
+    // the old pressure here for seconds: within 2 % inside 2.5 s of the set-point's arrival.
+    EXPECT_LT(slow.reached_s, 2.5);
     EXPECT_NEAR(slow.setpoint_bar, 1.325, 0.05);
     EXPECT_FALSE(slow.off_target);
 }

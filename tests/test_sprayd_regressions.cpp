@@ -17,9 +17,9 @@ constexpr double kDt = 0.001;
 
 struct Outcome {
     double settle_s = std::numeric_limits<double>::infinity();  // after the change, +-2 %
-    double late_error_pct = 0;  // mean over the last second, against the final set-point
-    bool overpressure = false;  // the alarm was raised at any time after the change
-    int pulses_late = 0;        // motor starts (0 -> driven) over the last `quiet_s`
+    double late_error_pct = 0;          // mean over the last second, against the final set-point
+    bool overpressure = false;          // the alarm was raised at any time after the change
+    int pulses_late = 0;                // motor starts (0 -> driven) over the last `quiet_s`
     double min_bar = 1e9, max_bar = 0;  // true boom pressure after the change
 };
 
@@ -64,13 +64,16 @@ Outcome run(const model::PlantParams& pp, double from_bar, Setpoint setpoint, do
         last_u = out.voltage_v;
         plant.step(out.voltage_v, kDt);
     }
-    if (const auto ts = sim::settle_time(tr, t_change, final_bar * 1e5)) o.settle_s = *ts - t_change;
-    o.late_error_pct = 100.0 * (sim::mean_pressure(tr, t_end - 1.0, t_end) / (final_bar * 1e5) - 1.0);
+    if (const auto ts = sim::settle_time(tr, t_change, final_bar * 1e5))
+        o.settle_s = *ts - t_change;
+    o.late_error_pct =
+        100.0 * (sim::mean_pressure(tr, t_end - 1.0, t_end) / (final_bar * 1e5) - 1.0);
     return o;
 }
 
 Outcome step(const model::PlantParams& pp, double from_bar, double to_bar, double run_s = 12.0) {
-    return run(pp, from_bar, [=](double) { return to_bar; }, run_s, to_bar);
+    return run(
+        pp, from_bar, [=](double) { return to_bar; }, run_s, to_bar);
 }
 }  // namespace
 
@@ -88,8 +91,8 @@ TEST(SpraydRegression, StallAboveTheDesignDeadZoneOnAStepDown) {
 TEST(SpraydRegression, StallOnARampDownWithAWiderDeadZone) {
     const model::PlantParams pp = model::perturbed(model::PlantParams{}, 1.0, 1.2);
     // 4 -> 1.5 bar at 1 bar/s, then held.
-    const Outcome o =
-        run(pp, 4.0, [](double t) { return std::max(1.5, 4.0 - t); }, 10.0, 1.5);
+    const Outcome o = run(
+        pp, 4.0, [](double t) { return std::max(1.5, 4.0 - t); }, 10.0, 1.5);
     EXPECT_LT(o.settle_s, 5.0);
     EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
 }

@@ -11,8 +11,7 @@ std::size_t samples(double s, double dt_s) {
 }
 }  // namespace
 
-RipplePeriod::RipplePeriod(double min_s, double max_s, double initial_s, double dt_s,
-                           double span_s)
+RipplePeriod::RipplePeriod(double min_s, double max_s, double initial_s, double dt_s, double span_s)
     : lag_min_(samples(min_s, dt_s)),
       lag_max_(std::max(samples(max_s, dt_s), samples(min_s, dt_s) + 2)),
       span_(samples(span_s, dt_s)),

@@ -109,8 +109,12 @@ void SpraydController::push_rings(double meas, double model) {
     }
 }
 
-double SpraydController::mean_meas() const { return sum_meas_ / static_cast<double>(window_); }
-double SpraydController::mean_seen() const { return sum_model_ / static_cast<double>(window_); }
+double SpraydController::mean_meas() const {
+    return sum_meas_ / static_cast<double>(window_);
+}
+double SpraydController::mean_seen() const {
+    return sum_model_ / static_cast<double>(window_);
+}
 
 void SpraydController::start_at(double angle_deg) {
     // The valve's learnt quantities and the bias survive; the run's state does not. The
@@ -204,7 +208,8 @@ double SpraydController::update(const ControlInput& in) {
         settled = std::abs(xhat_ - x_seen) < p_.in_flight_deg;
         const double rate = settled ? p_.bias_rate_rest : p_.bias_rate_moving;
         innovation = x_meas - (x_seen + bias_);
-        bias_ = std::clamp(bias_ + std::min(1.0, dt * rate) * innovation, -kBiasMaxDeg, kBiasMaxDeg);
+        bias_ =
+            std::clamp(bias_ + std::min(1.0, dt * rate) * innovation, -kBiasMaxDeg, kBiasMaxDeg);
     }
 
     // The bands are set in pressure and turned into angle by the local slope of (20).
@@ -250,8 +255,9 @@ double SpraydController::update(const ControlInput& in) {
                 // Corrections that alternate in direction hunt: the valve cannot be placed
                 // inside the band. Widen it (bounded) until one correction lands.
                 // One reversal is a correction of a correction; two in a row are hunting.
-                alternations_ =
-                    last_correction_side_ >= 0 && last_correction_side_ != s ? alternations_ + 1 : 0;
+                alternations_ = last_correction_side_ >= 0 && last_correction_side_ != s
+                                    ? alternations_ + 1
+                                    : 0;
                 if (alternations_ >= 2)
                     band_scale_ = std::min(p_.band_scale_max, band_scale_ * 1.4);
                 last_correction_side_ = s;

@@ -38,29 +38,29 @@
 namespace sprayd::control {
 
 struct SpraydParams {
-    model::ReducedParams design;     // K_m, dead zone, map (20), the two delays
-    double hydraulic_lag_s = 0.08;   // first-order lag from return to boom
-    double window_s = 1.0 / 23.0;    // the ripple period assumed until one is measured
-    double ripple_min_s = 0.025;     // the ripple period is searched in this range: a two-piston
-    double ripple_max_s = 0.08;      // pump at 375-1200 rpm
-    double motor_lag_s = 0.0014;     // the motor's electrical plus mechanical time constants
-    double kp_v_per_deg = 60.0;      // position gain beyond the dead-zone inverse
-    double tolerance_pct = 0.25;     // stop inside this band around the set-point ...
-    double restart_pct = 0.6;        // ... and start again beyond this one
-    double band_scale_max = 3.0;     // the bands widen up to this factor on a valve that hunts
-    double bias_rate_rest = 40.0;    // 1/s, once the boom shows the resting valve
-    double bias_rate_moving = 0.5;   // 1/s, while the boom still shows a move
-    double in_flight_deg = 0.01;     // "at rest": less than this still in the delay and lag
-    double section_holdoff_s = 0.3;  // bias frozen this long after a section switch
-    double speed_learning = 1.0;     // share of a move's travel error learnt (0: off)
-    double learn_min_deg = 0.005;     // moves shorter than this teach nothing
-    double speed_scale_min = 0.3;    // the learnt speed stays within these factors of the
-    double speed_scale_max = 3.0;    // model's K_m (16)
-    double deadzone_scale_min = 0.3;  // the learnt stop and start voltages stay within these
-    double deadzone_scale_max = 4.5;  // factors of the model's c1 (17) (and under u_max - 1 V)
-    double stall_margin_s = 0.2;      // a drive unseen this long after the boom should show it
-    double idle_guard_s = 1.0;        // an error beyond the band is acted on after this at most
-    double first_move_ratio = 3.0;    // a first move up is aimed as if the valve were this fast
+    model::ReducedParams design;        // K_m, dead zone, map (20), the two delays
+    double hydraulic_lag_s = 0.08;      // first-order lag from return to boom
+    double window_s = 1.0 / 23.0;       // the ripple period assumed until one is measured
+    double ripple_min_s = 0.025;        // the ripple period is searched in this range: a two-piston
+    double ripple_max_s = 0.08;         // pump at 375-1200 rpm
+    double motor_lag_s = 0.0014;        // the motor's electrical plus mechanical time constants
+    double kp_v_per_deg = 60.0;         // position gain beyond the dead-zone inverse
+    double tolerance_pct = 0.25;        // stop inside this band around the set-point ...
+    double restart_pct = 0.6;           // ... and start again beyond this one
+    double band_scale_max = 3.0;        // the bands widen up to this factor on a valve that hunts
+    double bias_rate_rest = 40.0;       // 1/s, once the boom shows the resting valve
+    double bias_rate_moving = 0.5;      // 1/s, while the boom still shows a move
+    double in_flight_deg = 0.01;        // "at rest": less than this still in the delay and lag
+    double section_holdoff_s = 0.3;     // bias frozen this long after a section switch
+    double speed_learning = 1.0;        // share of a move's travel error learnt (0: off)
+    double learn_min_deg = 0.005;       // moves shorter than this teach nothing
+    double speed_scale_min = 0.3;       // the learnt speed stays within these factors of the
+    double speed_scale_max = 3.0;       // model's K_m (16)
+    double deadzone_scale_min = 0.3;    // the learnt stop and start voltages stay within these
+    double deadzone_scale_max = 4.5;    // factors of the model's c1 (17) (and under u_max - 1 V)
+    double stall_margin_s = 0.2;        // a drive unseen this long after the boom should show it
+    double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
+    double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
     double u_max_v = 14.0;
 };
@@ -70,11 +70,11 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p);
 /// What the controller has learnt of one direction of the valve (0: closing, pressure up;
 /// 1: opening).
 struct ValveSide {
-    double speed_scale = 1.0;  // K_m of this direction as a factor on the model's
-    double stop_v = 0.0;       // below this a moving valve stops (c0 of (17))
-    double start_v = 0.0;      // above this a resting valve starts (c1 of (17))
-    int moves = 0;             // finished moves it has learnt from
-    int stalls = 0;            // drives that the boom showed nothing of
+    double speed_scale = 1.0;     // K_m of this direction as a factor on the model's
+    double stop_v = 0.0;          // below this a moving valve stops (c0 of (17))
+    double start_v = 0.0;         // above this a resting valve starts (c1 of (17))
+    int moves = 0;                // finished moves it has learnt from
+    int stalls = 0;               // drives that the boom showed nothing of
     std::array<double, 3> cov{};  // covariance of (speed_scale, speed_scale stop_v): xx, xy, yy
 };
 
@@ -120,7 +120,7 @@ class SpraydController final : public Controller {
     double seen_ = 0;  // predicted angle as the boom shows it (delayed, lagged)
     double bias_ = 0;
     double x_d_ = 0;
-    double aim_ = 0;   // the angle the current move drives to (x_d_, or short of it)
+    double aim_ = 0;  // the angle the current move drives to (x_d_, or short of it)
     double holdoff_s_ = 0;
     bool moving_ = false;
     int last_nozzles_ = -1;
@@ -135,7 +135,7 @@ class SpraydController final : public Controller {
     double vel_ = 0.0;  // predicted valve speed, deg/s
     std::array<ValveSide, 2> side_{};
     double band_scale_ = 1.0;
-    double caution_ratio_ = 1.0;  // first_move_ratio, raised by moves cut short from outside
+    double caution_ratio_ = 1.0;     // first_move_ratio, raised by moves cut short from outside
     int last_correction_side_ = -1;  // the side of the last correction (not a new target)
     int alternations_ = 0;           // corrections in a row that reversed the one before
     // The move whose outcome the boom has not shown yet.
