@@ -37,3 +37,12 @@ set_tests_properties(cli.sim_pulse PROPERTIES PASS_REGULAR_EXPRESSION
   "the pulses settle at 3 bar \\(\\+-2 %, 50 ms mean\\) 0\\.3[0-9]+ s after t = 1 s")
 add_test(NAME cli.sim_bad_pulse COMMAND ${SPRAYBENCH} sim --pulse 14)
 set_tests_properties(cli.sim_bad_pulse PROPERTIES PASS_REGULAR_EXPRESSION "V:MS")
+
+# The ways sprayd's controller once failed, through the supervisor as the daemon runs it.
+sprayd_test(test_sprayd_regressions)
+sprayd_test(test_ripple_period)
+# The daemon in rate mode on a valve that is not the design's.
+sprayd_daemon_test(test_sprayd_rate_e2e SERIAL)
+target_link_libraries(test_sprayd_rate_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_sprayd_rate_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_sprayd_rate_e2e sprayd)
