@@ -117,6 +117,16 @@ void HistoryBridge::set_soft_alarm(std::size_t i, bool on, const std::string& me
     }
 }
 
+void HistoryBridge::loop_losses(std::uint64_t samples, std::uint64_t events, double t_s) {
+    if (samples == samples_lost_ && events == events_lost_) return;
+    log::warning("history: the io thread fell behind the loop: " +
+                 std::to_string(samples - samples_lost_) + " samples and " +
+                 std::to_string(events - events_lost_) + " events lost");
+    samples_lost_ = samples;
+    events_lost_ = events;
+    lost_until_s_ = t_s + kLossShown_s;
+}
+
 void HistoryBridge::check(std::chrono::steady_clock::time_point now, double t_s) {
     if (hist_ == nullptr || now < next_check_) return;
     next_check_ = now + std::chrono::milliseconds(250);
@@ -127,6 +137,13 @@ void HistoryBridge::check(std::chrono::steady_clock::time_point now, double t_s)
                        "History not being written (" + h.problem + "). Control goes on; " +
                            std::to_string(h.rows_dropped) + " rows lost so far, " +
                            std::to_string(h.backlog) + " waiting.",
+                       t_s);
+    } else if (t_s < lost_until_s_) {
+        set_soft_alarm(kFailing, true,
+                       "The io thread fell behind the control loop: " +
+                           std::to_string(samples_lost_) + " samples and " +
+                           std::to_string(events_lost_) +
+                           " events never reached the history. Control goes on.",
                        t_s);
     } else if (soft_[kFailing].active) {
         log::notice("history: writing again; " + std::to_string(h.rows_dropped) +
@@ -194,6 +211,8 @@ json HistoryBridge::status_json() const {
               {"ok", h.open && h.ok},
               {"rows_written", h.rows_written},
               {"rows_dropped", h.rows_dropped},
+              {"samples_dropped", samples_lost_},
+              {"events_dropped", events_lost_},
               {"backlog", h.backlog},
               {"sample_hz", cfg_.history.sample_hz}};
     if (!h.problem.empty()) j["problem"] = h.problem;

@@ -41,6 +41,10 @@ class HistoryBridge {
     void loop_alarm(const std::string& code, bool raised, const std::string& message,
                     double t_s);
 
+    /// What the loop's queues to the io thread have lost so far (samples, events), at loop time
+    /// `t_s`: shown in `status`, and history_failing for a minute after each new loss.
+    void loop_losses(std::uint64_t samples, std::uint64_t events, double t_s);
+
     /// The history's health, checked now and then (at most every 250 ms).
     void check(std::chrono::steady_clock::time_point now, double t_s);
     /// The daemon's own active alarms appended to `list`: their codes (a sample's list), or
@@ -85,6 +89,9 @@ class HistoryBridge {
     std::array<SoftAlarm, 2> soft_{{{"history_failing", {}}, {"history_reset", {}}}};
     double reset_alarm_until_s_ = -1.0;
     std::uint64_t dropped_reported_ = 0;
+    std::uint64_t samples_lost_ = 0, events_lost_ = 0;  // between the loop and the io thread
+    double lost_until_s_ = -1.0;                         // history_failing until then
+    static constexpr double kLossShown_s = 60.0;
     std::chrono::steady_clock::time_point next_check_{};
     struct Job {
         std::string name;

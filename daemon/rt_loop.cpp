@@ -91,6 +91,7 @@ RtLoop::RtLoop(const RtOptions& o, PlantIo& io, control::Supervisor& sup,
       sup_(sup),
       controllers_(std::move(controllers)),
       active_(active),
+      events_(o.event_queue),
       speed_(speed) {
     sup_.set_controller(controllers_.at(active_).get());
 }
@@ -243,13 +244,13 @@ void RtLoop::cycle(double t_s, double dt_s) {
     if (r.stall_s > 0.0) stall(r.stall_s);
     if (r.section_request) {
         sup_.set_sections(r.sections);
-        events_.push(
+        push_event(
             RtEvent{RtEvent::Kind::sections_by_scenario, control::Alarm::count, r.sections, t_s});
     }
     poll_speed(t_s, r);
     const speed::Selection sel = speed_.step(t_s, speed_readings_);
     if (sel.changed)
-        events_.push(RtEvent{
+        push_event(RtEvent{
             RtEvent::Kind::speed_source_changed, control::Alarm::count,
             sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource, t_s});
 
@@ -277,17 +278,32 @@ void RtLoop::cycle(double t_s, double dt_s) {
     heartbeat_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void RtLoop::push_event(const RtEvent& e) {
+    if (!events_.push(e)) events_dropped_.fetch_add(1, std::memory_order_relaxed);
+}
+
+// Every transition of an alarm is queued or counted as lost. The events carry what differs
+// from what they last told (not only this period's transitions), so after an overflow the
+// history is re-synchronised with the supervisor's alarms as soon as the queue has room.
 void RtLoop::push_alarm_events(double t_s) {
     const std::uint32_t alarms = sup_.alarms();
-    if (alarms == last_alarms_) return;
+    const std::uint32_t changed = alarms ^ last_alarms_;  // transitions in this period
+    const std::uint32_t untold = alarms ^ told_alarms_;
+    last_alarms_ = alarms;
+    if ((changed | untold) == 0) return;
     for (std::size_t a = 0; a < control::kAlarmCount; ++a) {
         const std::uint32_t bit = 1u << a;
-        if ((alarms ^ last_alarms_) & bit)
-            events_.push(
+        bool told = false;
+        if (untold & bit) {
+            told = events_.push(
                 RtEvent{(alarms & bit) ? RtEvent::Kind::alarm_raised : RtEvent::Kind::alarm_cleared,
                         static_cast<control::Alarm>(a), 0, t_s});
+            if (told) told_alarms_ ^= bit;
+        }
+        // A transition neither told nor needed any more (its alarm came back to what was
+        // told, its raise having been lost) is lost all the same.
+        if ((changed & bit) && !told) events_dropped_.fetch_add(1, std::memory_order_relaxed);
     }
-    last_alarms_ = alarms;
 }
 
 void RtLoop::push_sample(double t_s, const PlantReading& r, const speed::Selection& sel,

@@ -104,6 +104,8 @@ struct RtOptions {
     bool realtime = true;  // SCHED_FIFO and mlockall where permitted
     int priority = 80;
     bool lock_memory = true;
+    /// Events the io thread may fall behind by (allocated once, before the loop starts).
+    std::size_t event_queue = 1024;
 };
 
 class RtLoop {
@@ -137,6 +139,12 @@ class RtLoop {
     std::uint64_t heartbeat() const { return heartbeat_.load(std::memory_order_relaxed); }
     std::uint64_t overruns() const { return overruns_.load(std::memory_order_relaxed); }
     std::uint64_t samples_dropped() const { return dropped_.load(std::memory_order_relaxed); }
+    /// Events that found the queue full: alarm transitions, scenario sections, speed-source
+    /// changes. An alarm whose transition was lost is told again, as the supervisor has it now,
+    /// in the first period the queue has room, so the history's alarm table comes right again.
+    std::uint64_t events_dropped() const {
+        return events_dropped_.load(std::memory_order_relaxed);
+    }
     const LatencyHistogram& latency() const { return latency_; }
     double period_s() const { return opt_.period_s; }
     /// Set once the thread has started: what real-time features it could not get.
@@ -182,14 +190,16 @@ class RtLoop {
     static constexpr std::size_t kCommandQueue = 256;  // commands a period takes at most
     boost::lockfree::spsc_queue<RtCommand, boost::lockfree::capacity<kCommandQueue>> commands_;
     boost::lockfree::spsc_queue<RtSample, boost::lockfree::capacity<8192>> samples_;
-    boost::lockfree::spsc_queue<RtEvent, boost::lockfree::capacity<1024>> events_;
+    boost::lockfree::spsc_queue<RtEvent> events_;  // sized from RtOptions::event_queue
+    void push_event(const RtEvent& e);
     LatencyHistogram latency_;
-    std::atomic<std::uint64_t> heartbeat_{0}, overruns_{0}, dropped_{0};
+    std::atomic<std::uint64_t> heartbeat_{0}, overruns_{0}, dropped_{0}, events_dropped_{0};
     std::atomic<bool> running_{false};
     std::atomic<bool> no_fifo_{false}, no_mlock_{false};
     std::thread thread_;
     std::uint64_t cycle_ = 0;
-    std::uint32_t last_alarms_ = 0;
+    std::uint32_t last_alarms_ = 0;  // the supervisor's alarms in the previous period
+    std::uint32_t told_alarms_ = 0;  // the alarms as the queued events have told them
     speed::Selector speed_;
     speed::Readings speed_readings_{};
     std::array<SpeedSource*, speed::kSourceCount> speed_sources_{};

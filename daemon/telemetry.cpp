@@ -38,6 +38,7 @@ void Telemetry::drain() {
     rt_.drain_samples([this](const RtSample& s) { take_sample(s); });
     history_.flush();
     rt_.drain_events([this](const RtEvent& e) { take_event(e); });
+    history_.loop_losses(rt_.samples_dropped(), rt_.events_dropped(), latest_.t_s);
 }
 
 void Telemetry::take_sample(const RtSample& s) {

@@ -86,6 +86,7 @@ sprayd_daemon_test(test_can_plant_io)
 # The request table against docs/PROTOCOL.md.
 sprayd_daemon_test(test_requests)
 sprayd_daemon_test(test_time_base)
+sprayd_daemon_test(test_history_bridge)
 
 # End to end: the real daemon on the simulated sprayer.
 sprayd_daemon_test(test_e2e SERIAL)

@@ -16,7 +16,8 @@ struct LoopRig {
     /// `controller` null: sprayd's own.
     explicit LoopRig(const sim::Scenario& scenario = {},
                      const speed::SelectorParams& speed = daemon::RtLoop::sim_speed(),
-                     std::unique_ptr<control::Controller> controller = nullptr)
+                     std::unique_ptr<control::Controller> controller = nullptr,
+                     std::size_t event_queue = daemon::RtOptions{}.event_queue)
         : io(scenario, 6, 8, 2.0),
           sup(control::SafetyParams{}, control::RegulationParams{}, rate::NozzleRating{}) {
         std::vector<std::unique_ptr<control::Controller>> cs;
@@ -25,6 +26,7 @@ struct LoopRig {
                        : control::make_controller("sprayd", control::ControllerSettings{}, 0.001));
         daemon::RtOptions o;
         o.realtime = false;
+        o.event_queue = event_queue;
         loop = std::make_unique<daemon::RtLoop>(o, io, sup, std::move(cs), 0, speed);
     }
     daemon::SimPlantIo io;

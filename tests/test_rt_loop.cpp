@@ -275,6 +275,42 @@ TEST(RtLoop, SpeedFallsBackToTheTypedSpeedAndRecovers) {
     EXPECT_EQ(cleared, 1);
 }
 
+TEST(RtLoop, AnEventQueueOverflowIsCountedAndTheAlarmsToldAgain) {
+    // The fallback of SpeedFallsBackToTheTypedSpeedAndRecovers with room for one event and an
+    // io thread that does not drain until 1.6 s: the speed-source change fills the queue, the
+    // speed_fallback raise finds it full. Each lost event is counted and the alarm told in the
+    // first period with room, so the history sees it raised and then cleared, never a lone
+    // "cleared".
+    sim::Scenario sc;
+    sc.speed = {{0.0, 8.0}};
+    sc.faults = {{1.0, 1.0, sim::FaultKind::speed_lost}};
+    test::LoopRig rig(sc, RtLoop::sim_speed(), nullptr, 1);
+    RtLoop& rt = *rig.loop;
+    rt.push_command({RtCommand::Kind::set_speed, 0, 5.0, 0, 0});
+    std::vector<RtEvent> events;
+    auto drain = [&] { rt.drain_events([&](const RtEvent& e) { events.push_back(e); }); };
+    for (int k = 0; k < 1600; ++k)
+        rt.step_once();
+    ASSERT_TRUE(rig.sup.alarm(control::Alarm::speed_fallback));
+    drain();
+    EXPECT_EQ(rt.events_dropped(), 1u);
+    ASSERT_EQ(events.size(), 1u);
+    EXPECT_EQ(events[0].kind, RtEvent::Kind::speed_source_changed);
+    for (int k = 0; k < 1000; ++k) {  // to 2.6 s, drained every period
+        rt.step_once();
+        drain();
+    }
+    // At 2 s the speed comes back: the change of source and the clear come in the same period
+    // and the clear finds the one place taken; it is told in the next period.
+    EXPECT_FALSE(rig.sup.alarm(control::Alarm::speed_fallback));
+    EXPECT_EQ(rt.events_dropped(), 2u);
+    std::vector<RtEvent::Kind> fallback;
+    for (const auto& e : events)
+        if (e.alarm == control::Alarm::speed_fallback) fallback.push_back(e.kind);
+    EXPECT_EQ(fallback, (std::vector<RtEvent::Kind>{RtEvent::Kind::alarm_raised,
+                                                     RtEvent::Kind::alarm_cleared}));
+}
+
 // A section switched through the command queue reaches the plant and the controller in the same
 // period, so that a controller can react before the pressure does.
 namespace {
