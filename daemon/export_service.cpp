@@ -15,6 +15,9 @@ using protocol::Error;
 
 namespace {
 constexpr int kExportChunkRows = 500;
+// Stored rows one chunk reads at most (a few milliseconds): an interval of a day over the raw
+// samples takes many chunks, each with few or no rows, instead of one of seconds.
+constexpr std::int64_t kExportChunkReads = 20000;
 }
 
 ExportService::ExportService(asio::io_context& io, const DaemonConfig& cfg, bool enabled)
@@ -187,9 +190,10 @@ std::string ExportService::read_chunk(ExportJob& e) {
     std::string error;
     try {
         json row;
+        e.cursor->pause_after(kExportChunkReads);
         for (int i = 0; i < kExportChunkRows; ++i) {
             if (!e.cursor->next(row)) {
-                done = true;
+                done = !e.cursor->paused();
                 break;
             }
             rows.push_back(std::move(row));
@@ -217,12 +221,17 @@ void ExportService::pump(Session& s) {
     asio::post(work_, [this, sp = s.shared_from_this(), job] {
         std::string lines = read_chunk(*job);
         const bool done = job->cursor == nullptr;
-        asio::post(io_, [w = std::weak_ptr<Session>(sp), job, done, lines = std::move(lines)] {
+        asio::post(io_, [this, w = std::weak_ptr<Session>(sp), job, done,
+                         lines = std::move(lines)] {
             job->reading = false;
             job->queued_at = std::chrono::steady_clock::now();
             const auto x = w.lock();
             if (!x || x->closed() || x->exporting != job) return;
             if (done) x->exporting.reset();  // before sending: the send may drain and call back
+            if (lines.empty()) {  // a step that read rows but finished no interval
+                pump(*x);
+                return;
+            }
             x->send(lines);
         });
     });

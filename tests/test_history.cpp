@@ -626,3 +626,41 @@ TEST(HistoryExport, CsvTextCannotBecomeAFormulaOrCarryControlBytes) {
     const json arr = json::parse(export_text(db, q, "json"));
     EXPECT_EQ(arr[1]["new"], std::string("a\0b", 3));
 }
+
+TEST(HistoryExport, AnIntervalOverTheRawSamplesIsReadInBoundedSteps) {
+    // 200 000 raw samples (10 ms apart) and an interval that is not a whole number of seconds,
+    // so the raw table is read: one interval, 200 000 rows. Each step reads at most its bound
+    // and the result is the unbounded one.
+    TempDir d;
+    Opened o = open_for_writing(d.file("h.db"), 50);
+    o.db.exec(
+        "WITH RECURSIVE k(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM k WHERE i < 199999) "
+        "INSERT INTO samples (t_ms, pressure_bar, setpoint_bar, speed_kmh, valve_deg, voltage_v, "
+        "mode, sections, target_rate_lha, actual_rate_lha) SELECT 1000000 + 10 * i, 3.0, 3.0, "
+        "8.0, 71.4, 0.5, 3, 63, 200, 199.5 FROM k");
+    Query q;
+    q.every_ms = 86399999;
+    json whole;
+    {
+        Cursor c(o.db, q);
+        ASSERT_TRUE(c.next(whole));
+        EXPECT_EQ(whole[1], 200000);
+    }
+    Cursor c(o.db, q);
+    std::vector<json> rows;
+    int steps = 0;
+    for (;;) {
+        const std::int64_t before = c.rows_read();
+        c.pause_after(1000);
+        json row;
+        while (c.next(row))
+            rows.push_back(row);
+        ASSERT_LE(c.rows_read() - before, 1000);
+        ++steps;
+        if (!c.paused()) break;
+        ASSERT_LT(steps, 1000);
+    }
+    EXPECT_GE(steps, 200);
+    ASSERT_EQ(rows.size(), 1u);
+    EXPECT_EQ(rows[0], whole);
+}

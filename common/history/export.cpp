@@ -189,11 +189,13 @@ std::int64_t Cursor::source_rows() {
 }
 
 bool Cursor::next(json& row) {
+    if (paused()) return false;
     if (q_.table == Table::samples && q_.every_ms > 0) return next_bucket(row);
     if (done_ || !st_.step()) {
         done_ = true;
         return false;
     }
+    ++rows_read_;
     row_t_ms_ = st_.int64(0);
     switch (q_.table) {
         case Table::samples:
@@ -238,6 +240,7 @@ bool Cursor::next_bucket(json& row) {
              sections_label(b.sections), round_to(b.tr_sum / n, 0.1), round_to(b.ar_sum / n, 0.1)});
     };
     while (!done_) {
+        if (paused()) return false;
         if (!st_.step()) {
             done_ = true;
             if (have_bucket_) {
@@ -247,6 +250,7 @@ bool Cursor::next_bucket(json& row) {
             }
             return false;
         }
+        ++rows_read_;
         const std::int64_t t = st_.int64(0);
         const std::int64_t start = t - ((t % q_.every_ms) + q_.every_ms) % q_.every_ms;
         const double n = static_cast<double>(st_.int64(1));

@@ -46,6 +46,14 @@ class Cursor {
     std::int64_t source_rows();
     /// The time of the row next() returned last (an interval's start when downsampling), ms.
     std::int64_t row_time_ms() const { return row_t_ms_; }
+    /// Bounds the work of the next calls: once `rows` more stored rows have been read, next()
+    /// returns false with paused() true, the interval being filled kept, until the next call
+    /// of pause_after(). An interval of a day over the raw samples is millions of rows: read
+    /// in bounded steps, whoever asked for it.
+    void pause_after(std::int64_t rows) { read_limit_ = rows_read_ + rows; }
+    bool paused() const { return !done_ && rows_read_ >= read_limit_; }
+    /// Stored rows read so far.
+    std::int64_t rows_read() const { return rows_read_; }
 
   private:
     bool next_bucket(nlohmann::json& row);
@@ -65,6 +73,8 @@ class Cursor {
     } bucket_;
     bool have_bucket_ = false, done_ = false;
     std::int64_t row_t_ms_ = 0;
+    std::int64_t rows_read_ = 0;
+    std::int64_t read_limit_ = std::numeric_limits<std::int64_t>::max();
 };
 
 /// The open sections of a mask, as people number them: "1 2 3 5" (empty: all closed).
