@@ -340,3 +340,44 @@ TEST(HistoryE2E, ASecondDaemonOnTheSameDatabaseIsRefusedIt) {
     first.stop();
     fs::remove_all(dir);
 }
+
+TEST(HistoryE2E, AnIntervalOverTheRawSamplesIsExportedInBoundedSteps) {
+    // 300 000 raw samples an hour old and an interval that is not a whole number of seconds:
+    // one interval over the raw table, read in steps of at most 20 000 rows (most of them
+    // ending no interval), and the export still ends with the one row.
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    { DaemonProcess first("", {}, {}, db); }  // makes the file and its tables
+    const std::int64_t t0 = now_ms() - 3600 * 1000;
+    {
+        h::Db w(db, SQLITE_OPEN_READWRITE);
+        w.exec("WITH RECURSIVE k(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM k WHERE i < 299999) "
+               "INSERT OR IGNORE INTO samples (t_ms, pressure_bar, setpoint_bar, speed_kmh, "
+               "valve_deg, voltage_v, mode, sections, target_rate_lha, actual_rate_lha) SELECT " +
+               std::to_string(t0) + " + 10 * i, 3.0, 3.0, 8.0, 71.4, 0.5, 3, 63, 200, 199.5 FROM k");
+    }
+    DaemonProcess d("", {}, {}, db);
+    const std::string ctl = SPRAYD_BIN_DIR "/sprayctl";
+    std::string out, err;
+    const auto started = std::chrono::steady_clock::now();
+    ASSERT_EQ(sprayd::test::run_command({ctl, "--socket", d.socket(), "export", "--table",
+                                         "samples", "--from", h::iso_ms(t0), "--to",
+                                         h::iso_ms(t0 + 3000000), "--every", "86399999ms",
+                                         "--format", "jsonl"},
+                                        &out, &err),
+              0)
+        << err;
+    const double took_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    std::vector<json> rows;
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);)
+        if (!line.empty()) rows.push_back(json::parse(line));
+    ASSERT_GE(rows.size(), 1u) << out;
+    std::int64_t n = 0;
+    for (const auto& r : rows)
+        n += r.at("samples").get<std::int64_t>();
+    EXPECT_EQ(n, 300000) << out;
+    EXPECT_LE(rows.size(), 2u);  // an interval's edge may fall inside the range
+    EXPECT_LT(took_s, 30.0);
+}
