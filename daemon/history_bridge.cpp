@@ -119,9 +119,10 @@ void HistoryBridge::set_soft_alarm(std::size_t i, bool on, const std::string& me
 
 void HistoryBridge::loop_losses(std::uint64_t samples, std::uint64_t events, double t_s) {
     if (samples == samples_lost_ && events == events_lost_) return;
-    log::warning("history: the io thread fell behind the loop: " +
-                 std::to_string(samples - samples_lost_) + " samples and " +
-                 std::to_string(events - events_lost_) + " events lost");
+    if (t_s >= lost_until_s_)  // once a minute at most: the alarm's message keeps the count
+        log::warning("history: the io thread fell behind the loop: " +
+                     std::to_string(samples - samples_lost_) + " samples and " +
+                     std::to_string(events - events_lost_) + " events lost");
     samples_lost_ = samples;
     events_lost_ = events;
     lost_until_s_ = t_s + kLossShown_s;
