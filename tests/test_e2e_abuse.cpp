@@ -74,6 +74,14 @@ Window start_window(Raw& r, pid_t r_pid) {
 
 constexpr long kGrowthLimitKiB = 4 * 1024;  // over one abuse
 
+// Under AddressSanitizer freed memory waits in a quarantine (256 MiB by default) before it is
+// reused, so the resident size measures the sanitizer, not sprayd; leaks are its own report.
+#ifdef __SANITIZE_ADDRESS__
+constexpr bool kResidentSizeMeans = false;
+#else
+constexpr bool kResidentSizeMeans = true;
+#endif
+
 // The loop kept its period, nothing was dropped, the file holds the samples of the window.
 void expect_unharmed(const DaemonProcess& d, const Window& w, long rss_limit_kib,
                      const char* what) {
@@ -84,8 +92,11 @@ void expect_unharmed(const DaemonProcess& d, const Window& w, long rss_limit_kib
     // Within the machine's own rate (a loaded machine misses periods with no abuse at all).
     EXPECT_LT(w.missed(), (2.0 * w.idle + 0.05) * w.cycles()) << what;
     EXPECT_GT(rss, 0);
-    EXPECT_LT(rss, rss_limit_kib) << what;
-    EXPECT_LT(rss - w.rss_before_kib, kGrowthLimitKiB) << what << ": grew from " << w.rss_before_kib;
+    if (kResidentSizeMeans) {
+        EXPECT_LT(rss, rss_limit_kib) << what;
+        EXPECT_LT(rss - w.rss_before_kib, kGrowthLimitKiB)
+            << what << ": grew from " << w.rss_before_kib;
+    }
     ASSERT_TRUE(w.after.contains("history")) << w.after.dump();
     EXPECT_EQ(w.after["history"]["rows_dropped"], 0) << what;
 }
