@@ -1,5 +1,5 @@
-// `spraybench control`: the control-quality benchmark (SPEC.md section 10), every controller on
-// the same scenarios with the same seed, as a markdown table or JSON.
+// `spraybench control`: the control-quality benchmark (docs/BENCHMARKS.md, docs/CONTROL.md),
+// every controller on the same scenarios with the same seed, as a markdown table or JSON.
 #pragma once
 
 #include <CLI/CLI.hpp>

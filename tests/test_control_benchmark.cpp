@@ -37,7 +37,7 @@ TEST(ControlBenchmark, EachControllerOnTheStepWithinItsOwnBound) {
 
     const auto sprayd = run("step", "sprayd");
     ASSERT_TRUE(sprayd.settle_s);
-    EXPECT_LE(*sprayd.settle_s, 1.5 * *oracle.settle_s);  // SPEC.md section 10
+    EXPECT_LE(*sprayd.settle_s, 1.5 * *oracle.settle_s);  // the target in docs/CONTROL.md
     EXPECT_LT(std::abs(sprayd.steady_state_error_pct), 0.5);
     EXPECT_EQ(sprayd.reversals_per_s, 0.0);
 

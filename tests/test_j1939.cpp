@@ -1,5 +1,5 @@
 // J1939 identifiers and speed messages, against byte vectors worked out by hand from the
-// layouts of SPEC.md section 6.
+// layouts of README.md, "Where the speed comes from".
 #include <gtest/gtest.h>
 
 #include "can/j1939.hpp"

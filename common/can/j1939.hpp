@@ -1,6 +1,7 @@
-// SAE J1939 / ISO 11783 identifiers and the speed messages sprayd reads (SPEC.md section 6):
-// Wheel-based Speed and Distance (PGN 65096), Ground-based Speed and Distance (65097), Machine
-// Selected Speed (61474) and Cruise Control/Vehicle Speed (65265). Pure codecs, both ways.
+// SAE J1939 / ISO 11783 identifiers and the speed messages sprayd reads (README.md, "Where the
+// speed comes from"): Wheel-based Speed and Distance (PGN 65096), Ground-based Speed and Distance
+// (65097), Machine Selected Speed (61474) and Cruise Control/Vehicle Speed (65265). Pure codecs,
+// both ways.
 #pragma once
 
 #include <linux/can.h>

@@ -1,4 +1,5 @@
-// Modes and the safety functions that are always on (SPEC.md section 5), around a Controller.
+// Modes and the safety functions that are always on (docs/PROTOCOL.md: modes and alarms),
+// around a Controller.
 //
 // Pure logic stepped by the 1 kHz loop: no allocation, no I/O. The loop feeds it the reading
 // and the operator's commands; it decides the motor voltage and the sections that may open.

@@ -1,5 +1,6 @@
 // Rate to pressure: the litres per hectare the operator asks for, at the tractor's speed, as a
-// boom pressure (SPEC.md section 1):  p = p_ref (q / q_ref)^(1/exponent),  q = rate v w / 600.
+// boom pressure (README.md, "A first session": rate mode):  p = p_ref (q / q_ref)^(1/exponent),  q
+// = rate v w / 600.
 #pragma once
 
 namespace sprayd::rate {

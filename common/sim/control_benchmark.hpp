@@ -1,6 +1,6 @@
-// The control-quality benchmark (SPEC.md section 10): every controller on the evaluation model
-// (ripple, both delays, dead zone), through the same supervisor as the daemon, on four
-// scenarios:
+// The control-quality benchmark (docs/BENCHMARKS.md, docs/CONTROL.md): every controller on
+// the evaluation model (ripple, both delays, dead zone), through the same supervisor as the daemon,
+// on four scenarios:
 //
 //   step      the set-point 2 -> 3 -> 2 bar (the paper's Fig. 2);
 //   sections  a 6-section boom at 3 bar, sections switching off and on in patterns;

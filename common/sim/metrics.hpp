@@ -1,4 +1,4 @@
-// Step-response figures as the benchmark reports them (SPEC.md section 10).
+// Step-response figures as the benchmark reports them (docs/BENCHMARKS.md, docs/CONTROL.md).
 #pragma once
 
 #include <optional>

@@ -1,6 +1,7 @@
 // Which speed the set-point follows: the configured sources in priority order, each with its
 // own staleness timeout, a plausibility bound on acceleration, and a fallback (and recovery)
-// that is always reported (SPEC.md section 6). Pure logic, stepped by the 1 kHz loop.
+// that is always reported (README.md, "Where the speed comes from"). Pure logic, stepped by the 1
+// kHz loop.
 #pragma once
 
 #include <array>
