@@ -23,21 +23,22 @@ struct Step {
     double to_bar;
 };
 
+// The whole of `s` as a number; std::invalid_argument if anything is left over.
+double whole_number(const std::string& s) {
+    std::size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used != s.size()) throw std::invalid_argument("");
+    return v;
+}
+
 Step parse_step(const std::string& s) {
     const auto colon = s.find(':');
-    std::size_t used = 0;
     try {
         if (colon == std::string::npos) {
-            const double v = std::stod(s, &used);
-            if (used != s.size()) throw std::invalid_argument("");
+            const double v = whole_number(s);
             return {v, v};
         }
-        const std::string a = s.substr(0, colon), b = s.substr(colon + 1);
-        const double va = std::stod(a, &used);
-        if (used != a.size()) throw std::invalid_argument("");
-        const double vb = std::stod(b, &used);
-        if (used != b.size()) throw std::invalid_argument("");
-        return {va, vb};
+        return {whole_number(s.substr(0, colon)), whole_number(s.substr(colon + 1))};
     } catch (const std::logic_error&) {
         throw CLI::ValidationError("--step", "\"" + s + "\" is not A:B in bar (e.g. 2:3)");
     }
@@ -49,14 +50,11 @@ struct Pulse {
 
 Pulse parse_pulse(const std::string& s) {
     const auto colon = s.find(':');
-    std::size_t used = 0;
     try {
         if (colon == std::string::npos) throw std::invalid_argument("");
-        const std::string a = s.substr(0, colon), b = s.substr(colon + 1);
-        const double v = std::stod(a, &used);
-        if (used != a.size()) throw std::invalid_argument("");
-        const double ms = std::stod(b, &used);
-        if (used != b.size() || ms < 0.0 || std::abs(v) > 48.0) throw std::invalid_argument("");
+        const double v = whole_number(s.substr(0, colon));
+        const double ms = whole_number(s.substr(colon + 1));
+        if (ms < 0.0 || std::abs(v) > 48.0) throw std::invalid_argument("");
         return {v, ms * 1e-3};
     } catch (const std::logic_error&) {
         throw CLI::ValidationError("--pulse", "\"" + s +
