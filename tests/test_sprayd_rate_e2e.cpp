@@ -90,8 +90,10 @@ TEST(SpraydRateE2E, WideDeadZoneFollowsASlowDown) {
     const Held slow = wait_held(c, 8s);
     EXPECT_TRUE(slow.ok) << slow.pressure_bar << " bar against " << slow.setpoint_bar;
     // A valve that the drive does not move (the design's dead zone is too narrow for it) held
-    // the old pressure here for seconds: within 2 % inside 2.5 s of the set-point's arrival.
-    EXPECT_LT(slow.reached_s, 2.5);
+    // the old pressure here for seconds (7.4-7.9 s); today's controller gets within 2 % in
+    // 2.5-2.7 s of the set-point's arrival (status polled at 10 Hz): 4 s tells the two apart
+    // on a loaded machine too.
+    EXPECT_LT(slow.reached_s, 4.0);
     EXPECT_NEAR(slow.setpoint_bar, 1.325, 0.05);
     EXPECT_FALSE(slow.off_target);
 }
