@@ -21,6 +21,7 @@ add_library(sprayd_common STATIC
   can/plant_frames.cpp
   can/j1939.cpp
   can/candump.cpp
+  can/speed_arbiter.cpp
   speed/selector.cpp
   sim/closed_loop.cpp
   sim/metrics.cpp

@@ -24,6 +24,9 @@ add_library(sprayd_daemon STATIC
   export_service.cpp
   time_base.cpp
   auth.cpp
+  peer_lookup.cpp
+  paths.cpp
+  reload.cpp
   log.cpp
 )
 target_include_directories(sprayd_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -13,6 +13,10 @@
 namespace sprayd::daemon {
 
 int open_can_raw(const std::string& interface, const can_filter& filter) {
+    return open_can_raw(interface, std::span<const can_filter>(&filter, 1));
+}
+
+int open_can_raw(const std::string& interface, std::span<const can_filter> filters) {
     const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
     if (fd < 0) {
         const int e = errno;
@@ -30,7 +34,8 @@ int open_can_raw(const std::string& interface, const can_filter& filter) {
     ifreq ifr{};
     std::strncpy(ifr.ifr_name, interface.c_str(), IFNAMSIZ - 1);
     if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) fail("CAN interface ");
-    if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof filter) < 0)
+    if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
+                     static_cast<socklen_t>(filters.size_bytes())) < 0)
         fail("CAN filter on ");
     sockaddr_can addr{};
     addr.can_family = AF_CAN;

@@ -35,20 +35,51 @@ std::optional<std::optional<double>> speed_of_frame(const can_frame& f, std::uin
     return std::nullopt;
 }
 
+std::vector<std::uint32_t> speed_pgns(const std::string& message) {
+    if (message == "auto")
+        return {j::kPgnMachineSelectedSpeed, j::kPgnGroundBasedSpeed, j::kPgnWheelBasedSpeed,
+                j::kPgnCcvs};
+    return {speed_pgn(message)};
+}
+
+std::string speed_message_name(std::uint32_t pgn) {
+    for (const char* m : {"machine_selected", "ground", "wheel", "ccvs"})
+        if (speed_pgn(m) == pgn) return m;
+    return "";
+}
+
+std::optional<can::SpeedFrame> speed_frame_of(const can_frame& f) {
+    if (!(f.can_id & CAN_EFF_FLAG) || (f.can_id & (CAN_RTR_FLAG | CAN_ERR_FLAG)))
+        return std::nullopt;
+    const j::Id id = j::parse_id(f.can_id & CAN_EFF_MASK);
+    if (speed_message_name(id.pgn).empty()) return std::nullopt;
+    const auto speed = speed_of_frame(f, id.pgn, -1);
+    if (!speed) return std::nullopt;
+    return can::SpeedFrame{id.pgn, id.source, *speed};
+}
+
 int open_socketcan_speed(const CanSpeedConfig& c) {
     // The PGN sits in bits 8-25 of the identifier (PDU2: PF >= 240, so PS is part of it).
-    can_filter f{};
-    f.can_id = (speed_pgn(c.message) << 8) | CAN_EFF_FLAG;
-    f.can_mask = (0x3FFFFu << 8) | CAN_EFF_FLAG | CAN_RTR_FLAG;
-    if (c.source_address >= 0) {
-        f.can_id |= static_cast<canid_t>(c.source_address);
-        f.can_mask |= 0xFFu;
+    std::vector<can_filter> filters;
+    for (const std::uint32_t pgn : speed_pgns(c.message)) {
+        can_filter f{};
+        f.can_id = (pgn << 8) | CAN_EFF_FLAG;
+        f.can_mask = (0x3FFFFu << 8) | CAN_EFF_FLAG | CAN_RTR_FLAG;
+        if (c.source_address >= 0) {
+            f.can_id |= static_cast<canid_t>(c.source_address);
+            f.can_mask |= 0xFFu;
+        }
+        filters.push_back(f);
     }
-    return open_can_raw(c.interface, f);
+    return open_can_raw(c.interface, filters);
+}
+
+namespace {
+constexpr double kSenderStale_s = 0.3;  // three missed frames at the usual 100 ms
 }
 
 CanSpeedSource::CanSpeedSource(int fd, const CanSpeedConfig& c)
-    : fd_(fd), cfg_(c), pgn_(speed_pgn(c.message)), sa_(c.source_address) {
+    : fd_(fd), cfg_(c), arbiter_(speed_pgns(c.message), c.source_address, kSenderStale_s) {
     ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) | O_NONBLOCK);
 }
 
@@ -66,8 +97,9 @@ void CanSpeedSource::poll(double t_s, speed::Reading& r) {
             break;
         }
         // The kernel filter already picks the frames on a CAN socket; a socketpair has none.
-        const auto speed =
-            static_cast<std::size_t>(n) == sizeof f ? speed_of_frame(f, pgn_, sa_) : std::nullopt;
+        const auto frame =
+            static_cast<std::size_t>(n) == sizeof f ? speed_frame_of(f) : std::nullopt;
+        const auto speed = frame ? arbiter_.take(t_s, *frame) : std::nullopt;
         if (!speed) {
             ++ignored_;
             continue;
@@ -76,6 +108,22 @@ void CanSpeedSource::poll(double t_s, speed::Reading& r) {
         // Reverse, error and not available arrive as readings that are not valid.
         r = {t_s, speed->value_or(0.0), speed->has_value()};
     }
+    const auto followed = arbiter_.followed();
+    followed_pgn_.store(followed.pgn, std::memory_order_relaxed);
+    followed_source_.store(followed.source, std::memory_order_relaxed);
+}
+
+void CanSpeedSource::add_status(nlohmann::json& status) const {
+    const std::uint32_t pgn = followed_pgn_.load(std::memory_order_relaxed);
+    nlohmann::json j = {{"setting", cfg_.message}, {"interface", cfg_.interface}};
+    if (pgn != 0) {
+        j["message"] = speed_message_name(pgn);
+        j["pgn"] = pgn;
+        j["source_address"] = followed_source_.load(std::memory_order_relaxed);
+    } else {
+        j["message"] = nullptr;  // no speed frame heard yet
+    }
+    status["speed_can"] = std::move(j);
 }
 
 std::string CanSpeedSource::describe() const {

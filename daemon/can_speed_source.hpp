@@ -4,9 +4,14 @@
 
 #include <linux/can.h>
 
+#include <atomic>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
+
+#include "can/speed_arbiter.hpp"
 
 #include "speed/selector.hpp"
 #include "speed_source.hpp"
@@ -15,12 +20,19 @@ namespace sprayd::daemon {
 
 struct CanSpeedConfig {
     std::string interface = "can0";
-    std::string message = "machine_selected";  // wheel, ground, machine_selected, ccvs
+    std::string message = "auto";  // auto, wheel, ground, machine_selected, ccvs
     int source_address = -1;                   // only frames from this SA; -1: any
 };
 
-/// The PGN of a message name; 0 for an unknown one.
+/// The PGN of a message name; 0 for an unknown one (and for "auto").
 std::uint32_t speed_pgn(const std::string& message);
+/// The PGNs a message setting follows, best first: "auto" is Machine Selected Speed, then
+/// ground-based, then wheel-based, then CCVS.
+std::vector<std::uint32_t> speed_pgns(const std::string& message);
+/// The message name of a speed PGN ("machine_selected", ...), "" for another.
+std::string speed_message_name(std::uint32_t pgn);
+/// A frame of one of the four speed messages, decoded; nullopt for any other frame.
+std::optional<can::SpeedFrame> speed_frame_of(const can_frame& f);
 
 /// What one frame says of the speed for the configured message and source address: nullopt
 /// when the frame is not ours; else the forward speed in km/h, or an empty value when it says
@@ -46,6 +58,8 @@ class CanSpeedSource final : public SpeedSource {
     /// goes stale and the selector falls back.
     void poll(double t_s, speed::Reading& r) override;
     std::string describe() const override;
+    /// The message and the sender followed (status "speed_can"); from any thread.
+    void add_status(nlohmann::json& status) const override;
     static constexpr int kMaxFramesPerPoll = 64;
 
     std::uint64_t accepted() const { return accepted_; }
@@ -56,9 +70,10 @@ class CanSpeedSource final : public SpeedSource {
   private:
     int fd_;
     CanSpeedConfig cfg_;
-    std::uint32_t pgn_;
-    int sa_;
+    can::SpeedArbiter arbiter_;
     std::uint64_t accepted_ = 0, ignored_ = 0, failures_ = 0;
+    std::atomic<std::uint32_t> followed_pgn_{0};
+    std::atomic<int> followed_source_{-1};
 };
 
 }  // namespace sprayd::daemon

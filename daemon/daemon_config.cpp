@@ -98,6 +98,7 @@ void read_can(config::TableReader& root, DaemonConfig& c) {
     auto t = root.table("can");
     auto& k = c.can;
     t.text("interface", k.interface);
+    t.number("interface_wait_s", c.can_wait_s, 0.0, 600.0, "s");
     t.boolean("pressure_extended", k.pressure_extended);
     read_id(t, "pressure_id", k.pressure_id, k.pressure_extended);
     t.integer("pressure_byte", k.pressure_byte, 0, 7);
@@ -235,7 +236,8 @@ void read_speed(config::TableReader& root, DaemonConfig& c) {
         auto sc = t.table("can");
         c.speed_can.interface = c.can.interface;
         sc.text("interface", c.speed_can.interface);
-        sc.choice("message", c.speed_can.message, {"wheel", "ground", "machine_selected", "ccvs"});
+        sc.choice("message", c.speed_can.message,
+                  {"auto", "wheel", "ground", "machine_selected", "ccvs"});
         sc.integer("source_address", c.speed_can.source_address, -1, 253);
         sc.finish();
     }

@@ -50,6 +50,7 @@ struct DaemonConfig {
     double initial_setpoint_bar = 2.0;
     double initial_rate_lha = 200.0;
     CanIoConfig can;
+    double can_wait_s = 30.0;  // how long start-up waits for the CAN interface to appear
     BoomConfig boom;
     control::SafetyParams safety;
     control::RegulationParams regulation;

@@ -202,6 +202,9 @@ std::string ExportService::read_chunk(ExportJob& e) {
         error = ex.what();
         done = true;
     }
+    // No read transaction stays open while the client takes its time over the rows: it would
+    // hold back every checkpoint, and the WAL would grow for as long as the client is slow.
+    if (!done) e.cursor->suspend();
     e.rows += static_cast<std::int64_t>(rows.size());
     std::string out;
     if (!rows.empty()) out = protocol::to_line(with_id({{"class", "rows"}, {"rows", rows}}, e.id));

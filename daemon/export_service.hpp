@@ -52,6 +52,9 @@ class ExportService {
     void pump(Session& s);
     /// Ends the session's export if its last chunk has waited more than `timeout_s`.
     void end_if_stalled(Session& s, std::chrono::steady_clock::time_point now, double timeout_s);
+    /// The service's thread, for other work that must stay off the io thread and whose steps
+    /// are short (looking up a connecting peer).
+    boost::asio::io_context& background() { return work_; }
 
   private:
     history::Db* reader(std::string& why);

@@ -217,6 +217,8 @@ json HistoryBridge::status_json() const {
               {"backlog", h.backlog},
               {"sample_hz", cfg_.history.sample_hz}};
     if (!h.problem.empty()) j["problem"] = h.problem;
+    // The background check of the file (PRAGMA quick_check): running, ok, damaged, stopped.
+    if (!h.check.empty()) j["integrity_check"] = h.check;
     return j;
 }
 

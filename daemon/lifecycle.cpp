@@ -35,10 +35,13 @@ void Lifecycle::wait() {
     signals_.async_wait([this](boost::system::error_code ec, int sig) {
         if (ec) return;
         if (sig == SIGHUP) {
-            // The reload request. Reloading is not there yet: say so, change nothing.
-            log::notice(
-                "SIGHUP: reload requested; sprayd cannot reload its configuration yet, "
-                "nothing changed (restart sprayd to apply a new configuration)");
+            // The reload request: never a stop, whatever the reload makes of the file.
+            if (reload_) {
+                log::notice("SIGHUP: reloading the configuration");
+                reload_();
+            } else {
+                log::notice("SIGHUP: reload requested; nothing to reload, nothing changed");
+            }
             wait();
             return;
         }

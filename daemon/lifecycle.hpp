@@ -33,6 +33,9 @@ class Lifecycle {
     /// signal, after run() for an exception) and returns the exit status: 0 for SIGTERM and
     /// SIGINT, 128 + the signal for any other, kExitInternalError for an exception.
     int run(const std::function<void()>& safe_stop);
+    /// What SIGHUP does (on the io thread): the reload request. Without one, SIGHUP is logged
+    /// and changes nothing; it never ends sprayd.
+    void on_reload(std::function<void()> reload) { reload_ = std::move(reload); }
 
   private:
     void wait();
@@ -40,6 +43,7 @@ class Lifecycle {
     boost::asio::io_context& ioc_;
     boost::asio::signal_set signals_;
     std::function<void()> safe_stop_;
+    std::function<void()> reload_;
     int status_ = 0;
 };
 

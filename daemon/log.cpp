@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
@@ -11,10 +12,12 @@ namespace sprayd::daemon::log {
 
 namespace {
 std::mutex g_mutex;
+std::atomic<int> g_max_priority{7};
 
 void emit(int prio, const char* tag, std::string_view msg) {
     static const bool journal = std::getenv("JOURNAL_STREAM") != nullptr || !isatty(2);
     const std::string line = escape(msg);
+    if (prio > g_max_priority.load(std::memory_order_relaxed)) return;
     std::lock_guard<std::mutex> lock(g_mutex);
     if (journal)
         std::fprintf(stderr, "<%d>%s\n", prio, line.c_str());
@@ -54,6 +57,18 @@ std::string escape(std::string_view msg) {
         }
     }
     return out;
+}
+
+void set_max_priority(int priority) {
+    g_max_priority.store(priority, std::memory_order_relaxed);
+}
+
+std::optional<int> parse_level(std::string_view name) {
+    if (name == "error") return 3;
+    if (name == "warning") return 4;
+    if (name == "notice") return 5;
+    if (name == "info") return 6;
+    return std::nullopt;
 }
 
 void info(std::string_view msg) {

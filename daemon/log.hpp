@@ -6,6 +6,7 @@
 // client sent can split an entry or forge one ("\n<6>...").
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -18,5 +19,11 @@ void error(std::string_view msg);
 
 /// `msg` as it is written: one line, control characters escaped.
 std::string escape(std::string_view msg);
+
+/// Messages less important than `priority` (syslog's: 3 error, 4 warning, 5 notice, 6 info)
+/// are not written. The default writes them all.
+void set_max_priority(int priority);
+/// "error", "warning", "notice" or "info" as a syslog priority; nullopt for anything else.
+std::optional<int> parse_level(std::string_view name);
 
 }  // namespace sprayd::daemon::log

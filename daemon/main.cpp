@@ -3,6 +3,9 @@
 #include <systemd/sd-daemon.h>
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +14,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <thread>
 
 #include "asio.hpp"
 #include "can_plant_io.hpp"
@@ -19,6 +24,8 @@
 #include "history/writer.hpp"
 #include "lifecycle.hpp"
 #include "log.hpp"
+#include "paths.hpp"
+#include "reload.hpp"
 #include "rt_loop.hpp"
 #include "server.hpp"
 #include "sim_plant_io.hpp"
@@ -40,6 +47,7 @@ struct StartupError : std::runtime_error {
 struct Options {
     std::string config_file, scenario, socket_path, db_path, check_file, speed_replay;
     std::string replay_rate = "1";
+    std::string log_level = "info";
     bool sim = false, no_rt = false;
 };
 
@@ -81,6 +89,10 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
     app.add_option("--check-config", o.check_file,
                    "Check a configuration file, print a summary and exit")
         ->check(CLI::ExistingFile);
+    app.add_option("--log-level", o.log_level,
+                   "The least important messages logged: error, warning, notice or info")
+        ->default_str("info")
+        ->check(CLI::IsMember({"error", "warning", "notice", "info"}));
     app.set_version_flag("--version", "sprayd " + std::string(release()));
     try {
         app.parse(argc, argv);
@@ -197,6 +209,13 @@ DaemonConfig load_config(Options& o) {
 /// gets what was restored from it. Null when the history is off.
 std::unique_ptr<history::Writer> open_history(DaemonConfig& cfg, std::vector<std::string>& notes) {
     if (!cfg.history.enabled) return nullptr;
+    try {
+        if (const auto made = make_last_directory(cfg.database, 0750, "the history"))
+            log::notice("made the directory " + *made + " for the history");
+    } catch (const std::runtime_error& e) {
+        // The writer's open then fails and says so: control goes on without a history.
+        log::error(std::string("history: ") + e.what());
+    }
     history::WriterConfig hc;
     hc.path = cfg.database;
     hc.commit_interval_s = cfg.history.commit_interval_s;
@@ -221,6 +240,38 @@ std::unique_ptr<history::Writer> open_history(DaemonConfig& cfg, std::vector<std
     return hist;
 }
 
+// The CAN adapter may come up after sprayd at boot (a USB adapter, its driver and the can
+// modules loading, the interface not yet made): a bounded wait, said in the log and in the
+// unit's status, then a clear failure naming the interface.
+int open_can_waiting(const DaemonConfig& cfg) {
+    using clock = std::chrono::steady_clock;
+    const auto start = clock::now();
+    for (int attempt = 1;; ++attempt) {
+        try {
+            return open_socketcan(cfg.can);
+        } catch (const std::system_error& e) {
+            const int err = e.code().value();
+            const bool not_yet = err == ENODEV || err == ENXIO || err == EAFNOSUPPORT;
+            const double waited_s = std::chrono::duration<double>(clock::now() - start).count();
+            if (!not_yet) throw;
+            if (waited_s >= cfg.can_wait_s)
+                throw std::runtime_error(
+                    std::string(e.what()) + " (waited " + config::format_number(std::round(waited_s)) +
+                    " s for it, [can] interface_wait_s; check the adapter and `ip link show " +
+                    cfg.can.interface + "`)");
+            if (attempt == 1)
+                log::warning("CAN interface " + cfg.can.interface + " is not there yet (" +
+                             e.code().message() + "); waiting up to " +
+                             config::format_number(cfg.can_wait_s) + " s for it");
+            sd_notify(0, ("STATUS=waiting for CAN interface " + cfg.can.interface + " (" +
+                          config::format_number(std::round(waited_s)) + " s of " +
+                          config::format_number(cfg.can_wait_s) + " s)")
+                             .c_str());
+            std::this_thread::sleep_for(std::chrono::milliseconds(250));
+        }
+    }
+}
+
 std::unique_ptr<PlantIo> open_plant_io(const DaemonConfig& cfg) {
     try {
         if (cfg.backend == "sim") {
@@ -233,7 +284,7 @@ std::unique_ptr<PlantIo> open_plant_io(const DaemonConfig& cfg) {
             return std::make_unique<SimPlantIo>(sc, cfg.boom.sections, cfg.boom.nozzles_per_section,
                                                 cfg.initial_setpoint_bar);
         }
-        auto io = std::make_unique<CanPlantIo>(open_socketcan(cfg.can), cfg.can, cfg.boom.sections,
+        auto io = std::make_unique<CanPlantIo>(open_can_waiting(cfg), cfg.can, cfg.boom.sections,
                                                cfg.boom.nozzles_per_section);
         log::info("plant: CAN on " + cfg.can.interface);
         return io;
@@ -242,6 +293,18 @@ std::unique_ptr<PlantIo> open_plant_io(const DaemonConfig& cfg) {
     } catch (const std::exception& e) {
         throw StartupError(std::string("cannot open the plant I/O: ") + e.what());
     }
+}
+
+/// A simulated sprayer without a scenario's speed has none to give: "sim" leaves the speed
+/// order, so that its silence is not taken for a lost source (speed_fallback at start-up).
+void drop_silent_sim_speed(DaemonConfig& cfg, const PlantIo& io) {
+    if (cfg.backend != "sim" || io.gives_speed()) return;
+    const auto n = std::erase_if(cfg.speed.order, [](const speed::SourceSetting& s) {
+        return s.source == speed::Source::sim;
+    });
+    if (n > 0)
+        log::info("speed: the simulated sprayer has no scenario speed; type one with "
+                  "\"sprayctl set speed KMH\"");
 }
 
 /// Every controller, built now so that a switch at run time allocates nothing.
@@ -285,6 +348,7 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     std::vector<std::string> restored;
     const std::unique_ptr<history::Writer> hist = open_history(cfg, restored);
     const std::unique_ptr<PlantIo> io = open_plant_io(cfg);
+    drop_silent_sim_speed(cfg, *io);
     Controllers ctl = build_controllers(cfg);
     control::Supervisor sup(cfg.safety, cfg.regulation, cfg.boom.nozzle);
     sup.set_pressure_setpoint(cfg.initial_setpoint_bar);
@@ -317,6 +381,15 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     SystemdNotifier notifier(ioc, rt, cfg.status_period_s, [&] { return server.systemd_status(); });
     notifier.start();
     sd_notify(0, "READY=1");  // serving, the loop running, every handler in place
+    ConfigReloader reloader(o.config_file, cfg);
+    life.on_reload([&] {
+        sd_notify(0, "RELOADING=1");
+        const ReloadResult r = reloader.reload();
+        for (const auto& line : ConfigReloader::describe(r, o.config_file))
+            (r.valid ? log::notice : log::error)(line);
+        server.record_reload(r);
+        sd_notify(0, "READY=1");
+    });
     const int status = life.run([&] {
         sd_notify(0, "STOPPING=1");
         rt.stop();  // the valve holds, sections close
@@ -338,6 +411,7 @@ int main(int argc, char** argv) {
     Options o;
     if (const auto rc = parse_command_line(argc, argv, o)) return *rc;
     if (!o.check_file.empty()) return check_config(o.check_file);
+    log::set_max_priority(log::parse_level(o.log_level).value_or(6));
     ::signal(SIGPIPE, SIG_IGN);
     // A history file that reaches RLIMIT_FSIZE must fail its write (EFBIG), not kill control.
     ::signal(SIGXFSZ, SIG_IGN);

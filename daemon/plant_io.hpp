@@ -49,6 +49,8 @@ class PlantIo {
     virtual int nozzles_total() const = 0;
     /// The valve angle where the plant knows it (the simulation), NaN otherwise.
     virtual double true_valve_deg() const = 0;
+    /// Whether read() gives a speed at all (the simulated sprayer's scenario may give none).
+    virtual bool gives_speed() const { return false; }
 };
 
 inline std::string_view plant_fault_text(PlantFault f) {

@@ -1,5 +1,6 @@
 #include "replay_speed_source.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 
@@ -25,9 +26,12 @@ ReplaySpeedSource::ReplaySpeedSource(const std::string& file, const CanSpeedConf
                 file + ":" + std::to_string(n) + ": not a candump -l line: " + why, {{file, why}});
         frames_.push_back(std::move(*f));
     }
-    const std::uint32_t pgn = speed_pgn(filter_.message);
+    const auto pgns = speed_pgns(filter_.message);
     for (const auto& f : frames_)
-        if (speed_of_frame(f.frame, pgn, filter_.source_address)) ++ours_;
+        if (const auto sf = speed_frame_of(f.frame))
+            if (std::find(pgns.begin(), pgns.end(), sf->pgn) != pgns.end() &&
+                (filter_.source_address < 0 || sf->source == filter_.source_address))
+                ++ours_;
 }
 
 std::string ReplaySpeedSource::describe() const {
@@ -51,7 +55,8 @@ void ReplaySpeedSource::stop() {
 
 void ReplaySpeedSource::run() {
     using clk = std::chrono::steady_clock;
-    const std::uint32_t pgn = speed_pgn(filter_.message);
+    // The same choice of message and sender as the live source, on the log's own times.
+    can::SpeedArbiter arbiter(speed_pgns(filter_.message), filter_.source_address, 0.3);
     const auto t0 = clk::now();
     const double log0 = frames_.empty() ? 0.0 : frames_.front().t_s;
     for (const auto& lf : frames_) {
@@ -63,7 +68,8 @@ void ReplaySpeedSource::run() {
                 std::this_thread::sleep_for(
                     std::min<clk::duration>(due - clk::now(), std::chrono::milliseconds(20)));
         }
-        const auto speed = speed_of_frame(lf.frame, pgn, filter_.source_address);
+        const auto frame = speed_frame_of(lf.frame);
+        const auto speed = frame ? arbiter.take(lf.t_s, *frame) : std::nullopt;
         if (!speed) continue;
         box_.publish(speed->value_or(0.0), speed->has_value());
         // As fast as possible: the next frame once the loop has taken this one.

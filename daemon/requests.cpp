@@ -332,6 +332,26 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
     return protocol::error(id, Error::bad_value, "action \"" + action + "\" is not start or stop");
 }
 
+// The operator has seen the safety alarms: those whose condition has gone are cleared; one
+// still active stays (docs/PROTOCOL.md, "Alarm codes").
+json on_ack(RequestContext& c, Session& s, const json&, const json& id) {
+    const RtSample& latest = c.telemetry.latest();
+    json cleared = json::array(), active = json::array();
+    for (std::size_t i = 0; i < control::kAlarmCount; ++i) {
+        const auto a = static_cast<control::Alarm>(i);
+        const std::uint32_t bit = 1u << i;
+        if (!control::is_safety_alarm(a) || !(latest.alarms & bit)) continue;
+        ((latest.latched_alarms & bit) ? cleared : active).push_back(control::alarm_code(a));
+    }
+    if (!c.rt.push_command({RtCommand::Kind::acknowledge, 0, 0, 0, 0})) return busy(id);
+    c.history.record("ack", s.peer().user, std::nullopt, cleared.dump(),
+                     active.empty() ? std::nullopt
+                                    : std::optional<std::string>("still active: " + active.dump()),
+                     now_t(c));
+    log::info("alarms acknowledged by " + s.peer().user + ": " + cleared.dump());
+    return ok({{"cleared", cleared}, {"still_active", active}}, id);
+}
+
 constexpr RequestSpec kRequests[] = {
     {"status", Access::read_only, on_status},
     {"version", Access::read_only, on_version},
@@ -348,6 +368,7 @@ constexpr RequestSpec kRequests[] = {
     {"history", Access::read_only, on_history},
     {"export", Access::read_only, on_export},
     {"job", Access::write, on_job},
+    {"ack", Access::write, on_ack},
 };
 
 std::string known_names() {

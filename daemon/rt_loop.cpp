@@ -193,6 +193,9 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
             for (auto& ctl : controllers_)
                 ctl->set_gains({c.a, c.b, c.c});
             break;
+        case K::acknowledge:
+            sup_.acknowledge();
+            break;
         case K::set_speed:
             speed_readings_[static_cast<std::size_t>(speed::Source::fixed)] = {t_s, c.a, true};
             break;
@@ -242,26 +245,20 @@ void RtLoop::cycle(double t_s, double dt_s) {
     const PlantStatus read_status = io_.read(t_s, r);
     note_plant(read_status);
     if (r.stall_s > 0.0) stall(r.stall_s);
-    if (r.section_request) {
-        sup_.set_sections(r.sections);
-        push_event(
-            RtEvent{RtEvent::Kind::sections_by_scenario, control::Alarm::count, r.sections, t_s});
-    }
+    if (r.section_request) sup_.set_sections(r.sections);
     poll_speed(t_s, r);
     const speed::Selection sel = speed_.step(t_s, speed_readings_);
-    if (sel.changed)
-        push_event(RtEvent{
-            RtEvent::Kind::speed_source_changed, control::Alarm::count,
-            sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource, t_s});
+    push_state_events(t_s, r.section_request, sel);
 
     const std::uint32_t applied = sup_.mode() == control::Mode::off ? 0u : sup_.sections();
     control::SupervisorInput in;
     in.t_s = t_s;
     in.dt_s = dt_s;
     in.pressure_pa = r.pressure_pa;
-    // A plant that cannot be read or commanded is regulated no more than one whose transducer
-    // went silent: no fresh pressure, so pressure_lost comes and the motor is held at 0 V.
-    in.pressure_fresh = r.pressure_fresh && read_status.ok() && !plant_failed_;
+    // A plant that cannot be read or commanded raises plant_io and is regulated no more: the
+    // motor is held at 0 V. A bus that cannot be read gives no fresh pressure either.
+    in.pressure_fresh = r.pressure_fresh && read_status.ok();
+    in.plant_ok = read_status.ok() && !plant_failed_;
     in.speed_kmh = sel.kmh;
     in.speed_valid = sel.has_speed;
     in.speed_fallback = sel.fallback;
@@ -278,15 +275,38 @@ void RtLoop::cycle(double t_s, double dt_s) {
     heartbeat_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void RtLoop::push_event(const RtEvent& e) {
-    if (!events_.push(e)) events_dropped_.fetch_add(1, std::memory_order_relaxed);
+// The scenario's sections and the speed source, as the alarms: what the events last told is
+// kept, and told again (as it is now) in the first period the queue has room after an
+// overflow, so that the io thread's sections and source come right again. A change that was
+// not told in its own period is counted as lost.
+void RtLoop::push_state_events(double t_s, bool sections_changed, const speed::Selection& sel) {
+    if (sections_changed || sections_untold_) {
+        const bool told = events_.push(RtEvent{RtEvent::Kind::sections_by_scenario,
+                                               control::Alarm::count, sup_.sections(), t_s});
+        if (!told && sections_changed) events_dropped_.fetch_add(1, std::memory_order_relaxed);
+        sections_untold_ = !told;
+    }
+    const std::uint32_t source =
+        sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource;
+    if (!source_known_) {  // the first period: where the source starts is no change
+        told_source_ = source;
+        source_known_ = true;
+    }
+    if (sel.changed || source != told_source_) {
+        const bool told =
+            source == told_source_ ||
+            events_.push(RtEvent{RtEvent::Kind::speed_source_changed, control::Alarm::count,
+                                 source, t_s});
+        if (told) told_source_ = source;
+        if (!told && sel.changed) events_dropped_.fetch_add(1, std::memory_order_relaxed);
+    }
 }
 
 // Every transition of an alarm is queued or counted as lost. The events carry what differs
 // from what they last told (not only this period's transitions), so after an overflow the
 // history is re-synchronised with the supervisor's alarms as soon as the queue has room.
 void RtLoop::push_alarm_events(double t_s) {
-    const std::uint32_t alarms = sup_.alarms();
+    const std::uint32_t alarms = sup_.shown_alarms();
     const std::uint32_t changed = alarms ^ last_alarms_;  // transitions in this period
     const std::uint32_t untold = alarms ^ told_alarms_;
     last_alarms_ = alarms;
@@ -327,7 +347,8 @@ void RtLoop::push_sample(double t_s, const PlantReading& r, const speed::Selecti
     s.sections_requested = sup_.sections();
     s.sections_applied = out.sections;
     s.nozzles_open = nozzles_open;
-    s.alarms = sup_.alarms();
+    s.alarms = sup_.shown_alarms();
+    s.latched_alarms = sup_.latched_alarms();
     s.regulating = out.regulating;
     s.setpoint_bar = sup_.pressure_setpoint_bar();
     s.rate_lha = sup_.rate_lha();

@@ -34,6 +34,7 @@ struct RtCommand {
         set_gains,       // a = E, b = a, c = h-hat
         set_controller,  // i = index
         set_speed,       // a = km/h for the fixed speed source
+        acknowledge,     // the operator has seen the latched safety alarms
     };
     Kind kind = Kind::set_mode;
     std::uint32_t i = 0;
@@ -55,7 +56,8 @@ struct RtSample {
     std::uint32_t sections_requested = 0;
     std::uint32_t sections_applied = 0;
     int nozzles_open = 0;
-    std::uint32_t alarms = 0;
+    std::uint32_t alarms = 0;          // shown: active, and latched safety alarms
+    std::uint32_t latched_alarms = 0;  // of those, latched ones no longer active
     bool regulating = false;
     double setpoint_bar = 0.0;  // the operator's pressure set-point
     double rate_lha = 0.0;      // the operator's target rate
@@ -154,14 +156,18 @@ class RtLoop {
         return controllers_;
     }
 
+    /// The speed source that feeds `which`, or null.
+    const SpeedSource* speed_source(speed::Source which) const {
+        return speed_sources_.at(static_cast<std::size_t>(which));
+    }
     /// Adds the speed source that feeds `which` (call before start()); null removes it.
     void set_speed_source(speed::Source which, SpeedSource* s) {
         speed_sources_.at(static_cast<std::size_t>(which)) = s;
     }
 
     /// Periods in which the plant I/O failed (read or write), and the newest failure. While
-    /// it fails the supervisor gets no fresh pressure: pressure_lost is raised and regulation
-    /// stops, the motor held at 0 V, as for a transducer that went silent.
+    /// it fails plant_io is raised and regulation stops, the motor held at 0 V; a bus that
+    /// cannot be read gives no fresh pressure, and pressure_lost follows.
     std::uint64_t plant_failures() const { return plant_failures_.load(std::memory_order_relaxed); }
     PlantStatus last_plant_failure() const {
         const std::uint64_t v = last_failure_.load(std::memory_order_relaxed);
@@ -191,7 +197,7 @@ class RtLoop {
     boost::lockfree::spsc_queue<RtCommand, boost::lockfree::capacity<kCommandQueue>> commands_;
     boost::lockfree::spsc_queue<RtSample, boost::lockfree::capacity<8192>> samples_;
     boost::lockfree::spsc_queue<RtEvent> events_;  // sized from RtOptions::event_queue
-    void push_event(const RtEvent& e);
+    void push_state_events(double t_s, bool sections_changed, const speed::Selection& sel);
     LatencyHistogram latency_;
     std::atomic<std::uint64_t> heartbeat_{0}, overruns_{0}, dropped_{0}, events_dropped_{0};
     std::atomic<bool> running_{false};
@@ -200,6 +206,9 @@ class RtLoop {
     std::uint64_t cycle_ = 0;
     std::uint32_t last_alarms_ = 0;  // the supervisor's alarms in the previous period
     std::uint32_t told_alarms_ = 0;  // the alarms as the queued events have told them
+    std::uint32_t told_source_ = RtSample::kNoSpeedSource;  // the source as last told
+    bool sections_untold_ = false;      // the scenario switched sections; not told yet
+    bool source_known_ = false;         // told_source_ holds the first period's source
     speed::Selector speed_;
     speed::Readings speed_readings_{};
     std::array<SpeedSource*, speed::kSourceCount> speed_sources_{};

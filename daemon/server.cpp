@@ -10,6 +10,7 @@
 #include "auth.hpp"
 #include "config/settings.hpp"
 #include "log.hpp"
+#include "paths.hpp"
 #include "protocol/protocol.hpp"
 
 namespace sprayd::daemon {
@@ -21,6 +22,7 @@ using protocol::Error;
 
 namespace {
 constexpr auto kTick = std::chrono::milliseconds(10);
+constexpr std::size_t kMaxPending = 16;  // connections being identified at once
 
 Intent initial_intent(const DaemonConfig& cfg, std::size_t active_controller) {
     Intent i;
@@ -48,6 +50,7 @@ Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
       history_(cfg, hist, clock_),
       telemetry_(cfg, rt, clock_, history_, intent_, std::move(controller_names)),
       exports_(io, cfg, hist != nullptr),
+      lookups_(io, exports_.background(), control_gid_),
       requests_{cfg, rt, intent_, telemetry_, history_, exports_, clock_,
                 [this] { return sessions_.size(); }} {}
 
@@ -56,20 +59,13 @@ Server::~Server() {
 }
 
 void Server::prepare_socket_dir() {
-    namespace fs = std::filesystem;
-    const fs::path path(cfg_.socket);
-    if (!path.has_parent_path() || fs::exists(path.parent_path())) return;
-    std::error_code ec;
-    fs::create_directories(path.parent_path(), ec);
-    if (ec)
-        throw std::runtime_error("cannot create " + path.parent_path().string() + ": " +
-                                 ec.message());
     // As the unit's RuntimeDirectory: everyone may enter and read, writes are decided per peer.
-    ::chmod(path.parent_path().c_str(), 0755);
+    const auto made = make_last_directory(cfg_.socket, 0755, "the control socket");
+    if (!made) return;
+    log::notice("made the directory " + *made + " for the control socket");
     if (control_gid_ != static_cast<gid_t>(-1))
-        if (::chown(path.parent_path().c_str(), static_cast<uid_t>(-1), control_gid_) != 0)
-            log::warning("cannot give " + path.parent_path().string() + " to group " +
-                         cfg_.control_group);
+        if (::chown(made->c_str(), static_cast<uid_t>(-1), control_gid_) != 0)
+            log::warning("cannot give " + *made + " to group " + cfg_.control_group);
 }
 
 void Server::start() {
@@ -106,6 +102,8 @@ void Server::start() {
 void Server::stop() {
     if (stopped_) return;
     stopped_ = true;
+    *alive_ = false;
+    alive_.reset();
     boost::system::error_code ec;
     timer_.cancel();
     acceptor_.close(ec);
@@ -118,14 +116,30 @@ void Server::stop() {
 }
 
 void Server::accept() {
+    accepting_ = true;
     acceptor_.async_accept([this](boost::system::error_code ec, local::socket sock) {
+        accepting_ = false;
         if (ec) {
             if (ec != asio::error::operation_aborted && !stopped_) accept();
             return;
         }
-        admit(std::move(sock));
-        accept();
+        // The peer's name and groups come from NSS, off this thread (peer_lookup.hpp).
+        auto held = std::make_shared<local::socket>(std::move(sock));
+        ++pending_;
+        lookups_.identify(held->native_handle(),
+                          [this, held, alive = std::weak_ptr<bool>(alive_)](Peer p) {
+                              if (alive.expired()) return;
+                              identified(*held, std::move(p));
+                          });
+        if (pending_ < kMaxPending) accept();
     });
+}
+
+void Server::identified(local::socket& sock, Peer peer) {
+    --pending_;
+    if (stopped_) return;
+    admit(std::move(sock), std::move(peer));
+    if (!accepting_) accept();
 }
 
 // Why a new peer is turned away, or "" to let it in. The last kWriterRoom places are kept for
@@ -150,8 +164,7 @@ std::string Server::refusal(const Peer& p) const {
     return "";
 }
 
-void Server::admit(local::socket sock) {
-    Peer peer = identify_peer(sock.native_handle(), control_gid_);
+void Server::admit(local::socket sock, Peer peer) {
     if (const std::string why = refusal(peer); !why.empty()) {
         const std::string msg = protocol::to_line(protocol::error(nullptr, Error::busy, why));
         boost::system::error_code wec;
@@ -192,6 +205,17 @@ void Server::record_shutdown() {
     history_.record_shutdown(telemetry_.latest().mode, telemetry_.latest().t_s);
 }
 
+void Server::record_reload(const ReloadResult& r) {
+    std::string note = r.valid ? "" : r.problem;
+    for (const auto& a : r.applied)
+        note += (note.empty() ? "applied " : "; applied ") + a;
+    for (const auto& k : r.restart)
+        note += (note.empty() ? "needs a restart: " : "; needs a restart: ") + k;
+    history_.record("config", "reload", std::nullopt, r.valid ? "reloaded" : "kept",
+                    note.empty() ? std::nullopt : std::optional<std::string>(note.substr(0, 2000)),
+                    telemetry_.latest().t_s);
+}
+
 // GPS or NTP setting the time after boot: recorded, and the times from here on follow it.
 void Server::note_clock_step() {
     const double t = telemetry_.latest().t_s;
@@ -213,11 +237,12 @@ void Server::tick() {
         note_clock_step();
     }
     telemetry_.fan_out(sessions_, now);
-    const auto sessions = sessions_;  // closing edits the list
-    for (const auto& s : sessions) {
+    tick_sessions_.assign(sessions_.begin(), sessions_.end());  // closing edits the list
+    for (const auto& s : tick_sessions_) {
         s->check_partial_line(now, cfg_.slow_client_timeout_s);
         exports_.end_if_stalled(*s, now, cfg_.slow_client_timeout_s);
     }
+    tick_sessions_.clear();
     next_tick_ += kTick;
     if (next_tick_ < now) next_tick_ = now + kTick;
     timer_.expires_at(next_tick_);

@@ -16,6 +16,8 @@
 #include "history/writer.hpp"
 #include "history_bridge.hpp"
 #include "intent.hpp"
+#include "peer_lookup.hpp"
+#include "reload.hpp"
 #include "requests.hpp"
 #include "rt_loop.hpp"
 #include "session.hpp"
@@ -43,6 +45,8 @@ class Server final : public SessionHost {
     /// History events for the start (with what was restored) and the end of the daemon.
     void record_startup(const std::vector<std::string>& restored);
     void record_shutdown();
+    /// A reload of the configuration, as a history event (kind "config").
+    void record_reload(const ReloadResult& r);
 
     // SessionHost
     nlohmann::json banner(const Peer& p) const override;
@@ -54,7 +58,8 @@ class Server final : public SessionHost {
   private:
     void prepare_socket_dir();
     void accept();
-    void admit(boost::asio::local::stream_protocol::socket sock);
+    void identified(boost::asio::local::stream_protocol::socket& sock, Peer peer);
+    void admit(boost::asio::local::stream_protocol::socket sock, Peer peer);
     std::string refusal(const Peer& p) const;
     void tick();
     void note_clock_step();
@@ -66,12 +71,19 @@ class Server final : public SessionHost {
     std::chrono::steady_clock::time_point next_tick_;
     std::chrono::steady_clock::time_point next_clock_check_{};
     std::list<std::shared_ptr<Session>> sessions_;
+    std::vector<std::shared_ptr<Session>> tick_sessions_;  // tick()'s copy, storage reused
     gid_t control_gid_;
+    // Connections whose peer is being looked up; at kMaxPending, accepting waits (the kernel's
+    // backlog holds the next ones).
+    std::size_t pending_ = 0;
+    bool accepting_ = false;
+    std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  // for callbacks after stop
     TimeBase clock_;
     Intent intent_;
     HistoryBridge history_;
     Telemetry telemetry_;
     ExportService exports_;
+    PeerLookup lookups_;  // on the export service's thread
     RequestContext requests_;
     bool stopped_ = false;
     bool bound_ = false;

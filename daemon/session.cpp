@@ -2,6 +2,8 @@
 
 #include <sys/socket.h>
 
+#include <cerrno>
+
 #include "config/settings.hpp"
 #include "export_service.hpp"
 #include "log.hpp"
@@ -36,6 +38,27 @@ void Session::start() {
 
 void Session::send(const std::string& line) {
     if (closed_) return;
+    if (!writing_ && out_.empty()) {
+        // Nothing waits: the line goes straight into the socket's buffer, which takes it whole
+        // almost always. No copy, no asynchronous operation: 64 watchers at 50 Hz cost the io
+        // thread 3200 system calls a second and nothing more.
+        const ssize_t n = ::send(sock_.native_handle(), line.data(), line.size(),
+                                 MSG_DONTWAIT | MSG_NOSIGNAL);
+        if (n == static_cast<ssize_t>(line.size())) {
+            if (exporting) host_.on_drained(*this);
+            return;
+        }
+        if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+            close();
+            return;
+        }
+        // The rest waits for the socket, in order, through the queue.
+        const std::size_t sent = n > 0 ? static_cast<std::size_t>(n) : 0;
+        out_.push_back(line.substr(sent));
+        out_bytes_ += line.size() - sent;
+        write();
+        return;
+    }
     if (out_bytes_ + line.size() > kHardQueueBytes) {
         // Not even replies are read: the connection goes, the daemon does not grow.
         log::warning("dropping client " + peer_.user + " (pid " + std::to_string(peer_.pid) +

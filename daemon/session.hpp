@@ -58,6 +58,7 @@ class Session : public std::enable_shared_from_this<Session> {
     bool closed() const { return closed_; }
     /// A reply is being prepared elsewhere: no further request is taken until resume().
     void hold() { held_ = true; }
+    bool held() const { return held_; }
     void resume();
     /// Closes the connection if it has held an unfinished request line for `timeout_s`.
     void check_partial_line(std::chrono::steady_clock::time_point now, double timeout_s);

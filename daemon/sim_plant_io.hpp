@@ -19,6 +19,7 @@ class SimPlantIo final : public PlantIo {
     int nozzles_for(std::uint32_t sections) const override;
     int nozzles_total() const override { return sections_ * per_section_; }
     double true_valve_deg() const override { return model_.valve_deg(); }
+    bool gives_speed() const override { return !scenario_.speed.empty(); }
 
     const model::EvaluationModel& model() const { return model_; }
 

@@ -4,6 +4,7 @@
 // speed::Source; daemon/speed_sources.cpp builds them, one line per source.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "speed/selector.hpp"
@@ -21,6 +22,8 @@ class SpeedSource {
     virtual void poll(double t_s, speed::Reading& r) = 0;
     /// What the source reads, for the log at start-up.
     virtual std::string describe() const = 0;
+    /// Adds what `status` shows of the source (the io thread; read atomics only).
+    virtual void add_status(nlohmann::json& status) const { (void)status; }
 };
 
 }  // namespace sprayd::daemon

@@ -94,8 +94,9 @@ void Telemetry::fan_out(const std::list<std::shared_ptr<Session>>& sessions,
         lines.push_back(protocol::to_line(ev));
     events_.clear();
     std::string frame;
-    const auto copy = sessions;  // sending may close a session
-    for (const auto& s : copy) {
+    // Sending may close a session (and edit the list): a copy, in storage kept from tick to tick.
+    watchers_.assign(sessions.begin(), sessions.end());
+    for (const auto& s : watchers_) {
         Watch& w = s->watch;
         if (w.hz <= 0) continue;
         for (const auto& l : lines)
@@ -108,6 +109,7 @@ void Telemetry::fan_out(const std::list<std::shared_ptr<Session>>& sessions,
         s->send_frame(frame, now);
         if (w.left > 0 && --w.left == 0) w.hz = 0;
     }
+    watchers_.clear();
 }
 
 double Telemetry::mean_pressure_pa() const {
@@ -131,7 +133,9 @@ json Telemetry::alarms_json() const {
         const auto al = static_cast<control::Alarm>(i);
         a.push_back({{"code", control::alarm_code(al)},
                      {"since", clock_.iso(alarm_since_s_[i])},
-                     {"message", control::alarm_message(al)}});
+                     {"message", control::alarm_message(al)},
+                     // A safety alarm whose condition has gone stays until `ack`.
+                     {"active", (latest_.latched_alarms & (1u << i)) == 0}});
     }
     history_.add_soft_alarms(a);
     return a;
@@ -200,6 +204,9 @@ json Telemetry::status_json(std::size_t clients) const {
            {{"p50", lat.p50}, {"p99", lat.p99}, {"p999", lat.p999}, {"max", lat.max}}}}},
     };
     if (!std::isnan(s.valve_deg_true)) j["valve_deg_sim"] = round_to(s.valve_deg_true, 1e-4);
+    for (std::size_t i = 0; i < speed::kSourceCount; ++i)
+        if (const SpeedSource* src = rt_.speed_source(static_cast<speed::Source>(i)))
+            src->add_status(j);
     if (json h = history_.status_json(); !h.is_null()) j["history"] = std::move(h);
     if (auto job = history_.job_json(s)) j["job"] = std::move(*job);
     return j;

@@ -61,6 +61,7 @@ class Telemetry {
     std::array<double, control::kAlarmCount> alarm_since_s_{};
     std::string speed_source_ = "none";
     std::vector<nlohmann::json> events_;  // the loop's, since the last fan-out
+    std::vector<std::shared_ptr<Session>> watchers_;  // fan_out()'s copy of the sessions
 };
 
 }  // namespace sprayd::daemon

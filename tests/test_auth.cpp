@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -20,6 +22,7 @@
 #include <vector>
 
 #include "auth.hpp"
+#include "peer_lookup.hpp"
 
 using namespace sprayd::daemon;
 
@@ -137,6 +140,55 @@ TEST(Auth, PeerGroupsAreThePeersOwn) {
     std::sort(mine.begin(), mine.end());
     std::sort(got.begin(), got.end());
     EXPECT_EQ(got, mine);
+    ::close(sv[0]);
+    ::close(sv[1]);
+}
+
+namespace {
+// A directory service that takes its time (LDAP over a slow link): 400 ms per peer.
+Peer slow_identify(int fd, gid_t control_gid) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    return identify_peer(fd, control_gid);
+}
+}  // namespace
+
+TEST(Auth, ASlowGroupDatabaseDoesNotHoldUpTheIoThread) {
+    boost::asio::io_context io, background;
+    auto guard = boost::asio::make_work_guard(background);
+    std::thread worker([&] { background.run(); });
+    PeerLookup lookups(io, background, kControl, slow_identify);
+    int sv[2];
+    ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+    // The io thread's 10 ms tick (watchdog, watchers) goes on while the peer is looked up.
+    int ticks = 0;
+    bool done = false;
+    Peer got;
+    boost::asio::steady_timer timer(io);
+    std::function<void()> tick = [&] {
+        timer.expires_after(std::chrono::milliseconds(10));
+        timer.async_wait([&](boost::system::error_code ec) {
+            if (ec || done) return;
+            ++ticks;
+            tick();
+        });
+    };
+    tick();
+    lookups.identify(sv[0], [&](Peer p) {
+        got = std::move(p);
+        done = true;
+        timer.cancel();
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!done && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(10))
+        io.run_one_for(std::chrono::milliseconds(100));
+    ASSERT_TRUE(done);
+    EXPECT_EQ(got.uid, ::geteuid());
+    EXPECT_EQ(got.pid, ::getpid());
+    // 400 ms at one tick per 10 ms: 40, fewer on a loaded machine; none if the lookup had run
+    // on the io thread.
+    EXPECT_GE(ticks, 20) << "the io thread waited for the lookup";
+    guard.reset();
+    worker.join();
     ::close(sv[0]);
     ::close(sv[1]);
 }

@@ -190,12 +190,14 @@ TEST(CanPlantIo, MotorCommandThatCannotBeSentRaisesAnAlarmAndStopsRegulating) {
     // transducer's frames keep coming.
     ASSERT_EQ(::shutdown(r.peer->fd, SHUT_RD), 0);
     int ms = 0;
-    while (!r.sup.alarm(control::Alarm::pressure_lost) && ms < 500) {
+    while (!r.sup.alarm(control::Alarm::plant_io) && ms < 500) {
         r.peer->send(can::encode_pressure(r.peer->model.measured_pressure_pa(), r.peer->layout));
         r.rt->step_once();
         ++ms;
     }
-    EXPECT_LE(ms, 50);
+    EXPECT_LE(ms, 2);  // the next period
+    // Its own alarm: the transducer is fine, its frames still come.
+    EXPECT_FALSE(r.sup.alarm(control::Alarm::pressure_lost));
     EXPECT_GT(r.rt->plant_failures(), 0u);
     EXPECT_EQ(r.rt->last_plant_failure().fault, PlantFault::motor_send);
     EXPECT_EQ(r.rt->last_plant_failure().error, EPIPE);
@@ -221,7 +223,10 @@ TEST(CanPlantIo, EndOfStreamIsAFailureAndAPeriodStaysShort) {
     EXPECT_LT(took_s / ms, 0.001) << "a period took " << took_s / ms << " s";
     EXPECT_GT(r.io->receive_failures(), 0u);
     EXPECT_GT(r.rt->plant_failures(), 0u);
-    EXPECT_FALSE(last_sample(r).regulating);
+    EXPECT_TRUE(r.sup.alarm(control::Alarm::plant_io));
+    const RtSample s = last_sample(r);
+    EXPECT_FALSE(s.regulating);
+    EXPECT_NE(s.alarms & (1u << static_cast<unsigned>(control::Alarm::plant_io)), 0u);
 }
 
 TEST(CanPlantIo, ReadAndWriteReportTheirFailure) {

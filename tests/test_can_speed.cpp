@@ -35,11 +35,12 @@ can_frame mss(double kmh, std::uint8_t sa, j::Direction dir = j::Direction::forw
 }
 
 struct Pair {
-    Pair() {
+    explicit Pair(std::string message = "machine_selected", int source_address = 0x80) {
         int sv[2];
         EXPECT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv), 0);
         CanSpeedConfig c;
-        c.source_address = 0x80;
+        c.message = std::move(message);
+        c.source_address = source_address;
         src = std::make_unique<CanSpeedSource>(sv[0], c);
         peer = sv[1];
     }
@@ -185,4 +186,71 @@ TEST(CanSpeedSource, EndOfStreamIsAFailureAndAPollIsBounded) {
     EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(5));
     EXPECT_EQ(p.src->failures(), 1u);
     EXPECT_DOUBLE_EQ(r.t_s, 0.002);  // no new reading: the source goes stale
+}
+
+namespace {
+can_frame speed_frame(std::uint32_t pgn, double kmh, std::uint8_t sa, bool available = true) {
+    j::SpeedDistance m;
+    m.pgn = pgn;
+    m.source_address = sa;
+    m.speed_validity = available ? j::Validity::valid : j::Validity::not_available;
+    m.speed_mps = kmh / 3.6;
+    m.direction = j::Direction::forward;
+    return j::encode_speed_distance(m);
+}
+}  // namespace
+
+TEST(CanSpeedSource, AutoTakesTheBestMessageThereIsAndSaysWhich) {
+    // A tractor that sends wheel-based speed only: "auto" follows it, and status names it.
+    Pair p("auto", -1);
+    speed::Reading r;
+    p.send(speed_frame(j::kPgnWheelBasedSpeed, 7.0, 0x21));
+    p.src->poll(1.0, r);
+    EXPECT_TRUE(r.valid);
+    EXPECT_NEAR(r.kmh, 7.0, 0.004);
+    nlohmann::json st;
+    p.src->add_status(st);
+    EXPECT_EQ(st["speed_can"]["setting"], "auto");
+    EXPECT_EQ(st["speed_can"]["message"], "wheel");
+    EXPECT_EQ(st["speed_can"]["pgn"], j::kPgnWheelBasedSpeed);
+    EXPECT_EQ(st["speed_can"]["source_address"], 0x21);
+    // Machine Selected Speed appears: the better message takes over at once.
+    p.send(speed_frame(j::kPgnMachineSelectedSpeed, 8.0, 0x80));
+    p.send(speed_frame(j::kPgnWheelBasedSpeed, 7.1, 0x21));
+    p.src->poll(1.1, r);
+    EXPECT_NEAR(r.kmh, 8.0, 0.004);
+    p.src->add_status(st);
+    EXPECT_EQ(st["speed_can"]["message"], "machine_selected");
+    EXPECT_EQ(st["speed_can"]["source_address"], 0x80);
+}
+
+TEST(CanSpeedSource, ASecondEcuWithoutASpeedDoesNotKnockOutTheOneThatHasIt) {
+    // Valid wheel-based speed from SA 0xF0 every 100 ms, "not available" from SA 0x31 every
+    // 500 ms, for 10 s, through the selector as the loop runs it: the speed never drops out.
+    Pair p("wheel", -1);
+    speed::SelectorParams sp{{{speed::Source::can, 0.3}, {speed::Source::fixed, 1e9}}, 5.0};
+    speed::Selector sel(sp);
+    speed::Readings readings{};
+    int without = 0, fallbacks = 0;
+    for (int ms = 0; ms < 10000; ++ms) {
+        const double t = ms * 1e-3;
+        if (ms % 100 == 0) p.send(speed_frame(j::kPgnWheelBasedSpeed, 8.0, 0xF0));
+        if (ms % 500 == 250) p.send(speed_frame(j::kPgnWheelBasedSpeed, 0.0, 0x31, false));
+        p.src->poll(t, readings[static_cast<std::size_t>(speed::Source::can)]);
+        const auto s = sel.step(t, readings);
+        if (ms > 0 && (!s.has_speed || std::abs(s.kmh - 8.0) > 0.01)) ++without;
+        if (s.fallback) ++fallbacks;
+    }
+    EXPECT_EQ(without, 0);
+    EXPECT_EQ(fallbacks, 0);
+    nlohmann::json st;
+    p.src->add_status(st);
+    EXPECT_EQ(st["speed_can"]["source_address"], 0xF0);
+    // The one followed stops: no speed comes, the other having none to give.
+    speed::Reading r;
+    for (int k = 0; k < 3; ++k) {
+        p.send(speed_frame(j::kPgnWheelBasedSpeed, 0.0, 0x31, false));
+        p.src->poll(11.0 + k, r);
+    }
+    EXPECT_FALSE(r.valid);
 }

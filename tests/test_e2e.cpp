@@ -127,7 +127,10 @@ TEST(E2E, ReadOnlyPeerReadsButIsRefusedEveryWrite) {
 }
 
 TEST(E2E, SixtyFourClientsWatchingWhileTheLoopKeepsItsPeriod) {
-    DaemonProcess d;
+    // The loop as the shipped unit runs it (SCHED_FIFO, mlockall; needs root): what 64 watchers
+    // must not disturb is the real-time loop. As a normal thread on a loaded 2-core machine it
+    // misses as many periods with no watcher at all (docs/BENCHMARKS.md).
+    DaemonProcess d("", {}, {}, "", {}, ::geteuid() == 0);
     Client ctl(d.socket());
     const json st0 = ctl.request({{"class", "status"}});
     std::vector<std::unique_ptr<Client>> watchers;
@@ -252,7 +255,7 @@ TEST(E2E, MissingCanInterfaceIsNamed) {
     // This machine has no CAN: the real SocketCAN path must fail with the interface named.
     const std::string dir = sprayd::test::make_temp_dir();
     std::ofstream(dir + "/can.toml")
-        << "[plant_io]\nbackend = \"can\"\n[can]\ninterface = \"can7\"\n";
+        << "[plant_io]\nbackend = \"can\"\n[can]\ninterface = \"can7\"\ninterface_wait_s = 1.5\n";
     std::string out, err;
     EXPECT_EQ(sprayd::test::run_command(
                   {SPRAYD_BIN_DIR "/sprayd", "--no-rt", "--config", dir + "/can.toml", "--socket",
@@ -260,6 +263,10 @@ TEST(E2E, MissingCanInterfaceIsNamed) {
                   &out, &err, dir),
               1);
     EXPECT_NE(err.find("can7"), std::string::npos) << err;
+    // Not at once: a bounded wait for the adapter, said when it starts and when it ends.
+    EXPECT_NE(err.find("CAN interface can7 is not there yet"), std::string::npos) << err;
+    EXPECT_NE(err.find("waiting up to 1.5 s for it"), std::string::npos) << err;
+    EXPECT_NE(err.find("s for it, [can] interface_wait_s"), std::string::npos) << err;
     std::filesystem::remove_all(dir);
 }
 

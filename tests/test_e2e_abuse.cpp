@@ -7,6 +7,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -197,9 +198,29 @@ TEST(Abuse, TenThousandConnectsAndDisconnects) {
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("10000 connects in %.2f s (%d accepted by the kernel)\n", s, connected);
-    std::this_thread::sleep_for(300ms);
-    w.after = status(r);
+    EXPECT_EQ(connected, 10000);
+    // The daemon may still be taking the last of them from the kernel's backlog (each peer is
+    // looked up off the io thread, one after the other): every one must be let go, however
+    // loaded the machine, within a bound.
+    const auto t1 = std::chrono::steady_clock::now();
+    do {
+        std::this_thread::sleep_for(100ms);
+        w.after = status(r);
+    } while (w.after.value("clients", -1) != 1 && std::chrono::steady_clock::now() - t1 < 10s);
+    std::printf("all let go %.2f s after the last close\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
     EXPECT_EQ(w.after["clients"], 1) << "every closed connection was let go";
+    // The machine's own rate, taken on both sides of the storm: on a shared machine it moves
+    // from second to second, and one second before is not enough to judge a storm of one or
+    // two. The storm must still cost no more than what the machine does on its own then.
+    const json quiet0 = status(r);
+    std::this_thread::sleep_for(2s);
+    const json quiet1 = status(r);
+    const double qc = quiet1["rt"]["cycles"].get<double>() - quiet0["rt"]["cycles"].get<double>();
+    const double qm =
+        quiet1["rt"]["overruns"].get<double>() - quiet0["rt"]["overruns"].get<double>();
+    std::printf("idle rate after the storm %.1f %%\n", qc > 0 ? 100.0 * qm / qc : 0.0);
+    if (qc > 0) w.idle = std::max(w.idle, qm / qc);
     expect_unharmed(d, w, kRssLimitKiB, "10000 connects");
 }
 

@@ -15,6 +15,7 @@
 
 #include "client.hpp"
 #include "daemon_process.hpp"
+#include "raw_client.hpp"
 #include "history/schema.hpp"
 #include "history/sqlite.hpp"
 
@@ -380,4 +381,112 @@ TEST(HistoryE2E, AnIntervalOverTheRawSamplesIsExportedInBoundedSteps) {
     EXPECT_EQ(n, 300000) << out;
     EXPECT_LE(rows.size(), 2u);  // an interval's edge may fall inside the range
     EXPECT_LT(took_s, 30.0);
+}
+
+namespace {
+// Frames in the WAL and frames a checkpoint could copy back into the database now: a reader
+// holding an old snapshot keeps the difference from being copied (and the WAL from restarting).
+struct WalState {
+    std::int64_t log = 0, checkpointed = 0;
+};
+WalState checkpoint_passive(const std::string& db) {
+    h::Db c(db, SQLITE_OPEN_READWRITE);
+    WalState best{0, 0};
+    bool have = false;
+    for (int attempt = 0; attempt < 5; ++attempt) {  // the daemon's own checkpoint may be busy
+        h::Stmt st(c, "PRAGMA wal_checkpoint(PASSIVE)");
+        if (st.step() && st.int64(0) == 0) {
+            const WalState w{st.int64(1), st.int64(2)};
+            if (!have || w.log - w.checkpointed < best.log - best.checkpointed) best = w;
+            have = true;
+        }
+        std::this_thread::sleep_for(100ms);
+    }
+    return best;
+}
+}  // namespace
+
+TEST(HistoryE2E, AnExportReadSlowlyHoldsNoReadTransactionAndTheWalStaysBounded) {
+    // 100 000 samples an hour old, exported raw by a client that takes the header and then
+    // reads nothing for 6 s while sprayd stores 1000 samples a second: between chunks the
+    // export must hold no read transaction, so checkpoints go on and the WAL does not grow.
+    const std::string dir = sprayd::test::make_temp_dir();
+    const std::string db = dir + "/history.db";
+    const std::string cfg = config_with({{"sample_hz = 100", "sample_hz = 1000"},
+                                         {"slow_client_timeout_s = 5.0",
+                                          "slow_client_timeout_s = 60.0"}});
+    { DaemonProcess first(cfg, {}, {}, db); }
+    const std::int64_t t0 = now_ms() - 3600 * 1000;
+    {
+        h::Db w(db, SQLITE_OPEN_READWRITE);
+        w.exec("WITH RECURSIVE k(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM k WHERE i < 99999) "
+               "INSERT OR IGNORE INTO samples (t_ms, pressure_bar, setpoint_bar, speed_kmh, "
+               "valve_deg, voltage_v, mode, sections, target_rate_lha, actual_rate_lha) SELECT " +
+               std::to_string(t0) + " + 10 * i, 3.0, 3.0, 8.0, 71.4, 0.5, 3, 63, 200, 199.5 FROM k");
+    }
+    DaemonProcess d(cfg, {}, {}, db);
+    sprayd::test::Raw slow(d.socket());
+    ASSERT_TRUE(slow.ok);
+    slow.line();  // the banner
+    slow.send(json({{"class", "export"},
+                    {"id", 1},
+                    {"table", "samples"},
+                    {"from", h::iso_ms(t0)},
+                    {"to", h::iso_ms(t0 + 1000000)}})
+                  .dump() +
+              "\n");
+    const json head = json::parse(slow.line(), nullptr, false);
+    ASSERT_EQ(head.value("class", ""), "export") << head.dump();
+    ASSERT_EQ(head["source_rows"], 100000);
+    // Now the client is slow: sprayd holds a chunk it cannot send, and stores samples.
+    std::this_thread::sleep_for(1s);
+    const WalState before = checkpoint_passive(db);
+    std::this_thread::sleep_for(5s);
+    const WalState after = checkpoint_passive(db);
+    const auto wal_bytes = fs::file_size(db + "-wal");
+    std::printf("WAL while the export waits: %lld frames (%lld not checkpointable) after 1 s, "
+                "%lld frames (%lld not checkpointable) after 6 s; %lld bytes\n",
+                static_cast<long long>(before.log),
+                static_cast<long long>(before.log - before.checkpointed),
+                static_cast<long long>(after.log),
+                static_cast<long long>(after.log - after.checkpointed),
+                static_cast<long long>(wal_bytes));
+    // A held snapshot would leave 5 s of samples (hundreds of frames) uncopyable; without one
+    // only the commit racing the checkpoint can be.
+    EXPECT_LT(after.log - after.checkpointed, 20);
+    // The export then completes, every row once, in order.
+    std::int64_t rows = 0, last_t = -1;
+    bool ordered = true;
+    for (;;) {
+        const std::string l = slow.line(10000);
+        ASSERT_FALSE(l.empty()) << "the export stopped after " << rows << " rows";
+        const json m = json::parse(l, nullptr, false);
+        if (m.value("class", "") == "export_end") {
+            EXPECT_EQ(m["rows"], 100000) << m.dump();
+            break;
+        }
+        ASSERT_EQ(m.value("class", ""), "rows") << l.substr(0, 200);
+        for (const auto& r : m["rows"]) {
+            const std::int64_t t = *h::parse_time_ms(r[0].get<std::string>());
+            ordered = ordered && t > last_t;
+            last_t = t;
+            ++rows;
+        }
+    }
+    EXPECT_EQ(rows, 100000);
+    EXPECT_TRUE(ordered);
+}
+
+TEST(HistoryE2E, StatusShowsTheBackgroundIntegrityCheck) {
+    DaemonProcess d;
+    Client c(d.socket());
+    std::string check;
+    EXPECT_TRUE(wait_for(
+        [&] {
+            const json st = c.request({{"class", "status"}});
+            check = st["history"].value("integrity_check", "");
+            return check == "ok";
+        },
+        20s))
+        << "integrity_check: \"" << check << "\"";
 }

@@ -311,6 +311,42 @@ TEST(RtLoop, AnEventQueueOverflowIsCountedAndTheAlarmsToldAgain) {
                                                      RtEvent::Kind::alarm_cleared}));
 }
 
+TEST(RtLoop, AfterAnOverflowTheSpeedSourceIsToldAsItIsNow) {
+    // Room for one event and no draining from 0.2 s to 2.5 s: the change to the typed speed
+    // (1.5 s) takes the place, the change back to the simulated one (2 s) finds the queue
+    // full. In the first period with room the io thread must hear the source as it is now.
+    sim::Scenario sc;
+    sc.speed = {{0.0, 8.0}};
+    sc.faults = {{1.0, 1.0, sim::FaultKind::speed_lost}};
+    test::LoopRig rig(sc, RtLoop::sim_speed(), nullptr, 1);
+    RtLoop& rt = *rig.loop;
+    rt.push_command({RtCommand::Kind::set_speed, 0, 5.0, 0, 0});
+    std::vector<RtEvent> events;
+    auto drain = [&] { rt.drain_events([&](const RtEvent& e) { events.push_back(e); }); };
+    for (int k = 0; k < 200; ++k) {
+        rt.step_once();
+        drain();
+    }
+    // Where the source starts (the scenario's speed) is no change: no event.
+    const auto sim_source = static_cast<std::uint32_t>(speed::Source::sim);
+    std::uint32_t told = sim_source;
+    auto last_source = [&] {
+        for (const auto& e : events)
+            if (e.kind == RtEvent::Kind::speed_source_changed) told = e.value;
+        events.clear();
+        return told;
+    };
+    ASSERT_EQ(last_source(), sim_source);
+    for (int k = 0; k < 2300; ++k)
+        rt.step_once();
+    drain();
+    EXPECT_EQ(last_source(), static_cast<std::uint32_t>(speed::Source::fixed));
+    EXPECT_GE(rt.events_dropped(), 2u);  // the change back and the fallback alarm's raise
+    rt.step_once();
+    drain();
+    EXPECT_EQ(last_source(), sim_source) << "the source was left as the io thread last heard it";
+}
+
 // A section switched through the command queue reaches the plant and the controller in the same
 // period, so that a controller can react before the pressure does.
 namespace {

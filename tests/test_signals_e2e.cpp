@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 
@@ -72,8 +73,55 @@ TEST(Signals, HangupIsAReloadRequestAndNeverStops) {
     const json st = c.request({{"class", "status"}});
     EXPECT_EQ(st["mode"], "manual");  // nothing changed
     EXPECT_EQ(st["sections"][0], true);
-    EXPECT_NE(d.log().find("SIGHUP: reload requested"), std::string::npos) << d.log();
+    EXPECT_NE(d.log().find("SIGHUP: reloading the configuration"), std::string::npos) << d.log();
+    EXPECT_NE(d.log().find("has no change"), std::string::npos) << d.log();
     expect_safe_stop(d, SIGTERM, 0);
+}
+
+namespace {
+template <class F>
+bool eventually(F&& ok) {
+    for (int i = 0; i < 200; ++i) {
+        if (ok()) return true;
+        std::this_thread::sleep_for(20ms);
+    }
+    return false;
+}
+}  // namespace
+
+TEST(Signals, HangupAppliesWhatCanChangeLiveNamesTheRestAndKeepsAnInvalidFile) {
+    const std::string base = "[gains]\nh_max_s = 0.23\n[history]\nmax_backlog_s = 600\n";
+    DaemonProcess d(base);
+    const std::string file = d.dir() + "/sprayd.toml";
+    Client c(d.socket());
+    const double e_max0 = c.request({{"class", "status"}})["gain_bound"]["E_max"].get<double>();
+    // A delay bound that can change live, and the history's backlog that cannot.
+    std::ofstream(file) << "[gains]\nh_max_s = 0.3\n[history]\nmax_backlog_s = 300\n";
+    ASSERT_EQ(::kill(d.pid(), SIGHUP), 0);
+    ASSERT_TRUE(eventually([&] { return d.log().find("reload: applied") != std::string::npos; }))
+        << d.log();
+    json st = c.request({{"class", "status"}});
+    EXPECT_LT(st["gain_bound"]["E_max"].get<double>(), e_max0);  // pi/(2 h_max): smaller
+    EXPECT_NE(d.log().find("reload: applied gains.h_max_s = 0.3 (was 0.23)"), std::string::npos)
+        << d.log();
+    EXPECT_NE(d.log().find("applied only by a restart (systemctl restart sprayd): "
+                           "history.max_backlog_s"),
+              std::string::npos)
+        << d.log();
+    // Recorded in the history (committed within the writer's interval).
+    EXPECT_TRUE(eventually([&] { return last_event(d.db(), "config") == " -> reloaded"; }))
+        << last_event(d.db(), "config");
+    // An invalid file: the running configuration stays, and the log says why.
+    std::ofstream(file) << "[gains]\nh_max_s = -1\n";
+    ASSERT_EQ(::kill(d.pid(), SIGHUP), 0);
+    ASSERT_TRUE(eventually(
+        [&] { return d.log().find("reload: the configuration was not changed") != std::string::npos; }))
+        << d.log();
+    EXPECT_NE(d.log().find("gains.h_max_s"), std::string::npos);
+    st = c.request({{"class", "status"}});
+    EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), 3.14159265 / (2 * 0.3), 1e-3);
+    EXPECT_EQ(st["mode"], "off");
+    EXPECT_EQ(d.stop(SIGTERM), 0);
 }
 
 TEST(Signals, TermAndIntStopSafelyWithStatusZero) {

@@ -116,3 +116,26 @@ TEST(SpeedSelector, NoSourceAtAll) {
     EXPECT_EQ(parse_source("gpsd"), Source::gpsd);
     EXPECT_FALSE(parse_source("radar").has_value());
 }
+
+TEST(SpeedSelector, ATypedSpeedNobodyTypedIsNoLoss) {
+    // The simulated sprayer without a scenario: only the typed speed, and nothing typed yet.
+    SelectorParams p;
+    p.order = {{Source::fixed, 1e9}};
+    Selector sel(p);
+    Feed f;
+    Selection s = sel.step(1.0, f.r);
+    EXPECT_FALSE(s.has_speed);
+    EXPECT_FALSE(s.fallback);
+    f.set(Source::fixed, 2.0, 6.0);
+    s = sel.step(2.0, f.r);
+    EXPECT_EQ(s.active, Source::fixed);
+    EXPECT_FALSE(s.fallback);
+    // Ahead of a source that was seen and went: that one is lost, typed speed or not.
+    SelectorParams q;
+    q.order = {{Source::fixed, 1e9}, {Source::sim, 0.5}};
+    Selector sel2(q);
+    Feed g;
+    g.set(Source::sim, 0.0, 8.0);
+    EXPECT_FALSE(sel2.step(0.0, g.r).fallback);
+    EXPECT_TRUE(sel2.step(1.0, g.r).fallback);  // sim stale, nothing typed
+}

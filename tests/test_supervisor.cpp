@@ -30,8 +30,10 @@ struct Rig {
     Rig() : sup(SafetyParams{}, RegulationParams{}, sprayd::rate::NozzleRating{}) {
         sup.set_controller(&ctl);
     }
-    SupervisorOutput step(double bar, bool fresh = true, double kmh = 0, bool speed = false) {
+    SupervisorOutput step(double bar, bool fresh = true, double kmh = 0, bool speed = false,
+                          bool plant_ok = true) {
         SupervisorInput in;
+        in.plant_ok = plant_ok;
         in.t_s = t;
         in.pressure_pa = bar * 1e5;
         in.pressure_fresh = fresh;
@@ -298,4 +300,58 @@ TEST(Supervisor, OffTargetWhenThePressureStaysFarFromTheSetPoint) {
     for (int k = 0; k < 8000; ++k)
         r.step(1.0 + 1e-4 * (k % 2));
     EXPECT_FALSE(r.sup.alarm(Alarm::off_target));
+}
+
+TEST(Supervisor, APlantThatCannotBeCommandedRaisesPlantIoAndHoldsTheValve) {
+    Rig r;
+    r.sup.set_mode(Mode::pressure);
+    for (int k = 0; k < 100; ++k)
+        ASSERT_TRUE(r.step(2.0).regulating);
+    // The motor command could not be sent: the transducer still reads, nothing else is wrong.
+    const auto out = r.step(2.0, true, 0, false, false);
+    EXPECT_TRUE(r.sup.alarm(Alarm::plant_io));
+    EXPECT_FALSE(r.sup.alarm(Alarm::pressure_lost));
+    EXPECT_EQ(alarm_code(Alarm::plant_io), "plant_io");
+    EXPECT_NE(alarm_message(Alarm::plant_io).find("regulation stopped"), std::string_view::npos);
+    EXPECT_FALSE(out.regulating);
+    EXPECT_EQ(out.voltage_v, 0.0);
+    // Overpressure still drives open: the command may get through.
+    for (int k = 0; k < 10; ++k)
+        r.step(6.8, true, 0, false, false);
+    EXPECT_LT(r.step(6.8, true, 0, false, false).voltage_v, 0.0);
+    for (int k = 0; k < 200; ++k)
+        r.step(2.0);
+    EXPECT_FALSE(r.sup.alarm(Alarm::plant_io));
+    EXPECT_TRUE(r.step(2.0).regulating);
+}
+
+TEST(Supervisor, SafetyAlarmsLatchUntilAcknowledgedTheirActionDoesNot) {
+    Rig r;
+    r.sup.set_mode(Mode::manual);
+    for (int k = 0; k < 20; ++k)
+        r.step(6.8);
+    ASSERT_TRUE(r.sup.alarm(Alarm::overpressure));
+    const auto bit = 1u << static_cast<unsigned>(Alarm::overpressure);
+    // The pressure comes down: the drive open stops, the alarm stays shown.
+    SupervisorOutput out;
+    for (int k = 0; k < 300; ++k)
+        out = r.step(3.0);
+    EXPECT_FALSE(r.sup.alarm(Alarm::overpressure));
+    EXPECT_EQ(out.voltage_v, 0.0);
+    EXPECT_NE(r.sup.shown_alarms() & bit, 0u);
+    EXPECT_NE(r.sup.latched_alarms() & bit, 0u);
+    r.sup.acknowledge();
+    EXPECT_EQ(r.sup.shown_alarms() & bit, 0u);
+    // An alarm still active when acknowledged stays, and latches again.
+    for (int k = 0; k < 20; ++k)
+        r.step(6.8);
+    r.sup.acknowledge();
+    EXPECT_NE(r.sup.shown_alarms() & bit, 0u);
+    for (int k = 0; k < 300; ++k)
+        r.step(3.0);
+    EXPECT_NE(r.sup.latched_alarms() & bit, 0u);
+    // Alarms that are not about safety come and go with their condition.
+    EXPECT_FALSE(is_safety_alarm(Alarm::too_fast));
+    EXPECT_FALSE(is_safety_alarm(Alarm::speed_fallback));
+    EXPECT_TRUE(is_safety_alarm(Alarm::plant_io));
 }

@@ -43,6 +43,8 @@ std::string_view alarm_code(Alarm a) {
             return "speed_fallback";
         case Alarm::off_target:
             return "off_target";
+        case Alarm::plant_io:
+            return "plant_io";
         case Alarm::count:
             break;
     }
@@ -74,6 +76,10 @@ std::string_view alarm_message(Alarm a) {
         case Alarm::off_target:
             return "Pressure off target: regulating, it has stayed far from the set-point for "
                    "seconds. Check for blocked nozzles or filters, the pump and the valve.";
+        case Alarm::plant_io:
+            return "The plant's bus failed (the motor command could not be sent, or the bus "
+                   "could not be read): regulation stopped, valve holds. Check the CAN cable, "
+                   "the interface (ip link) and the motor driver.";
         case Alarm::count:
             break;
     }
@@ -100,9 +106,23 @@ void Supervisor::set_controller(Controller* c) {
     was_regulating_ = false;  // the next regulating period starts it afresh: bumpless
 }
 
+bool is_safety_alarm(Alarm a) {
+    switch (a) {
+        case Alarm::overpressure:
+        case Alarm::pressure_lost:
+        case Alarm::pressure_out_of_range:
+        case Alarm::pressure_stuck:
+        case Alarm::plant_io:
+            return true;
+        default:
+            return false;
+    }
+}
+
 void Supervisor::raise(Alarm a, bool on, double t) {
     const auto bit = 1u << static_cast<unsigned>(a);
-    if (on && !(alarms_ & bit)) since_[static_cast<std::size_t>(a)] = t;
+    if (on && !(alarms_ & bit) && !(latched_ & bit)) since_[static_cast<std::size_t>(a)] = t;
+    if (on && is_safety_alarm(a)) latched_ |= bit;
     alarms_ = on ? (alarms_ | bit) : (alarms_ & ~bit);
 }
 
@@ -156,6 +176,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     SupervisorOutput out;
     const double t = in.t_s;
     const bool signal = signal_ok(in);
+    raise(Alarm::plant_io, !in.plant_ok, t);
     raise(Alarm::speed_fallback, in.speed_fallback, t);
     // The speed the rate follows, filtered (a first-order lag).
     const double v_in = in.speed_valid ? in.speed_kmh : 0.0;
@@ -223,7 +244,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     double u = 0.0;
     if (alarm(Alarm::overpressure)) {
         u = -safe_.open_voltage_v;  // drive open
-    } else if (!signal) {
+    } else if (!signal || !in.plant_ok) {
         u = 0.0;  // regulation stops, the valve holds
     } else if (want_regulation && controller_ != nullptr) {
         if (!was_regulating_) controller_->reset(in.pressure_pa);

@@ -28,9 +28,13 @@ enum class Alarm : std::uint8_t {
     too_slow,
     speed_fallback,  // the preferred speed source is lost: another one (or none) is used
     off_target,      // regulating, but the pressure stays far from the set-point
+    plant_io,        // the plant's bus failed: the motor command or the pressure not sent/read
     count
 };
 inline constexpr std::size_t kAlarmCount = static_cast<std::size_t>(Alarm::count);
+/// The safety alarms: shown (latched) after their condition has gone, until acknowledged, as a
+/// console does. The others come and go with their condition.
+bool is_safety_alarm(Alarm a);
 std::string_view alarm_code(Alarm a);
 std::string_view alarm_message(Alarm a);
 
@@ -71,6 +75,7 @@ struct SupervisorInput {
     int nozzles_total = 0;
     int nozzles_for_sections = 0;  // open nozzles if the applied sections are open
     bool speed_fallback = false;   // the speed comes from a fallback source, or from none
+    bool plant_ok = true;  // the plant's last read and last write succeeded (plant_io otherwise)
 };
 
 struct SupervisorOutput {
@@ -103,7 +108,16 @@ class Supervisor {
     double pressure_setpoint_bar() const { return setpoint_bar_; }
     double rate_lha() const { return rate_lha_; }
     std::uint32_t sections() const { return sections_; }
+    /// The alarms whose condition holds now (what the safety functions act on).
     std::uint32_t alarms() const { return alarms_; }
+    /// What the operator is shown: the active alarms and the safety alarms latched since,
+    /// until acknowledge().
+    std::uint32_t shown_alarms() const { return alarms_ | latched_; }
+    /// Latched safety alarms that are not active (and so would be gone but for the latch).
+    std::uint32_t latched_alarms() const { return latched_ & ~alarms_; }
+    /// The operator has seen them: latched alarms whose condition has gone are cleared; an
+    /// alarm still active stays (and latches again).
+    void acknowledge() { latched_ &= alarms_; }
     bool alarm(Alarm a) const { return (alarms_ >> static_cast<unsigned>(a)) & 1u; }
     /// When each active alarm was raised (loop time).
     double alarm_since(Alarm a) const { return since_[static_cast<std::size_t>(a)]; }
@@ -122,6 +136,7 @@ class Supervisor {
     double rate_lha_ = 200.0;
     std::uint32_t sections_ = 0;
     std::uint32_t alarms_ = 0;
+    std::uint32_t latched_ = 0;  // safety alarms raised since the last acknowledge()
     std::array<double, kAlarmCount> since_{};
     bool was_regulating_ = false;
     double jog_until_s_ = -1.0;

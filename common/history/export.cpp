@@ -157,25 +157,58 @@ Cursor::Cursor(Db& db, const Query& q) : db_(db), q_(q) {
             columns_ = event_columns();
             from_table_ = "events";
             st_ = Stmt(db_,
-                       "SELECT t_ms, kind, actor, old, new, note FROM events WHERE t_ms >= ?1 AND "
-                       "t_ms < ?2 ORDER BY t_ms, id");
+                       "SELECT t_ms, kind, actor, old, new, note, id FROM events WHERE t_ms >= ?1 "
+                       "AND t_ms < ?2 AND NOT (t_ms = ?3 AND id <= ?4) ORDER BY t_ms, id");
+            id_column_ = 6;
             break;
         case Table::alarms:
             columns_ = alarm_columns();
             from_table_ = "alarms";
             st_ = Stmt(db_,
-                       "SELECT raised_ms, code, cleared_ms, cleared_by, message FROM alarms WHERE "
-                       "raised_ms >= ?1 AND raised_ms < ?2 ORDER BY raised_ms, id");
+                       "SELECT raised_ms, code, cleared_ms, cleared_by, message, id FROM alarms WHERE "
+                       "raised_ms >= ?1 AND raised_ms < ?2 AND NOT (raised_ms = ?3 AND id <= ?4) "
+                       "ORDER BY raised_ms, id");
+            id_column_ = 5;
             break;
         case Table::jobs:
             columns_ = job_columns();
             from_table_ = "jobs";
             st_ = Stmt(db_,
-                       "SELECT started_ms, stopped_ms, name, area_ha, volume_l FROM jobs WHERE "
-                       "started_ms >= ?1 AND started_ms < ?2 ORDER BY started_ms, id");
+                       "SELECT started_ms, stopped_ms, name, area_ha, volume_l, id FROM jobs WHERE "
+                       "started_ms >= ?1 AND started_ms < ?2 AND NOT (started_ms = ?3 AND id <= "
+                       "?4) ORDER BY started_ms, id");
+            id_column_ = 5;
             break;
     }
-    st_.bind(1, q.from_ms).bind(2, q.to_ms);
+    keyed_by_id_ = q.table != Table::samples;
+    bind_range();
+}
+
+void Cursor::bind_range() {
+    if (!keyed_by_id_) {  // the samples' tables: the time is the key
+        st_.bind(1, key_t_ms_ == kNoKey ? q_.from_ms : std::max(q_.from_ms, key_t_ms_ + 1));
+        st_.bind(2, q_.to_ms);
+        return;
+    }
+    st_.bind(1, std::max(q_.from_ms, key_t_ms_)).bind(2, q_.to_ms);
+    st_.bind(3, key_t_ms_).bind(4, key_id_);
+}
+
+bool Cursor::step() {
+    if (suspended_) {
+        suspended_ = false;
+        bind_range();
+    }
+    if (!st_.step()) return false;
+    key_t_ms_ = st_.int64(0);
+    if (keyed_by_id_) key_id_ = st_.int64(id_column_);
+    return true;
+}
+
+void Cursor::suspend() {
+    if (done_ || suspended_) return;
+    st_.reset();
+    suspended_ = true;
 }
 
 std::int64_t Cursor::source_rows() {
@@ -191,7 +224,7 @@ std::int64_t Cursor::source_rows() {
 bool Cursor::next(json& row) {
     if (paused()) return false;
     if (q_.table == Table::samples && q_.every_ms > 0) return next_bucket(row);
-    if (done_ || !st_.step()) {
+    if (done_ || !step()) {
         done_ = true;
         return false;
     }
@@ -241,7 +274,7 @@ bool Cursor::next_bucket(json& row) {
     };
     while (!done_) {
         if (paused()) return false;
-        if (!st_.step()) {
+        if (!step()) {
             done_ = true;
             if (have_bucket_) {
                 have_bucket_ = false;

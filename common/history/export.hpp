@@ -54,9 +54,17 @@ class Cursor {
     bool paused() const { return !done_ && rows_read_ >= read_limit_; }
     /// Stored rows read so far.
     std::int64_t rows_read() const { return rows_read_; }
+    /// Ends the read transaction between two steps (a WAL reader holds back checkpoints for
+    /// as long as it stays open); the next call of next() goes on after the last row read.
+    /// Rows written meanwhile past that row are read too: a suspended export is no snapshot.
+    void suspend();
 
   private:
     bool next_bucket(nlohmann::json& row);
+    bool step();
+    void bind_range();
+
+    static constexpr std::int64_t kNoKey = std::numeric_limits<std::int64_t>::min();
 
     Db& db_;
     Query q_;
@@ -72,6 +80,11 @@ class Cursor {
         std::int64_t mode = 0, sections = 0;
     } bucket_;
     bool have_bucket_ = false, done_ = false;
+    // Where a suspended cursor goes on: the last row's time and, where times can repeat
+    // (events, alarms, jobs), its id.
+    bool keyed_by_id_ = false, suspended_ = false;
+    int id_column_ = 0;
+    std::int64_t key_t_ms_ = kNoKey, key_id_ = kNoKey;
     std::int64_t row_t_ms_ = 0;
     std::int64_t rows_read_ = 0;
     std::int64_t read_limit_ = std::numeric_limits<std::int64_t>::max();

@@ -82,7 +82,16 @@ Selection Selector::step(double now_s, const Readings& latest) {
     sel.has_speed = chosen.has_value();
     sel.active = chosen;
     sel.changed = started_ && chosen != active_;
-    sel.fallback = !p_.order.empty() && chosen != p_.order.front().source;
+    // The preferred source is the first configured, but a typed speed (fixed) that nobody has
+    // typed yet is not lost: nobody is expected to type one, and its absence is no alarm.
+    const SourceSetting* preferred = nullptr;
+    for (const auto& s : p_.order) {
+        if (s.source == Source::fixed && !track_[static_cast<std::size_t>(s.source)].ever)
+            continue;
+        preferred = &s;
+        break;
+    }
+    sel.fallback = preferred != nullptr && chosen != preferred->source;
     active_ = chosen;
     started_ = true;
     return sel;

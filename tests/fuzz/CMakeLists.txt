@@ -28,5 +28,6 @@ sprayd_fuzz(scenario)
 sprayd_fuzz(config ${PROJECT_SOURCE_DIR}/daemon/daemon_config.cpp)
 target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
 target_include_directories(fuzz_config SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
-# The request dispatcher (the daemon's table of requests) goes here as sprayd_fuzz(dispatch)
-# with fuzz_dispatch.cpp and corpus/dispatch/, linking sprayd_daemon.
+# The request dispatcher: a real session and the daemon's request table and handlers.
+sprayd_fuzz(dispatch)
+target_link_libraries(fuzz_dispatch PRIVATE sprayd_daemon)
