@@ -32,6 +32,14 @@ if(SPRAYD_WERROR)
   target_compile_options(sprayd_warnings INTERFACE -Werror)
 endif()
 
+# Hardening, as Debian builds its packages: fortified libc calls, stack protector, full RELRO
+# and immediate binding (the compiler's default PIE stays).
+option(SPRAYD_HARDEN "Build with _FORTIFY_SOURCE=2, -fstack-protector-strong and -z relro -z now" ON)
+if(SPRAYD_HARDEN AND NOT SPRAYD_FUZZ)
+  add_compile_options(-fstack-protector-strong $<$<NOT:$<CONFIG:Debug>>:-D_FORTIFY_SOURCE=2>)
+  add_link_options(LINKER:-z,relro LINKER:-z,now)
+endif()
+
 if(SPRAYD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -58,6 +66,8 @@ if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
 endif()
 include(GNUInstallDirs)
 
+# Everything installs into the sprayd package but spraybench (bench/), a package of its own.
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME sprayd)
 add_subdirectory(common)
 add_subdirectory(common/history)
 add_subdirectory(daemon)
@@ -79,24 +89,4 @@ configure_file(systemd/sprayd.service.in ${CMAKE_BINARY_DIR}/systemd/sprayd.serv
 install(FILES ${CMAKE_BINARY_DIR}/systemd/sprayd.service DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
 install(FILES systemd/sprayd.sysusers DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d RENAME sprayd.conf)
 install(FILES systemd/sprayd.tmpfiles DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/tmpfiles.d RENAME sprayd.conf)
-install(FILES etc/sprayd.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/sprayd)
-install(DIRECTORY etc/scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/sprayd)
-install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
-install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
-
-set(CPACK_GENERATOR DEB)
-set(CPACK_PACKAGE_NAME sprayd)
-set(CPACK_PACKAGE_VENDOR "sprayd")
-set(CPACK_PACKAGE_CONTACT "sprayd maintainers <root@localhost>")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Boom-pressure controller for agricultural sprayers")
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
-set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
-set(CPACK_DEBIAN_PACKAGE_SECTION misc)
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
-    ${CMAKE_SOURCE_DIR}/packaging/conffiles
-    ${CMAKE_SOURCE_DIR}/packaging/postinst
-    ${CMAKE_SOURCE_DIR}/packaging/prerm
-    ${CMAKE_SOURCE_DIR}/packaging/postrm)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
-include(CPack)
+include(packaging/packaging.cmake)

@@ -3,4 +3,4 @@ add_executable(spraybench spraybench.cpp sim_command.cpp control_command.cpp mic
                           history_command.cpp)
 target_link_libraries(spraybench PRIVATE sprayd_common sprayd_history sprayd_client CLI11::CLI11 benchmark::benchmark
                                          sprayd_warnings)
-install(TARGETS spraybench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS spraybench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT spraybench)

@@ -11,6 +11,7 @@
 #include "micro.hpp"
 #include "rt_command.hpp"
 #include "sim_command.hpp"
+#include "version.hpp"
 
 int main(int argc, char** argv) {
     // `micro` hands everything after it to Google Benchmark (--benchmark_filter=... etc.).
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
 
     CLI::App app{"spraybench: control quality, simulation speed and system benchmarks of sprayd"};
     app.require_subcommand(1);
+    app.set_version_flag("--version", "spraybench " + std::string(sprayd::release()));
     sprayd::bench::SimOptions sim;
     sprayd::bench::add_sim_command(app, sim);
     sprayd::bench::ControlOptions control;
@@ -43,7 +45,8 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
         if (app.got_subcommand("history")) return sprayd::bench::run_history(history);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // CLI11's own codes (105...) are not sprayd's: a usage error is 2, as for sprayctl.
+        return app.exit(e) == 0 ? 0 : 2;
     } catch (const sprayd::config::ConfigError& e) {
         std::fprintf(stderr, "spraybench: %s\n", e.what());
         return 2;

@@ -18,6 +18,13 @@ struct Intent {
     std::size_t controller = 0;
     // paper-smc's gains as last accepted
     double E = 0.0, a = 0.0, hhat_s = 0.0, ud = 0.0;
+    // The last nudge of each value, so that its opposite restores what was there before it
+    // (200 -> 220 -> 200 L/ha), also where a limit clipped it.
+    struct Nudge {
+        int direction = 0;  // +1 up, -1 down, 0 none yet
+        double before = 0.0, after = 0.0;
+    };
+    Nudge setpoint_nudge, rate_nudge;
 };
 
 }  // namespace sprayd::daemon

@@ -15,24 +15,26 @@ using protocol::Error;
 
 bool need_number(const json& req, const char* key, double lo, double hi, const char* unit,
                  double& out, json& err, const json& id, const std::string& hint) {
+    // A count (a section number) has no unit: it is then left out, not written as "".
+    const std::string in_unit = *unit ? std::string(" in ") + unit : std::string();
+    const std::string space_unit = *unit ? std::string(" ") + unit : std::string();
     if (!req.contains(key)) {
-        err =
-            protocol::error(id, Error::missing_field,
-                            std::string("\"") + key + "\" is required (a number in " + unit + ")");
+        err = protocol::error(id, Error::missing_field,
+                              std::string("\"") + key + "\" is required (a number" + in_unit + ")");
         return false;
     }
     const json& v = req[key];
     if (!v.is_number()) {
         err = protocol::error(id, Error::bad_value,
-                              std::string("\"") + key + "\" must be a number in " + unit);
+                              std::string("\"") + key + "\" must be a number" + in_unit);
         return false;
     }
     out = v.get<double>();
     if (!std::isfinite(out) || out < lo || out > hi) {
         err = protocol::error(id, Error::out_of_range,
-                              std::string(key) + " = " + config::format_number(out) + " " + unit +
+                              std::string(key) + " = " + config::format_number(out) + space_unit +
                                   " is outside the allowed range " + config::format_number(lo) +
-                                  " to " + config::format_number(hi) + " " + unit + hint);
+                                  " to " + config::format_number(hi) + space_unit + hint);
         return false;
     }
     return true;

@@ -19,6 +19,9 @@ using protocol::Error;
 
 namespace {
 
+constexpr double kMinRate_lha = 1.0, kMaxRate_lha = 2000.0;  // fixed by the protocol
+constexpr double kMaxTypedSpeed_kmh = 60.0;
+
 json busy(const json& id) {
     return protocol::error(id, Error::busy, "the control loop is busy; try again");
 }
@@ -56,8 +59,31 @@ json apply_rate(RequestContext& c, Session& s, double lha,
     return ok({{"target_rate_lha", lha}}, id);
 }
 
+// The ranges a client may send, so that no client keeps its own copy of them.
+json limits_json(const DaemonConfig& cfg) {
+    const auto& r = cfg.regulation;
+    auto range = [](double lo, double hi) { return json{{"min", lo}, {"max", hi}}; };
+    return {{"setpoint_bar", range(r.min_bar, r.max_bar)},
+            {"rate_lha", range(kMinRate_lha, kMaxRate_lha)},
+            {"speed_kmh", range(0.0, kMaxTypedSpeed_kmh)},
+            {"sections", range(1, cfg.boom.sections)},
+            {"nudge_pct", r.nudge_pct}};
+}
+
+json sections_array(std::uint32_t mask, int n_sections) {
+    json sec = json::array();
+    for (int i = 0; i < n_sections; ++i)
+        sec.push_back(((mask >> i) & 1u) != 0);
+    return sec;
+}
+
 json on_status(RequestContext& c, Session&, const json&, const json& id) {
-    return with_id(c.telemetry.status_json(c.clients()), id);
+    json st = c.telemetry.status_json(c.clients());
+    st["limits"] = limits_json(c.cfg);
+    // What the section valves do (closed in off, and when the sprayer stops), beside the
+    // operator's request in "sections".
+    st["sections_open"] = sections_array(c.telemetry.latest().sections_applied, c.cfg.boom.sections);
+    return with_id(std::move(st), id);
 }
 
 json on_version(RequestContext& c, Session& s, const json&, const json& id) {
@@ -116,20 +142,27 @@ json on_set_pressure(RequestContext& c, Session& s, const json& req, const json&
     if (!need_number(req, "bar", r.min_bar, r.max_bar, "bar", bar, err, id,
                      " (the nozzles' range: regulation.min_bar to regulation.max_bar)"))
         return err;
+    // In rate mode the set-point follows the speed: a typed one would be confirmed, not used.
+    if (c.intent.mode == control::Mode::rate)
+        return protocol::error(
+            id, Error::wrong_mode,
+            "in rate mode the pressure follows the speed and the target rate (" +
+                config::format_number(c.intent.rate_lha) +
+                " L/ha): change the target rate instead, or switch to pressure mode first");
     return apply_setpoint(c, s, bar, std::nullopt, id);
 }
 
 json on_set_rate(RequestContext& c, Session& s, const json& req, const json& id) {
     json err;
     double lha = 0;
-    if (!need_number(req, "lha", 1.0, 2000.0, "L/ha", lha, err, id)) return err;
+    if (!need_number(req, "lha", kMinRate_lha, kMaxRate_lha, "L/ha", lha, err, id)) return err;
     return apply_rate(c, s, lha, std::nullopt, id);
 }
 
 json on_set_speed(RequestContext& c, Session& s, const json& req, const json& id) {
     json err;
     double kmh = 0;
-    if (!need_number(req, "kmh", 0.0, 60.0, "km/h", kmh, err, id)) return err;
+    if (!need_number(req, "kmh", 0.0, kMaxTypedSpeed_kmh, "km/h", kmh, err, id)) return err;
     if (!c.rt.push_command({RtCommand::Kind::set_speed, 0, kmh, 0, 0})) return busy(id);
     c.history.record("speed", s.peer().user, std::nullopt, config::format_number(kmh), "typed",
                      now_t(c));
@@ -151,7 +184,8 @@ json on_set_section(RequestContext& c, Session& s, const json& req, const json& 
         mask = on ? all : 0u;
     } else {
         double n = 0;
-        if (!need_number(req, "section", 1, n_sections, "(section number)", n, err, id))
+        if (!need_number(req, "section", 1, n_sections, "", n, err, id,
+                         " (the boom's sections, or \"all\")"))
             return err;
         if (n != std::floor(n))
             return protocol::error(id, Error::bad_value,
@@ -163,9 +197,7 @@ json on_set_section(RequestContext& c, Session& s, const json& req, const json& 
     c.history.record("sections", s.peer().user, history::sections_label(c.intent.sections),
                      history::sections_label(mask), std::nullopt, now_t(c));
     c.intent.sections = mask;  // a following request builds on it
-    json sec = json::array();
-    for (int i = 0; i < n_sections; ++i)
-        sec.push_back(((mask >> i) & 1u) != 0);
+    const json sec = sections_array(mask, n_sections);
     log::info("sections " + sec.dump() + " by " + s.peer().user);
     return ok({{"sections", sec}}, id);
 }
@@ -189,27 +221,43 @@ json on_jog(RequestContext& c, Session& s, const json& req, const json& id) {
     return ok({{"direction", dir}, {"ms", ms}}, id);
 }
 
+// One nudge of `value`: up multiplies by 1 + nudge_pct, down divides by it, and the opposite
+// of the last nudge gives back the value before it.
+double nudged(double value, int direction, double k, double grid, double lo, double hi,
+              Intent::Nudge& last) {
+    double next = 0.0;
+    if (last.direction == -direction && value == last.after)
+        next = last.before;
+    else
+        next = std::clamp(units::round_to(direction > 0 ? value * k : value / k, grid), lo, hi);
+    last = {direction, value, next};
+    return next;
+}
+
 json on_nudge(RequestContext& c, Session& s, const json& req, const json& id) {
     json err;
     std::string dir;
     if (!need_string(req, "direction", dir, err, id, "up, down")) return err;
     if (dir != "up" && dir != "down")
         return protocol::error(id, Error::bad_value, "direction \"" + dir + "\" is not up or down");
-    const double k = 1.0 + (dir == "up" ? 1.0 : -1.0) * c.cfg.regulation.nudge_pct / 100.0;
+    const int d = dir == "up" ? 1 : -1;
+    const double k = 1.0 + c.cfg.regulation.nudge_pct / 100.0;
     const std::string note = "nudge " + dir;
-    if (c.intent.mode == control::Mode::rate) {
-        const double lha = std::clamp(units::round_to(c.intent.rate_lha * k, 0.1), 1.0, 2000.0);
+    Intent& in = c.intent;
+    if (in.mode == control::Mode::rate) {
+        const double lha =
+            nudged(in.rate_lha, d, k, 0.1, kMinRate_lha, kMaxRate_lha, in.rate_nudge);
         return apply_rate(c, s, lha, note, id);
     }
-    if (c.intent.mode == control::Mode::pressure) {
+    if (in.mode == control::Mode::pressure) {
         const auto& r = c.cfg.regulation;
         const double bar =
-            std::clamp(units::round_to(c.intent.setpoint_bar * k, 0.001), r.min_bar, r.max_bar);
+            nudged(in.setpoint_bar, d, k, 0.001, r.min_bar, r.max_bar, in.setpoint_nudge);
         return apply_setpoint(c, s, bar, note, id);
     }
     return protocol::error(id, Error::wrong_mode,
                            "nudge needs pressure or rate mode; the mode is " +
-                               std::string(control::mode_name(c.intent.mode)));
+                               std::string(control::mode_name(in.mode)));
 }
 
 std::string gains_text(double E, double a, double hhat) {
@@ -320,6 +368,14 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
                                        "\"name\" must be a text of 1 to 100 characters");
             name = req["name"].get<std::string>();
         }
+        bool switch_jobs = false;
+        if (!optional_flag(req, "switch", switch_jobs, err, id)) return err;
+        if (const auto running = c.history.job_json(latest); running && !switch_jobs)
+            return protocol::error(
+                id, Error::bad_value,
+                "the job \"" + running->value("name", std::string()) + "\" is running (started " +
+                    running->value("started", std::string()) +
+                    "): stop it first, or start the new one with \"switch\":true to close it");
         return ok({{"job", c.history.job_start(name, s.peer().user, latest,
                                                c.telemetry.have_sample())}},
                   id);

@@ -274,7 +274,7 @@ void RtLoop::cycle(double t_s, double dt_s) {
     last_t_ = t_s;
 
     push_alarm_events(t_s);
-    push_sample(t_s, r, sel, out, in.nozzles_for_sections);
+    push_sample(t_s, r, sel, out, io_.nozzles_for(out.sections));  // what the valves do
     heartbeat_.fetch_add(1, std::memory_order_relaxed);
 }
 

@@ -138,3 +138,19 @@ target_compile_definitions(test_daemon_config PRIVATE SPRAYD_BIN_DIR="${CMAKE_BI
 add_dependencies(test_daemon_config sprayd)
 sprayd_daemon_test(test_log)
 sprayd_daemon_test(test_auth)
+# The first day's rough edges: the clients and the daemon as an operator and a script meet them.
+sprayd_daemon_test(test_field_e2e SERIAL)
+target_link_libraries(test_field_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_field_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_field_e2e sprayd sprayctl)
+# Every program answers --version, and a usage error exits 2 (not CLI11's own 105-109).
+foreach(prog sprayctl spraytop spraybench)
+  add_test(NAME cli.${prog}_version COMMAND $<TARGET_FILE:${prog}> --version)
+  set_tests_properties(cli.${prog}_version PROPERTIES PASS_REGULAR_EXPRESSION "^${prog} 0\\.1\\.0")
+endforeach()
+add_test(NAME cli.sprayctl_typo_suggests COMMAND ${SPRAYCTL} staus)
+set_tests_properties(cli.sprayctl_typo_suggests PROPERTIES PASS_REGULAR_EXPRESSION "did you mean \"status\"\\?")
+add_test(NAME cli.usage_exits_2 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_usage_exit.sh ${CMAKE_BINARY_DIR}/bin)
+add_test(NAME readme.first_session
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_first_session.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(readme.first_session PROPERTIES TIMEOUT 150 RUN_SERIAL TRUE)

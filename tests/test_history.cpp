@@ -189,7 +189,10 @@ TEST(HistoryTime, IsoAndBack) {
     EXPECT_FALSE(parse_time_ms("yesterday"));
     EXPECT_FALSE(parse_time_ms("2026-13-01"));
     EXPECT_FALSE(parse_time_ms("2026-12-13T25:00"));
-    EXPECT_FALSE(parse_time_ms("2026-12-13T08:00+02:00"));  // UTC only: no silent shift
+    EXPECT_EQ(parse_time_ms("2026-12-13T10:00+02:00"), kT0);  // the offset taken off
+    EXPECT_EQ(parse_time_ms("2026-12-13T03:00:00-0500"), kT0);
+    EXPECT_FALSE(parse_time_ms("2026-12-13T08:00+2"));
+    EXPECT_FALSE(parse_time_ms("2026-12-13T08:00+24:00"));
     // Numbers no clock reaches, and nan, are refused (they used to come back as -2^63).
     EXPECT_FALSE(parse_time_ms("1e308"));
     EXPECT_FALSE(parse_time_ms(std::to_string(1e308)));

@@ -150,30 +150,39 @@ TEST(E2E, OperatorSetsPressureRateSectionAndIsRefusedAnUnstableGain) {
     s.keys({"p"});
     ASSERT_TRUE(s.shows({" PRESSURE ", "mode pressure"}));
     s.keys({"s"});
-    ASSERT_TRUE(s.shows({"set-point in bar: _", "Enter sends, Esc cancels"}));
+    ASSERT_TRUE(s.shows({"set-point in bar (1.00 to 5.00): _", "Enter sends, Esc cancels"}));
     s.keys({"3", "Enter"});
     ASSERT_TRUE(s.shows({"set-point 3.00 bar"}));
     EXPECT_TRUE(eventually(d, [](const json& st) {
         return st["mode"] == "pressure" && st["pressure_setpoint_bar"] == 3.0;
     }));
-    // What cannot be a set-point is refused before it is sent, and says why.
-    s.keys({"s", "9", "Enter"});
-    ASSERT_TRUE(s.shows({"a set-point of 9.00 bar is not possible"}));
-    // What sprayd refuses is shown in its words.
-    s.keys({"s", "6", "Enter"});
-    ASSERT_TRUE(s.shows({"set-point 6.00 bar refused: bar = 6 bar is outside the allowed range"}));
+    // The range is sprayd's, shown while typing; what it refuses is shown in its words, as
+    // sprayctl shows them.
+    s.keys({"s", "6"});
+    ASSERT_TRUE(s.shows({"set-point in bar (1.00 to 5.00): 6_"}));
+    s.keys({"Enter"});
+    ASSERT_TRUE(s.shows({"set-point 6.00 bar refused: pressure 6 bar is outside the allowed range"}));
 
     // Rate mode.
     s.keys({"r"});
     ASSERT_TRUE(s.shows({" RATE ", "mode rate"}));
     EXPECT_TRUE(eventually(d, [](const json& st) { return st["mode"] == "rate"; }));
 
-    // Section 3 on (it starts with all closed), then all on.
+    // Section 3 on (it starts with all closed), then all on. In rate mode without a speed the
+    // boom stays closed: the sections are drawn asked for, (n), not open.
     s.keys({"3"});
-    ASSERT_TRUE(s.shows({" 1  2 [3] 4  5  6", "section 3 on; open: 3"}));
+    ASSERT_TRUE(s.shows({" 1  2 (3) 4  5  6", "section 3 on; open: 3"}));
     EXPECT_TRUE(eventually(d, [](const json& st) { return st["sections"][2] == true; }));
     s.keys({"a"});
-    ASSERT_TRUE(s.shows({"[1][2][3][4][5][6]", "6/6 open"}));
+    ASSERT_TRUE(s.shows({"(1)(2)(3)(4)(5)(6)", "0/6 open: stopped"}));
+    // A set-point typed in rate mode is refused, saying what to do.
+    s.keys({"s"});
+    ASSERT_TRUE(s.shows({"in rate mode the pressure follows the speed"}));
+    // Back in pressure mode the valves open.
+    s.keys({"p"});
+    ASSERT_TRUE(s.shows({"[1][2][3][4][5][6]", "6/6 open, 48 nozzles"}));
+    s.keys({"r"});
+    ASSERT_TRUE(s.shows({" RATE "}));
 
     // The gains editor: E = 7 is beyond the bound for the 0.23 s delay; sprayd refuses, and
     // spraytop asks before forcing it. No: nothing changes.

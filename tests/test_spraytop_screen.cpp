@@ -21,7 +21,7 @@ namespace {
 const char* kBanner =
     R"({"class":"version","plant":"sim","proto_major":1,"proto_minor":0,"release":"0.1.0","user":"root","writable":true})";
 const char* kStatus =
-    R"({"actual_rate_lha":199.4,"alarms":[],"area_ha":1.2345,"class":"status","clients":1,"controller":"sprayd","controllers":["sprayd","paper-smc"],"gain_bound":{"E_max":6.8295,"why":"Theorem 2, E < pi/(2 h_max) with gains.h_max_s = 0.23 s"},"gains":{"E":1.6,"a":10.0,"hhat":0.0,"ud":6.84},"mode":"pressure","nozzles_open":48,"plant":"sim","pressure_bar":2.9866,"pressure_raw_bar":2.9577,"pressure_setpoint_bar":3.0,"regulating":true,"rt":{"cycles":119718,"latency_us":{"max":4616.0,"p50":91.0,"p99":109.0,"p999":350.0},"overruns":0,"period_us":1000},"sections":[true,true,true,true,true,true],"setpoint_bar":3.0,"speed_kmh":6.0,"speed_source":"sim","target_rate_lha":200.0,"time":"2026-12-13T08:12:45.558Z","uptime_s":119.718,"valve_deg_est":71.4379,"valve_deg_sim":71.4362,"voltage_v":0.0,"volume_l":245.5})";
+    R"({"actual_rate_lha":199.4,"alarms":[],"area_ha":1.2345,"class":"status","clients":1,"controller":"sprayd","controllers":["sprayd","paper-smc"],"gain_bound":{"E_max":6.8295,"why":"Theorem 2, E < pi/(2 h_max) with gains.h_max_s = 0.23 s"},"gains":{"E":1.6,"a":10.0,"hhat":0.0,"ud":6.84},"limits":{"nudge_pct":10.0,"rate_lha":{"max":2000.0,"min":1.0},"sections":{"max":6,"min":1},"setpoint_bar":{"max":5.0,"min":1.0},"speed_kmh":{"max":60.0,"min":0.0}},"mode":"pressure","nozzles_open":48,"plant":"sim","pressure_bar":2.9866,"pressure_raw_bar":2.9577,"pressure_setpoint_bar":3.0,"regulating":true,"rt":{"cycles":119718,"latency_us":{"max":4616.0,"p50":91.0,"p99":109.0,"p999":350.0},"overruns":0,"period_us":1000},"sections":[true,true,true,true,true,true],"setpoint_bar":3.0,"speed_kmh":6.0,"speed_source":"sim","target_rate_lha":200.0,"time":"2026-12-13T08:12:45.558Z","uptime_s":119.718,"valve_deg_est":71.4379,"valve_deg_sim":71.4362,"voltage_v":0.0,"volume_l":245.5})";
 const char* kTooFast =
     R"({"code":"too_fast","since":"2026-12-13T08:12:40.000Z","message":"Too fast for this rate: the nozzles are at their highest pressure. Slow down or fit larger nozzles."})";
 
@@ -96,12 +96,13 @@ TEST_F(Screen, EightyByTwentyFourShowsWhatTheOperatorReads) {
     EXPECT_NE(row_with(text, "actual").find("199 L/ha actual"), std::string::npos);
     EXPECT_NE(text.find("[1][2][3][4][5][6]"), std::string::npos);
     EXPECT_NE(row_with(text, "sections").find("6/6 open, 48 nozzles"), std::string::npos);
-    EXPECT_NE(row_with(text, "valve").find("71.4° estimated"), std::string::npos);
-    EXPECT_NE(row_with(text, "motor").find("+0.00 V"), std::string::npos);
+    // The job and what was sprayed come before the technician's rows (gains, latency).
+    EXPECT_NE(row_with(text, "job").find("none (j starts one)"), std::string::npos) << text;
+    EXPECT_NE(row_with(text, "sprayed").find("1.23 ha, 246 L in all"), std::string::npos);
+    EXPECT_NE(row_with(text, "valve").find("71.4°  motor +0.00 V"), std::string::npos)
+        << text;
     EXPECT_NE(row_with(text, "control").find("sprayd"), std::string::npos);
-    EXPECT_NE(row_with(text, "gains").find("E 1.6  a 10  hhat 0"), std::string::npos);
-    EXPECT_NE(row_with(text, "bound").find("E < 6.83 margin 5.23"), std::string::npos);
-    EXPECT_NE(row_with(text, "RT").find("0 missed p99 109 µs"), std::string::npos);
+    EXPECT_NE(row_with(text, "RT").find("ok, p99 109 µs"), std::string::npos);
     EXPECT_NE(text.find("60 s (v)"), std::string::npos);
     EXPECT_NE(text.find("-60 s"), std::string::npos);
     EXPECT_NE(text.find("recent events"), std::string::npos);
@@ -147,9 +148,18 @@ TEST_F(Screen, TwoHundredBySixtyUsesTheRoom) {
     EXPECT_NE(text.find("simulated sprayer"), std::string::npos);
     EXPECT_NE(row_with(text, "sprayed").find("1.23 ha, 246 L"), std::string::npos);
     EXPECT_NE(row_with(text, "sim ").find("valve at 71.4°"), std::string::npos);
-    EXPECT_NE(row_with(text, "RT ").find("0 missed p99 109 µs max 4.6 ms"), std::string::npos)
+    EXPECT_NE(row_with(text, "RT ").find("ok, p99 109 µs max 4.6 ms"), std::string::npos) << text;
+    EXPECT_NE(row_with(text, "gains").find("E 1.6  a 10  hhat 0"), std::string::npos);
+    EXPECT_NE(row_with(text, "bound").find("E < 6.83 margin 5.23"), std::string::npos);
+    EXPECT_NE(row_with(text, "latency").find("p50 91 µs p99.9 350 µs"),
+              std::string::npos)
         << text;
-    EXPECT_NE(row_with(text, "latency").find("p50 91 µs p99.9 350 µs"), std::string::npos);
+    // The big digits grow with the terminal: taller than the 3 rows of 80x24.
+    int digit_rows = 0;
+    for (const auto& line : f.lines())
+        if (line.find("███") != std::string::npos) ++digit_rows;
+    EXPECT_GE(digit_rows, 5) << text;
+    EXPECT_NE(row_with(text, "set-point 3.00 bar").find("bar"), std::string::npos) << text;
     EXPECT_NE(text.find("v Span"), std::string::npos);
     // The plot is taller: more tick rows than at 80x24.
     int braille_rows = 0;
@@ -158,12 +168,18 @@ TEST_F(Screen, TwoHundredBySixtyUsesTheRoom) {
     EXPECT_GE(braille_rows, 5);
 }
 
-TEST_F(Screen, ImperialUnitsShowPsiMphAndGallonsPerAcre) {
+TEST_F(Screen, UsAndImperialUnitsShowPsiMphAndTheirGallonsPerAcre) {
     ui.units = Units(UnitSystem::imperial);
+    // 200 L/ha in imperial (UK) gallons of 4.54609 L per acre.
+    EXPECT_NE(row_with(screen(), "target").find("17.8 UK gal/ac target"), std::string::npos);
+    EXPECT_EQ(press("u").size(), 0u);  // imperial -> metric -> us
+    EXPECT_NE(screen().find("units metric"), std::string::npos);
+    press("u");
+    EXPECT_EQ(ui.units.system(), UnitSystem::us);
     const std::string text = screen();
     EXPECT_NE(text.find("43.5 psi"), std::string::npos);  // 3 bar
     EXPECT_NE(row_with(text, "speed").find("3.7 mph"), std::string::npos);
-    EXPECT_NE(row_with(text, "target").find("21.4 gal/ac target"), std::string::npos);
+    EXPECT_NE(row_with(text, "target").find("21.4 US gal/ac target"), std::string::npos);
     EXPECT_NE(text.find("  psi "), std::string::npos);  // the plot's scale
     // Typed in psi, sent in bar.
     const auto sent = press("s45\n");
@@ -253,7 +269,8 @@ TEST_F(Screen, ModeKeysSetPointAndRateAreSentAsTheProtocolSays) {
     EXPECT_EQ(press("m").at(0), (json{{"class", "set_mode"}, {"mode", "manual"}}));
     EXPECT_EQ(press("o").at(0), (json{{"class", "set_mode"}, {"mode", "off"}}));
     EXPECT_TRUE(press("s2,5").empty());  // typing sends nothing yet
-    EXPECT_NE(screen().find("set-point in bar: 2.5_"), std::string::npos);
+    // The range is the daemon's, from its status.
+    EXPECT_NE(screen().find("set-point in bar (1.00 to 5.00): 2.5_"), std::string::npos);
     EXPECT_EQ(press("\n").at(0), (json{{"class", "set_pressure"}, {"bar", 2.5}}));
     EXPECT_EQ(press("t180\n").at(0), (json{{"class", "set_rate"}, {"lha", 180.0}}));
     EXPECT_EQ(press("+").at(0), (json{{"class", "nudge"}, {"direction", "up"}}));
@@ -266,8 +283,8 @@ TEST_F(Screen, ModeKeysSetPointAndRateAreSentAsTheProtocolSays) {
 }
 
 TEST_F(Screen, TypedValuesAreCheckedBeforeSending) {
-    EXPECT_TRUE(press("s9\n").empty());
-    EXPECT_NE(screen().find("a set-point of 9.00 bar is not possible"), std::string::npos);
+    // The range is not spraytop's to check: the daemon refuses, in the words sprayctl shows.
+    EXPECT_EQ(press("s9\n").at(0), (json{{"class", "set_pressure"}, {"bar", 9.0}}));
     EXPECT_TRUE(press("s\n").empty());
     EXPECT_NE(screen().find("nothing typed: nothing sent"), std::string::npos);
     EXPECT_TRUE(press("s1..2\n").empty());
@@ -276,9 +293,7 @@ TEST_F(Screen, TypedValuesAreCheckedBeforeSending) {
     EXPECT_NE(screen().find("type a number (digits and a point)"), std::string::npos);
     press_key(key::escape);
     EXPECT_NE(screen().find("set-point unchanged"), std::string::npos);
-    EXPECT_TRUE(press("t5000\n").empty());
-    EXPECT_NE(screen().find("a rate of 5000 L/ha is outside the range 1 L/ha to 2000 L/ha"),
-              std::string::npos);
+    EXPECT_EQ(press("t5000\n").at(0), (json{{"class", "set_rate"}, {"lha", 5000.0}}));
     // The daemon's own refusal, readable.
     const json request = press("s6\n").at(0);
     handle_reply(ui, model, request,
@@ -289,7 +304,7 @@ TEST_F(Screen, TypedValuesAreCheckedBeforeSending) {
                        "nozzles' range: regulation.min_bar to regulation.max_bar)"}},
                  model.now);
     const std::string text = screen();
-    EXPECT_NE(text.find("set-point 6.00 bar refused: bar = 6 bar is outside the allowed range"),
+    EXPECT_NE(text.find("set-point 6.00 bar refused: pressure 6 bar is outside the allowed range"),
               std::string::npos)
         << text;
     EXPECT_NE(text.find("regulation.max_bar)"), std::string::npos);  // wrapped, not cut
@@ -370,7 +385,9 @@ TEST_F(Screen, GainsEditorShowsTheBoundLiveAndAsksBeforeForcing) {
     text = screen();
     EXPECT_FALSE(ui.gains.open);
     EXPECT_NE(text.find("applied BEYOND the stability bound"), std::string::npos);
-    EXPECT_NE(row_with(text, "bound").find("margin -0.17"), std::string::npos);
+    // At 80x24 the control row says it; with more rows, the bound's own row too.
+    EXPECT_NE(row_with(text, "control").find("sprayd, E 7 ≥ 6.83"), std::string::npos) << text;
+    EXPECT_NE(row_with(screen(100, 40), "bound").find("margin -0.17"), std::string::npos);
 }
 
 TEST_F(Screen, GainsEditorChecksWhatIsTyped) {
@@ -479,6 +496,120 @@ TEST_F(Screen, ClassesSpraytopDoesNotKnowAreIgnored) {
     apply_message(model, json{{"class", "weather"}, {"rain_mm", 3}}, at(30));
     apply_message(model, json{{"class", "status"}, {"pressure_bar", "high"}}, at(30));
     EXPECT_EQ(screen(), before);
+}
+
+TEST_F(Screen, SetPointInRateModeIsRefusedSayingWhatToDo) {
+    json status = json::parse(kStatus);
+    status["mode"] = "rate";
+    apply_status(model, status, at(30));
+    EXPECT_TRUE(press("s").empty());
+    EXPECT_EQ(ui.entry, Entry::none);
+    EXPECT_NE(screen().find("in rate mode the pressure follows the speed and the target rate: "
+                            "press t"),
+              std::string::npos)
+        << screen();
+    EXPECT_TRUE(press("t").empty());
+    EXPECT_EQ(ui.entry, Entry::rate);
+}
+
+TEST_F(Screen, SectionsAreDrawnAsTheValvesAre) {
+    json status = json::parse(kStatus);
+    status["mode"] = "off";
+    status["sections_open"] = json::array({false, false, false, false, false, false});
+    status["nozzles_open"] = 0;
+    apply_status(model, status, at(30));
+    std::string text = screen();
+    EXPECT_NE(text.find("(1)(2)(3)(4)(5)(6)"), std::string::npos) << text;
+    EXPECT_EQ(text.find("[1]"), std::string::npos);
+    EXPECT_NE(row_with(text, "sections").find("0/6 open: off"), std::string::npos);
+    // Rate mode at 0 km/h: the boom is closed although the sections are asked for.
+    status["mode"] = "rate";
+    status["speed_kmh"] = 0.0;
+    apply_status(model, status, at(31));
+    text = screen();
+    EXPECT_NE(row_with(text, "sections").find("0/6 open: stopped"), std::string::npos) << text;
+    status["sections_open"] = json::array({true, true, false, false, false, false});
+    status["sections"] = json::array({true, true, false, false, false, false});
+    status["nozzles_open"] = 16;
+    apply_status(model, status, at(32));
+    text = screen();
+    EXPECT_NE(text.find("[1][2] 3  4  5  6"), std::string::npos) << text;
+    EXPECT_NE(row_with(text, "sections").find("2/6 open, 16 nozzles"), std::string::npos);
+}
+
+TEST_F(Screen, EscapeOnTheMainScreenOnlyClearsTheMessage) {
+    EXPECT_TRUE(press("x").empty());
+    EXPECT_NE(screen().find("the key x does nothing here"), std::string::npos);
+    EXPECT_TRUE(press_key(key::escape).empty());
+    const std::string text = screen();
+    EXPECT_EQ(text.find("does nothing here"), std::string::npos) << text;
+    EXPECT_EQ(text.find("27"), std::string::npos) << text;
+}
+
+TEST_F(Screen, JobKeyStartsAJobAndStopsItOnlyWhenPressedTwice) {
+    EXPECT_NE(screen().find("j Job"), std::string::npos);
+    const auto start = press("j");
+    ASSERT_EQ(start.size(), 1u);
+    EXPECT_EQ(start[0], (json{{"class", "job"}, {"action", "start"}}));
+    handle_reply(ui, model, start[0],
+                 json{{"class", "job"},
+                      {"ok", true},
+                      {"job",
+                       {{"name", "North field"},
+                        {"started", "2026-12-13T08:12:00.000Z"},
+                        {"area_ha", 0.0},
+                        {"volume_l", 0.0}}}},
+                 model.now);
+    std::string text = screen();
+    EXPECT_NE(row_with(text, "job").find("North field"), std::string::npos) << text;
+    EXPECT_NE(row_with(text, "sprayed").find("0.00 ha, 0 L"), std::string::npos);
+    EXPECT_TRUE(press("j").empty());  // the first j only asks
+    EXPECT_NE(screen().find("job \"North field\" is running: press j again to stop it"),
+              std::string::npos);
+    const auto stop = press("j");
+    ASSERT_EQ(stop.size(), 1u);
+    EXPECT_EQ(stop[0], (json{{"class", "job"}, {"action", "stop"}}));
+}
+
+TEST_F(Screen, WithoutUtf8TheDigitsAreSevenSegmentAndThePlotMarksDiffer) {
+    ui.ascii = true;
+    const Frame f = render(model, ui, 80, 24);
+    const std::string text = f.text();
+    EXPECT_NE(text.find(" _| . |_| |_|"), std::string::npos) << text;  // 3.00, bottom row
+    EXPECT_NE(text.find("pressure * set-point --"), std::string::npos);
+    int pressure = 0, setpoint = 0;
+    for (int y = 0; y < f.height(); ++y)
+        for (int x = 0; x < f.width(); ++x) {
+            const Cell& c = f.at(x, y);
+            EXPECT_FALSE(c.glyph >= 0x2800 && c.glyph <= 0x28FF) << x << "," << y;
+            if (c.glyph == U'*' && c.role == Role::pressure) ++pressure;
+            if (c.glyph == U'-' && c.role == Role::setpoint) ++setpoint;
+        }
+    EXPECT_GT(pressure, 20);
+    EXPECT_GT(setpoint, 0);
+}
+
+TEST_F(Screen, TheModeLineIsWholeAtEightyColumnsInEveryMode) {
+    for (const char* mode : {"manual", "off", "pressure", "rate"}) {
+        json status = json::parse(kStatus);
+        status["mode"] = mode;
+        apply_status(model, status, at(30));
+        const std::string row = row_with(screen(), "mode ");
+        const std::string want = std::string(mode) == "manual" ? "MANUAL ↑↓ jog"
+                                 : std::string(mode) == "off"  ? "OFF valves closed"
+                                                               : "regulating";
+        EXPECT_NE(row.find(want), std::string::npos) << row;
+    }
+}
+
+TEST_F(Screen, MissedPeriodsAreThoseOfTheLastMinute) {
+    json status = json::parse(kStatus);
+    status["rt"]["overruns"] = 5;
+    apply_status(model, status, at(31));
+    EXPECT_NE(row_with(screen(), "RT").find("5 missed in 1 min"), std::string::npos) << screen();
+    apply_status(model, status, at(95));  // no new miss for over a minute
+    settle(95);
+    EXPECT_NE(row_with(screen(), "RT").find("ok, p99"), std::string::npos) << screen();
 }
 
 TEST(Frame, WrapsAtSpacesAndFallsBackToAscii) {

@@ -1,7 +1,7 @@
 # The clients: sprayctl (scripts) and the client library they share.
-add_library(sprayd_client STATIC client.cpp)
+add_library(sprayd_client STATIC client.cpp number.cpp wording.cpp local_time.cpp)
 target_include_directories(sprayd_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sprayd_client PUBLIC sprayd_common PRIVATE sprayd_warnings)
+target_link_libraries(sprayd_client PUBLIC sprayd_common sprayd_history PRIVATE sprayd_warnings)
 
 add_executable(sprayctl sprayctl.cpp analyze_command.cpp control_commands.cpp history_commands.cpp)
 target_link_libraries(sprayctl PRIVATE sprayd_client sprayd_history CLI11::CLI11 sprayd_warnings)

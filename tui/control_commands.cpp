@@ -1,12 +1,17 @@
 #include "control_commands.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
 #include "client.hpp"
+#include "local_time.hpp"
+#include "number.hpp"
 #include "usage_error.hpp"
+#include "wording.hpp"
 
 namespace sprayd::tui {
 
@@ -15,16 +20,23 @@ using nlohmann::json;
 namespace {
 
 double parse_number(const std::string& s, const std::string& what) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-        v = std::stod(s, &used);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (used != s.size() || !std::isfinite(v))
-        throw Usage(what + ": \"" + s + "\" is not a number");
-    return v;
+    const auto v = parse_decimal(s);
+    if (!v)
+        throw Usage(what + ": \"" + s +
+                    "\" is not a number (digits with a decimal point or comma: 3.5 or 3,5)");
+    return *v;
+}
+
+// Why requested sections are closed: off mode, or the sprayer stopped (rate mode at 0 km/h).
+std::string closed_why(const json& st) {
+    const json req = st.value("sections", json::array());
+    const json open = st.value("sections_open", req);
+    bool closed = false;
+    for (std::size_t i = 0; i < req.size() && i < open.size(); ++i)
+        closed = closed || (req[i].get<bool>() && !open[i].get<bool>());
+    if (!closed) return "";
+    if (st.value("mode", "") == "off") return "off mode closes them (sprayctl mode ...)";
+    return "the sprayer is too slow or stopped; they open when it moves";
 }
 
 void print_status(const json& st) {
@@ -48,6 +60,8 @@ void print_status(const json& st) {
         ++i;
     }
     std::printf("sections    %s  (%d nozzles open)\n", sec.c_str(), st.value("nozzles_open", 0));
+    if (const std::string why = closed_why(st); !why.empty())
+        std::printf("            requested, but the valves are closed: %s\n", why.c_str());
     const json g = st.value("gains", json::object());
     const json b = st.value("gain_bound", json::object());
     std::printf("controller  %s   paper-smc gains E=%g a=%g hhat=%g (E must stay below %.4g: %s)\n",
@@ -57,7 +71,7 @@ void print_status(const json& st) {
     if (alarms.empty()) std::printf("alarms      none\n");
     for (const auto& a : alarms)
         std::printf("ALARM       %s since %s: %s\n", a.value("code", "").c_str(),
-                    a.value("since", "").c_str(), a.value("message", "").c_str());
+                    local_time_text(a.value("since", "")).c_str(), a.value("message", "").c_str());
     const json rt = st.value("rt", json::object());
     const json lat = rt.value("latency_us", json::object());
     std::printf(
@@ -68,14 +82,31 @@ void print_status(const json& st) {
         lat.value("max", 0.0));
 }
 
+// Connects until the banner comes, every 50 ms, for at most `timeout_s`.
+int wait_for_daemon(const std::string& path, double timeout_s) {
+    using clock = std::chrono::steady_clock;
+    const auto deadline = clock::now() + std::chrono::duration_cast<clock::duration>(
+                                             std::chrono::duration<double>(timeout_s));
+    std::string why;
+    for (;;) {
+        try {
+            Client c(path, 1.0);
+            return 0;
+        } catch (const ConnectError& e) {
+            why = e.what();
+        }
+        if (clock::now() >= deadline) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    std::fprintf(stderr, "sprayctl wait: sprayd did not answer within %g s: %s\n", timeout_s,
+                 why.c_str());
+    return 2;
+}
+
 // Sends one request; prints the daemon's refusal on stderr. Returns the exit code.
 int send(Client& c, const json& req, bool print_json) {
     const json r = c.request(req);
-    if (r.value("class", "") == "error") {
-        std::fprintf(stderr, "sprayctl: %s: %s\n", r.value("code", "error").c_str(),
-                     r.value("message", "").c_str());
-        return 1;
-    }
+    if (r.value("class", "") == "error") return report_refusal(req, r, print_json, "");
     if (print_json) std::printf("%s\n", r.dump().c_str());
     return 0;
 }
@@ -90,6 +121,11 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
     auto words = [&](CLI::App* sub, const char* help) {
         sub->add_option("args", opt.args, help)->required();
     };
+    auto* wait = app.add_subcommand(
+        "wait", "Wait until sprayd answers on its socket (after starting it): exit 0 then, 2 "
+                "if it does not within --timeout");
+    wait->add_option("--timeout", opt.wait_s, "Seconds to wait (default 10)")
+        ->check(CLI::Range(0.1, 3600.0));
     app.add_subcommand("status", "Show what sprayd is doing");
     auto* w = app.add_subcommand("watch", "Stream telemetry (Ctrl-C to stop)");
     w->add_option("--hz", opt.hz, "Frames per second (the daemon caps it at 100)")
@@ -181,10 +217,12 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
             if (opt.force) req["force"] = true;
         }
 
+        if (cmd == "wait") return wait_for_daemon(path, opt.wait_s);
         Client c(path);
         if (cmd == "status") {
             const json st = c.request({{"class", "status"}});
-            if (st.value("class", "") == "error") return send(c, {{"class", "status"}}, false);
+            if (st.value("class", "") == "error")
+                return report_refusal({{"class", "status"}}, st, opt.json, "status");
             if (opt.json)
                 std::printf("%s\n", st.dump().c_str());
             else
@@ -195,7 +233,7 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
             json w = {{"class", "watch"}, {"hz", opt.hz}};
             if (opt.count > 0) w["count"] = opt.count;
             const json r = c.request(w);
-            if (r.value("class", "") == "error") return send(c, w, false);
+            if (r.value("class", "") == "error") return report_refusal(w, r, opt.json, "watch");
             long seen = 0;
             if (!opt.json)
                 std::printf("%9s %8s %8s %9s %7s %7s %-9s %s\n", "t_s", "bar", "set_bar",

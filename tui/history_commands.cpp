@@ -14,7 +14,9 @@
 #include "client.hpp"
 #include "history/export.hpp"
 #include "history/schema.hpp"
+#include "local_time.hpp"
 #include "usage_error.hpp"
+#include "wording.hpp"
 
 namespace sprayd::tui {
 
@@ -52,8 +54,8 @@ std::int64_t parse_time(const std::string& s, const char* what) {
     const auto t = history::parse_time_ms(s);
     if (!t)
         throw Usage(std::string(what) + ": \"" + s +
-                    "\" is not an ISO 8601 UTC time (2026-12-13, 2026-12-13T08:00, "
-                    "2026-12-13T08:00:00Z) or seconds since 1970");
+                    "\" is not an ISO 8601 time (2026-12-13, 2026-12-13T08:00 in UTC, "
+                    "2026-12-13T09:00+01:00 with its offset) or seconds since 1970");
     return *t;
 }
 
@@ -92,7 +94,7 @@ class Progress {
     bool shown_ = false;
 };
 
-int run_export(const HistoryOptions& opt, const std::string& socket) {
+int run_export(const HistoryOptions& opt, const std::string& socket, bool as_json) {
     const auto table = history::parse_table(opt.table);
     if (!table)
         throw Usage("--table: \"" + opt.table + "\" is not one of samples, events, alarms, jobs");
@@ -146,11 +148,7 @@ int run_export(const HistoryOptions& opt, const std::string& socket) {
     if (!opt.to.empty()) req["to"] = history::iso_ms(q.to_ms);
     if (q.every_ms > 0) req["every_s"] = static_cast<double>(q.every_ms) / 1000.0;
     const json r = c.request(req);
-    if (r.value("class", "") == "error") {
-        std::fprintf(stderr, "sprayctl export: %s (%s)\n", r.value("message", "").c_str(),
-                     r.value("code", "").c_str());
-        return 1;
-    }
+    if (r.value("class", "") == "error") return report_refusal(req, r, as_json, "export");
     std::vector<history::Column> columns;
     for (const auto& name : r["columns"])
         columns.push_back({name.get<std::string>(), ""});
@@ -183,13 +181,10 @@ int run_export(const HistoryOptions& opt, const std::string& socket) {
 
 int run_history_cmd(const HistoryOptions& opt, const std::string& socket, bool as_json) {
     Client c(socket);
-    const json r = c.request(
-        {{"class", "history"}, {"span_s", opt.span_s}, {"points", 300}, {"events", opt.events}});
-    if (r.value("class", "") == "error") {
-        std::fprintf(stderr, "sprayctl history: %s (%s)\n", r.value("message", "").c_str(),
-                     r.value("code", "").c_str());
-        return 1;
-    }
+    const json req = {
+        {"class", "history"}, {"span_s", opt.span_s}, {"points", 300}, {"events", opt.events}};
+    const json r = c.request(req);
+    if (r.value("class", "") == "error") return report_refusal(req, r, as_json, "history");
     if (as_json) {
         std::printf("%s\n", r.dump().c_str());
         return 0;
@@ -211,7 +206,7 @@ int run_history_cmd(const HistoryOptions& opt, const std::string& socket, bool a
             opt.span_s, p.size(), r.value("every_s", 0.0), sum / static_cast<double>(p.size()), lo,
             hi);
     }
-    std::printf("%-24s %-12s %-10s %s\n", "time (UTC)", "event", "by", "change");
+    std::printf("%-25s %-12s %-10s %s\n", "time (local)", "event", "by", "change");
     const auto& ev = r["events"];
     for (auto it = ev.rbegin(); it != ev.rend(); ++it) {
         const json& e = *it;
@@ -219,7 +214,7 @@ int run_history_cmd(const HistoryOptions& opt, const std::string& socket, bool a
         if (e.contains("old")) change = e["old"].get<std::string>() + " -> ";
         if (e.contains("new")) change += e["new"].get<std::string>();
         if (e.contains("note")) change += " (" + e["note"].get<std::string>() + ")";
-        std::printf("%-24s %-12s %-10s %s\n", e.value("time", "").c_str(),
+        std::printf("%-25s %-12s %-10s %s\n", local_time_text(e.value("time", "")).c_str(),
                     e.value("kind", "").c_str(), e.value("actor", "").c_str(), change.c_str());
     }
     return 0;
@@ -238,18 +233,15 @@ int run_job(const HistoryOptions& opt, const std::string& socket, bool as_json) 
                 name += (i > 1 ? " " : "") + a[i];
             req["name"] = name;
         }
+        if (opt.switch_jobs) req["switch"] = true;
     } else if (a[0] == "stop" && a.size() == 1) {
         req = {{"class", "job"}, {"action", "stop"}};
     } else {
-        throw Usage("usage: sprayctl job [start [NAME] | stop]");
+        throw Usage("usage: sprayctl job [start [NAME] [--switch] | stop]");
     }
     Client c(socket);
     const json r = c.request(req);
-    if (r.value("class", "") == "error") {
-        std::fprintf(stderr, "sprayctl job: %s (%s)\n", r.value("message", "").c_str(),
-                     r.value("code", "").c_str());
-        return 1;
-    }
+    if (r.value("class", "") == "error") return report_refusal(req, r, as_json, "job");
     if (as_json) {
         std::printf("%s\n", r.dump().c_str());
         return 0;
@@ -263,7 +255,7 @@ int run_job(const HistoryOptions& opt, const std::string& socket, bool as_json) 
     }
     std::printf("%s \"%s\", started %s: %.4f ha, %.2f L\n",
                 r.contains("stopped") ? "stopped" : "job", j->value("name", "").c_str(),
-                j->value("started", "").c_str(), j->value("area_ha", 0.0),
+                local_time_text(j->value("started", "")).c_str(), j->value("area_ha", 0.0),
                 j->value("volume_l", 0.0));
     return 0;
 }
@@ -276,7 +268,8 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
         "straight from a database file (--db)");
     e->add_option("--table", opt.table, "samples, events, alarms or jobs")->required();
     e->add_option("--from", opt.from,
-                  "From this time (ISO 8601 UTC, e.g. 2026-12-13T06:00Z, or seconds since 1970)");
+                  "From this time (ISO 8601: 2026-12-13T06:00Z, 2026-12-13T07:00+01:00; UTC when no "
+                  "offset is given; or seconds since 1970)");
     e->add_option("--to", opt.to, "Up to (not including) this time");
     e->add_option("--format", opt.format, "csv (default), json or jsonl");
     e->add_option("--every", opt.every,
@@ -294,6 +287,9 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
         ->check(CLI::Range(0, 200));
     auto* j = app.add_subcommand("job", "job start [NAME] | job stop | job: the job being sprayed");
     j->add_option("args", opt.job_args, "start [NAME] or stop");
+    j->add_flag("--switch", opt.switch_jobs,
+                "job start: close the running job and start this one (without it, a running "
+                "job is kept and the start refused)");
     for (auto* sub : {e, h, j})
         sub->fallthrough();
 }
@@ -310,7 +306,7 @@ int run_history(CLI::App& app, const HistoryOptions& opt, const std::string& soc
                        : app.got_subcommand("history") ? "history"
                                                        : "job";
     try {
-        if (app.got_subcommand("export")) return run_export(opt, path);
+        if (app.got_subcommand("export")) return run_export(opt, path, json_out);
         if (app.got_subcommand("history")) return run_history_cmd(opt, path, json_out);
         return run_job(opt, path, json_out);
     } catch (const Usage& e) {

@@ -14,6 +14,7 @@ struct HistoryOptions {
     double span_s = 600;
     int events = 20;
     std::vector<std::string> job_args;
+    bool switch_jobs = false;  // job start --switch
 };
 
 /// Registers export, history and job.

@@ -264,10 +264,24 @@ std::optional<std::int64_t> parse_time_ms(const std::string& s) {
             p = end;
         }
     }
+    // The zone: Z, or an offset from UTC (+01:00, -0500, +01) that is taken off.
+    int offset_min = 0;
     if (*p == 'Z') {
         ++p;
-    } else if (std::string_view(p) == "+00:00") {
-        p += 6;
+    } else if (*p == '+' || *p == '-') {
+        const int sign = *p == '-' ? -1 : 1;
+        ++p;
+        int oh = 0, om = 0, k = 0;
+        if (std::sscanf(p, "%2d:%2d%n", &oh, &om, &k) == 2 && k == 5) {
+        } else if (std::sscanf(p, "%2d%2d%n", &oh, &om, &k) == 2 && k == 4) {
+        } else if (std::sscanf(p, "%2d%n", &oh, &k) == 1 && k == 2) {
+            om = 0;
+        } else {
+            return std::nullopt;
+        }
+        if (oh < 0 || oh > 23 || om < 0 || om > 59) return std::nullopt;
+        p += k;
+        offset_min = sign * (oh * 60 + om);
     }
     if (*p != '\0') return std::nullopt;
     // Written so that nan seconds fail too.
@@ -282,7 +296,8 @@ std::optional<std::int64_t> parse_time_ms(const std::string& s) {
     tm.tm_min = m;
     const std::time_t t = timegm(&tm);
     return static_cast<std::int64_t>(t) * 1000 +
-           static_cast<std::int64_t>(std::llround(sec * 1000));
+           static_cast<std::int64_t>(std::llround(sec * 1000)) -
+           static_cast<std::int64_t>(offset_min) * 60000;
 }
 
 const char* mode_label(std::int64_t mode) {

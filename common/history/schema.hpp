@@ -50,8 +50,9 @@ Db open_read_only(const std::string& path);
 
 /// Milliseconds since 1970-01-01 UTC as ISO 8601 with milliseconds, "2026-12-13T08:12:45.558Z".
 std::string iso_ms(std::int64_t t_ms);
-/// Parses ISO 8601 UTC ("2026-12-13", "2026-12-13T08:12", "...:45", "...:45.5Z", with "Z" or
-/// "+00:00") or a number of seconds since 1970; nullopt if it is neither.
+/// Parses ISO 8601 ("2026-12-13", "2026-12-13T08:12", "...:45", "...:45.5Z"; UTC unless an
+/// offset follows: "+01:00", "-0500", "+01") or a number of seconds since 1970; nullopt if it
+/// is neither.
 std::optional<std::int64_t> parse_time_ms(const std::string& s);
 
 /// Mode names as the samples table numbers them (0 off, 1 manual, 2 pressure, 3 rate).

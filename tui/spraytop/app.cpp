@@ -48,6 +48,7 @@ class Session {
           path_(options.socket.empty() ? tui::default_socket() : options.socket) {
         model_.socket_path = path_;
         ui_.units = Units(options.units);
+        ui_.ascii = !terminal_.unicode();
     }
 
     int run() {
@@ -63,7 +64,7 @@ class Session {
             }
             if (draw_now || now.monotonic_s - last_draw >= kRedraw_s) {
                 model_.now = now;
-                model_.clock = clock_text(now.epoch_s);
+                model_.clock = clock_with_zone_text(now.epoch_s);
                 terminal_.draw(render(model_, ui_, terminal_.width(), terminal_.height()));
                 last_draw = now.monotonic_s;
                 draw_now = false;

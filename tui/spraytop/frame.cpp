@@ -196,6 +196,7 @@ char ascii_fallback(char32_t g) {
         case U'▐':
             return '#';
         case U'→':
+        case U'≥':
             return '>';
         case U'…':
             return '~';

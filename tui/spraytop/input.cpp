@@ -2,14 +2,16 @@
 
 #include <cmath>
 
+#include "number.hpp"
+#include "wording.hpp"
+
 namespace sprayd::spraytop {
 
 using nlohmann::json;
 
 namespace {
 
-constexpr double kCheckValve_bar = 7.0;  // the pump's check valve: no set-point reaches it
-constexpr double kRateMin_lha = 1.0, kRateMax_lha = 2000.0;  // fixed by the protocol
+constexpr double kJobStopConfirm_s = 3.0;  // j again within this long stops the job
 constexpr double kGainMax = 1000.0, kHhatMax_s = 1.0;        // the protocol's ranges
 
 bool is_number_key(int key) {
@@ -163,6 +165,8 @@ std::vector<json> entry_key(Ui& ui, int key, const Now& now) {
     }
     const auto value = parse_typed_number(typed);
     const Units& u = ui.units;
+    // The range is the daemon's (status.limits, shown while typing): it refuses what is
+    // outside, in the same words to every client.
     if (setpoint) {
         if (!value) {
             say(ui, Tone::error,
@@ -172,16 +176,8 @@ std::vector<json> entry_key(Ui& ui, int key, const Now& now) {
                 now.monotonic_s);
             return {};
         }
-        const double bar = u.pressure_to_bar(*value);
-        if (!(bar > 0.0 && bar < kCheckValve_bar)) {
-            say(ui, Tone::error,
-                format("a set-point of %s is not possible: type more than 0 and less than %s "
-                       "(the pump's check valve)",
-                       u.pressure_text(bar).c_str(), u.pressure_text(kCheckValve_bar).c_str()),
-                now.monotonic_s);
-            return {};
-        }
-        return {json{{"class", "set_pressure"}, {"bar", std::round(bar * 1e4) / 1e4}}};
+        return {json{{"class", "set_pressure"},
+                     {"bar", std::round(u.pressure_to_bar(*value) * 1e4) / 1e4}}};
     }
     if (!value) {
         say(ui, Tone::error,
@@ -190,15 +186,29 @@ std::vector<json> entry_key(Ui& ui, int key, const Now& now) {
             now.monotonic_s);
         return {};
     }
-    const double lha = u.rate_to_lha(*value);
-    if (!(lha >= kRateMin_lha - 1e-9 && lha <= kRateMax_lha + 1e-9)) {
-        say(ui, Tone::error,
-            format("a rate of %s is outside the range %s to %s", u.rate_text(lha).c_str(),
-                   u.rate_text(kRateMin_lha).c_str(), u.rate_text(kRateMax_lha).c_str()),
-            now.monotonic_s);
+    return {json{{"class", "set_rate"}, {"lha", std::round(u.rate_to_lha(*value) * 10.0) / 10.0}}};
+}
+
+// j: starts a job when none runs; with one running, asks for a second j before stopping it.
+std::vector<json> job_key(Ui& ui, const Model& model, const Now& now) {
+    const double now_s = now.monotonic_s;
+    if (!model.have_status) {
+        say(ui, Tone::error, "the job is not known yet: waiting for sprayd's status", now_s);
         return {};
     }
-    return {json{{"class", "set_rate"}, {"lha", std::round(lha * 10.0) / 10.0}}};
+    if (!model.job) {
+        ui.job_stop_asked_s = -1e9;
+        return {json{{"class", "job"}, {"action", "start"}}};
+    }
+    if (now_s - ui.job_stop_asked_s <= kJobStopConfirm_s) {
+        ui.job_stop_asked_s = -1e9;
+        return {json{{"class", "job"}, {"action", "stop"}}};
+    }
+    ui.job_stop_asked_s = now_s;
+    say(ui, Tone::info,
+        format("job \"%s\" is running: press j again to stop it", model.job->name.c_str()),
+        now_s);
+    return {};
 }
 
 }  // namespace
@@ -234,19 +244,8 @@ void say(Ui& ui, Tone tone, std::string message, double now_s) {
 }
 
 std::optional<double> parse_typed_number(const std::string& text) {
-    std::string s = text;
-    for (auto& c : s)
-        if (c == ',') c = '.';
-    if (s.empty() || s.find_first_not_of("0123456789.") != std::string::npos) return std::nullopt;
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-        v = std::stod(s, &used);
-    } catch (const std::exception&) {
-        return std::nullopt;
-    }
-    if (used != s.size() || !std::isfinite(v)) return std::nullopt;
-    return v;
+    if (text.find('-') != std::string::npos) return std::nullopt;  // no key types a minus
+    return tui::parse_decimal(text);
 }
 
 TypedGains typed_gains(const GainsEditor& editor) {
@@ -277,6 +276,7 @@ std::string describe(const json& r, const Units& u) {
         return out;
     }
     if (cls == "set_controller") return "controller " + str(r, "name");
+    if (cls == "job") return str(r, "action") == "stop" ? "job stop" : "job start";
     return cls;
 }
 
@@ -313,6 +313,14 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
         case 'o':
             return {json{{"class", "set_mode"}, {"mode", "off"}}};
         case 's':
+            if (model.mode == "rate") {
+                // The same refusal as the daemon gives sprayctl: the set-point would not be used.
+                say(ui, Tone::error,
+                    "in rate mode the pressure follows the speed and the target rate: press t "
+                    "to change the rate, or p for pressure mode first",
+                    now_s);
+                return {};
+            }
             ui.entry = Entry::setpoint;
             ui.entry_text.clear();
             return {};
@@ -359,12 +367,16 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
                                                     : Span::ten_seconds;
             return {};
         case 'u':
-            ui.units = Units(ui.units.system() == UnitSystem::metric ? UnitSystem::imperial
-                                                                     : UnitSystem::metric);
+            ui.units = Units(next_unit_system(ui.units.system()));
             say(ui, Tone::info,
-                format("units: %s, %s, %s", ui.units.pressure_unit(), ui.units.speed_unit(),
-                       ui.units.rate_unit()),
+                format("units %s: %s, %s, %s", unit_system_name(ui.units.system()),
+                       ui.units.pressure_unit(), ui.units.speed_unit(), ui.units.rate_unit()),
                 now_s);
+            return {};
+        case 'j':
+            return job_key(ui, model, now);
+        case key::escape:
+            ui.message.clear();  // nothing to cancel here: Esc only clears the message line
             return {};
         case ' ':
             if (model.alarms.empty()) {
@@ -406,7 +418,8 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
     const std::string what = describe(request, ui.units);
     if (str(reply, "class") == "error") {
         const std::string code = str(reply, "code");
-        const std::string message = str(reply, "message");
+        // In the words sprayctl shows: "pressure 9 bar is outside ...", not the JSON field.
+        const std::string message = tui::plain_words(request, str(reply, "message"));
         if (code == "not_authorized") model.refused_as_read_only = true;
         if (cls == "set_gains" && ui.gains.open) {
             // The editor shows the refusal where the operator is looking.
@@ -462,6 +475,18 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
     } else if (cls == "set_controller") {
         change_controller(model, str(reply, "controller"), now);
         say(ui, Tone::ok, "controller " + model.controller, now_s);
+    } else if (cls == "job") {
+        if (const auto j = reply.find("job"); j != reply.end() && j->is_object()) {
+            model.job = Job{str(*j, "name"), str(*j, "started"), num(*j, "area_ha"),
+                            num(*j, "volume_l")};
+            say(ui, Tone::ok, "job \"" + model.job->name + "\" started; j twice stops it", now_s);
+        } else if (const auto st = reply.find("stopped"); st != reply.end() && st->is_object()) {
+            model.job.reset();
+            say(ui, Tone::ok,
+                format("job \"%s\" stopped: %.2f ha, %.0f L", str(*st, "name").c_str(),
+                       num(*st, "area_ha"), num(*st, "volume_l")),
+                now_s);
+        }
     } else if (cls == "jog") {
         say(ui, Tone::ok,
             format("valve %s for %g ms",

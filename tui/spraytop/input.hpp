@@ -60,6 +60,8 @@ struct Ui {
     double message_s = -1e9;  // when the message was set (steady clock)
     bool quit = false;
     int jog_ms = 150;  // per key press; a held key repeats and keeps the valve moving
+    double job_stop_asked_s = -1e9;  // when j asked to confirm stopping the running job
+    bool ascii = false;              // the terminal has no UTF-8: ASCII digits and plot marks
 };
 
 /// What a request asks for, in the operator's words and units: "set-point 3.00 bar".
@@ -80,7 +82,8 @@ void handle_reply(Ui& ui, Model& model, const nlohmann::json& request, const nlo
 /// A request could not be sent (not connected, or the connection broke while sending).
 void handle_not_sent(Ui& ui, const nlohmann::json& request, const std::string& why, double now_s);
 
-/// A number as the operator types it: "3", "2.5", "2,5". nullopt if it is not one.
+/// A number as the operator types it: "3", "2.5", "2,5" (sprayctl's syntax, tui/number.hpp).
+/// nullopt if it is not one.
 std::optional<double> parse_typed_number(const std::string& text);
 
 /// The gains editor's values as numbers, and whether each field is one.

@@ -4,8 +4,11 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "app.hpp"
+#include "units.hpp"
+#include "version.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{
@@ -17,8 +20,11 @@ int main(int argc, char** argv) {
     app.add_option("--socket", options.socket,
                    "sprayd's control socket (default $SPRAYD_SOCKET, then "
                    "/run/sprayd/sprayd.sock)");
-    app.add_option("--units", units, "metric (bar, km/h, L/ha) or imperial (psi, mph, gal/ac)")
-        ->check(CLI::IsMember({"metric", "imperial"}));
+    app.add_option("--units", units,
+                   "metric (bar, km/h, L/ha), us (psi, mph, US gal/ac) or imperial (psi, mph, "
+                   "UK gal/ac); the u key changes them")
+        ->check(CLI::IsMember({"metric", "us", "imperial"}));
+    app.set_version_flag("--version", "spraytop " + std::string(sprayd::release()));
     app.add_flag("--mono", options.monochrome,
                  "No colours (also when NO_COLOR is set or the terminal has none)");
     try {
@@ -27,8 +33,8 @@ int main(int argc, char** argv) {
         const int rc = app.exit(e);
         return rc == 0 ? 0 : 2;
     }
-    options.units = units == "imperial" ? sprayd::spraytop::UnitSystem::imperial
-                                        : sprayd::spraytop::UnitSystem::metric;
+    options.units =
+        sprayd::spraytop::parse_unit_system(units).value_or(sprayd::spraytop::UnitSystem::metric);
     if (!::isatty(STDIN_FILENO) || !::isatty(STDOUT_FILENO)) {
         std::fprintf(stderr,
                      "spraytop: needs a terminal on stdin and stdout; from a script use "

@@ -105,6 +105,15 @@ std::string clock_text(double epoch_s) {
     return buffer;
 }
 
+std::string clock_with_zone_text(double epoch_s) {
+    const std::time_t seconds = static_cast<std::time_t>(std::floor(epoch_s));
+    std::tm parts{};
+    localtime_r(&seconds, &parts);
+    char buffer[48];
+    std::strftime(buffer, sizeof buffer, "%H:%M:%S %Z", &parts);
+    return buffer;
+}
+
 std::optional<double> parse_iso_time(const std::string& s) {
     std::tm parts{};
     int year = 0, month = 0, day = 0, hour = 0, minute = 0;
@@ -238,6 +247,20 @@ void apply_message(Model& model, const json& message, const Now& now) {
         apply_history(model, message, now);
 }
 
+void apply_limits(Limits& l, const json& status) {
+    const auto it = status.find("limits");
+    if (it == status.end() || !it->is_object()) return;
+    if (const auto p = it->find("setpoint_bar"); p != it->end() && p->is_object()) {
+        l.setpoint_min_bar = number(*p, "min", l.setpoint_min_bar);
+        l.setpoint_max_bar = number(*p, "max", l.setpoint_max_bar);
+    }
+    if (const auto r = it->find("rate_lha"); r != it->end() && r->is_object()) {
+        l.rate_min_lha = number(*r, "min", l.rate_min_lha);
+        l.rate_max_lha = number(*r, "max", l.rate_max_lha);
+    }
+    l.nudge_pct = number(*it, "nudge_pct", l.nudge_pct);
+}
+
 void apply_status(Model& model, const json& s, const Now& now) {
     change_mode(model, text(s, "mode", model.mode), now);
     model.regulating = boolean(s, "regulating", model.regulating);
@@ -263,7 +286,19 @@ void apply_status(Model& model, const json& s, const Now& now) {
             sections.push_back(v.is_boolean() && v.get<bool>());
         change_sections(model, std::move(sections), now);
     }
+    model.sections_open = model.sections;  // a daemon that does not say: as requested
+    if (const auto it = s.find("sections_open"); it != s.end() && it->is_array()) {
+        model.sections_open.clear();
+        for (const auto& v : *it)
+            model.sections_open.push_back(v.is_boolean() && v.get<bool>());
+    }
     model.nozzles_open = static_cast<int>(number(s, "nozzles_open", model.nozzles_open));
+    apply_limits(model.limits, s);
+    if (const auto it = s.find("job"); it != s.end() && it->is_object())
+        model.job = Job{text(*it, "name"), text(*it, "started"), number(*it, "area_ha", 0.0),
+                        number(*it, "volume_l", 0.0)};
+    else
+        model.job.reset();
     model.area_ha = number(s, "area_ha", model.area_ha);
     model.volume_l = number(s, "volume_l", model.volume_l);
 
@@ -289,6 +324,10 @@ void apply_status(Model& model, const json& s, const Now& now) {
             static_cast<long long>(number(*it, "overruns", static_cast<double>(rt.overruns)));
         if (model.have_status && overruns > rt.overruns) rt.overruns_grew_s = now.monotonic_s;
         rt.overruns = overruns;
+        rt.recent.emplace_back(now.monotonic_s, overruns);
+        while (rt.recent.size() > 1 && now.monotonic_s - rt.recent[1].first >= 60.0)
+            rt.recent.pop_front();
+        rt.overruns_minute_ago = rt.recent.front().second;
         rt.period_us = static_cast<int>(number(*it, "period_us", rt.period_us));
         if (const auto l = it->find("latency_us"); l != it->end() && l->is_object()) {
             rt.latency_p50_us = number(*l, "p50", rt.latency_p50_us);

@@ -55,6 +55,21 @@ struct RtHealth {
     int period_us = 1000;
     double latency_p50_us = 0, latency_p99_us = 0, latency_p999_us = 0, latency_max_us = 0;
     double overruns_grew_s = -1e9;  // when the overrun count last went up
+    long long overruns_minute_ago = 0;  // the count about a minute ago (of `recent`)
+    std::deque<std::pair<double, long long>> recent;  // (steady time, count) of the last minute
+};
+
+/// The ranges the daemon accepts (status.limits); until it has said, the protocol's own.
+struct Limits {
+    double setpoint_min_bar = 0.0, setpoint_max_bar = 0.0;  // 0, 0: not known yet
+    double rate_min_lha = 1.0, rate_max_lha = 2000.0;
+    double nudge_pct = 0.0;
+};
+
+struct Job {
+    std::string name;
+    std::string started;  // ISO 8601 UTC
+    double area_ha = 0.0, volume_l = 0.0;
 };
 
 struct Model {
@@ -86,8 +101,11 @@ struct Model {
     std::string speed_source;
     double valve_deg_est = 0, voltage_v = 0;
     std::optional<double> valve_deg_sim;
-    std::vector<bool> sections;  // requested; index 0 is section 1
+    std::vector<bool> sections;       // requested; index 0 is section 1
+    std::vector<bool> sections_open;  // what the valves do (closed in off and when stopped)
     int nozzles_open = 0;
+    Limits limits;
+    std::optional<Job> job;  // the job being sprayed, if one is
     double area_ha = 0, volume_l = 0;
     std::string controller;
     std::vector<std::string> controllers;
@@ -125,6 +143,8 @@ void on_connection_failed(Model& model, const std::string& why, const Now& now);
 /// event. Classes spraytop does not know are ignored, as the protocol asks.
 void apply_message(Model& model, const nlohmann::json& message, const Now& now);
 void apply_status(Model& model, const nlohmann::json& status, const Now& now);
+/// status.limits into `limits`; what the status does not hold is kept.
+void apply_limits(Limits& limits, const nlohmann::json& status);
 void apply_sample(Model& model, const nlohmann::json& sample, const Now& now);
 void apply_alarm(Model& model, const nlohmann::json& alarm, const Now& now);
 void apply_speed_source(Model& model, const nlohmann::json& message, const Now& now);
@@ -149,6 +169,8 @@ std::vector<PlotPoint> plot_points(const Model& model, double from_s);
 
 /// "HH:MM:SS" in local time.
 std::string clock_text(double epoch_s);
+/// "HH:MM:SS CET": the same with the local zone, for the top bar.
+std::string clock_with_zone_text(double epoch_s);
 /// Seconds since 1970 of "2026-12-13T08:11:19.860Z"; nullopt if it is not that form.
 std::optional<double> parse_iso_time(const std::string& text);
 /// "1-4 6" for sections 1, 2, 3, 4 and 6; "none" for none.

@@ -11,7 +11,7 @@ namespace sprayd::spraytop {
 namespace {
 
 constexpr int kLabel = 9;         // the left column's labels: "sections "
-constexpr int kLeftRows = 15;     // rows the left column needs
+constexpr int kLeftRows = 14;     // rows the left column needs at 80x24
 constexpr double kStale_s = 3.0;  // no message for this long: say the values may be old
 constexpr int kScaleWidth = 5;    // "  4 ┤"
 
@@ -25,40 +25,96 @@ int left_width(int width) {
 }
 
 // ---- big digits --------------------------------------------------------------------------
-// Three rows of half blocks: six pixel rows, the bottom one blank, like a seven-segment display.
-struct Glyph {
-    std::array<const char*, 3> rows;
+// Each glyph a bitmap of 3 x 5 pixels, drawn `scale` times larger in half blocks (two pixel
+// rows a text row), like a seven-segment display; without UTF-8, in seven-segment ASCII.
+struct Bitmap {
+    int width;
+    std::array<const char*, 5> rows;
 };
-const Glyph* big_glyph(char c) {
-    static const Glyph digits[10] = {{{"█▀█", "█ █", "▀▀▀"}}, {{"▀█ ", " █ ", "▀▀▀"}},
-                                     {{"▀▀█", "█▀▀", "▀▀▀"}}, {{"▀▀█", " ▀█", "▀▀▀"}},
-                                     {{"█ █", "▀▀█", "  ▀"}}, {{"█▀▀", "▀▀█", "▀▀▀"}},
-                                     {{"█▀▀", "█▀█", "▀▀▀"}}, {{"▀▀█", "  █", "  ▀"}},
-                                     {{"█▀█", "█▀█", "▀▀▀"}}, {{"█▀█", "▀▀█", "▀▀▀"}}};
-    static const Glyph point{{" ", " ", "▀"}};
-    static const Glyph minus{{"   ", "▀▀▀", "   "}};
+const Bitmap* bitmap(char c) {
+    static const Bitmap digits[10] = {
+        {3, {"###", "#.#", "#.#", "#.#", "###"}}, {3, {"##.", ".#.", ".#.", ".#.", "###"}},
+        {3, {"###", "..#", "###", "#..", "###"}}, {3, {"###", "..#", ".##", "..#", "###"}},
+        {3, {"#.#", "#.#", "###", "..#", "..#"}}, {3, {"###", "#..", "###", "..#", "###"}},
+        {3, {"###", "#..", "###", "#.#", "###"}}, {3, {"###", "..#", "..#", "..#", "..#"}},
+        {3, {"###", "#.#", "###", "#.#", "###"}}, {3, {"###", "#.#", "###", "..#", "###"}}};
+    static const Bitmap point{1, {".", ".", ".", ".", "#"}};
+    static const Bitmap minus{3, {"...", "...", "###", "...", "..."}};
     if (c >= '0' && c <= '9') return &digits[c - '0'];
     if (c == '.') return &point;
     if (c == '-') return &minus;
     return nullptr;
 }
 
-int big_width(const std::string& text) {
-    int w = 0;
-    for (const char c : text)
-        if (const Glyph* g = big_glyph(c)) w += columns(g->rows[0]) + 1;
-    return std::max(w - 1, 0);
+// Seven-segment ASCII, three rows a glyph: readable on any terminal.
+const char* ascii_glyph(char c, int row) {
+    static const char* digits[10][3] = {
+        {" _ ", "| |", "|_|"}, {"   ", "  |", "  |"}, {" _ ", " _|", "|_ "}, {" _ ", " _|", " _|"},
+        {"   ", "|_|", "  |"}, {" _ ", "|_ ", " _|"}, {" _ ", "|_ ", "|_|"}, {" _ ", "  |", "  |"},
+        {" _ ", "|_|", "|_|"}, {" _ ", "|_|", " _|"}};
+    static const char* point[3] = {" ", " ", "."};
+    static const char* minus[3] = {"   ", " _ ", "   "};
+    if (c >= '0' && c <= '9') return digits[c - '0'][row];
+    if (c == '.') return point[row];
+    if (c == '-') return minus[row];
+    return nullptr;
 }
 
-int draw_big(Frame& f, int x, int y, const std::string& text, Role role) {
-    for (const char c : text) {
-        const Glyph* g = big_glyph(c);
-        if (g == nullptr) continue;
-        for (int r = 0; r < 3; ++r)
-            f.put(x, y + r, g->rows[static_cast<std::size_t>(r)], role);
-        x += columns(g->rows[0]) + 1;
+struct BigDigits {
+    int scale = 1;
+    bool ascii = false;
+    int rows() const { return ascii ? 3 : (5 * scale + 1) / 2; }
+    int width(const std::string& text) const {
+        int w = 0;
+        for (const char c : text) {
+            if (ascii) {
+                if (const char* g = ascii_glyph(c, 0)) w += columns(g) + 1;
+            } else if (const Bitmap* b = bitmap(c)) {
+                w += (b->width + 1) * scale;
+            }
+        }
+        return std::max(w - (ascii ? 1 : scale), 0);
     }
-    return x;
+};
+
+bool pixel(const Bitmap& b, int px, int py, int scale) {
+    const int r = py / scale;
+    return r < 5 && b.rows[static_cast<std::size_t>(r)][px / scale] == '#';
+}
+
+void draw_big(Frame& f, int x, int y, const std::string& text, const BigDigits& big, Role role) {
+    for (const char c : text) {
+        if (big.ascii) {
+            if (ascii_glyph(c, 0) == nullptr) continue;
+            for (int r = 0; r < 3; ++r)
+                f.put(x, y + r, ascii_glyph(c, r), role);
+            x += columns(ascii_glyph(c, 0)) + 1;
+            continue;
+        }
+        const Bitmap* b = bitmap(c);
+        if (b == nullptr) continue;
+        const int s = big.scale;
+        for (int r = 0; r < big.rows(); ++r)
+            for (int px = 0; px < b->width * s; ++px) {
+                const bool upper = pixel(*b, px, 2 * r, s), lower = pixel(*b, px, 2 * r + 1, s);
+                if (upper || lower)
+                    f.set(x + px, y + r, upper && lower ? U'█' : upper ? U'▀' : U'▄', role);
+            }
+        x += (b->width + 1) * s;
+    }
+}
+
+// The largest digits that leave `other_rows` rows for the rest of the column and fit `width`.
+BigDigits choose_big(const std::string& text, bool ascii, int rows, int other_rows, int width) {
+    BigDigits big{1, ascii};
+    if (ascii) return big;
+    for (int s = 2; s <= 6; ++s) {
+        const BigDigits next{s, false};
+        // From scale 2 the unit and set-point go on a row under the digits.
+        if (next.rows() + 1 + other_rows > rows || next.width(text) > width) break;
+        big = next;
+    }
+    return big;
 }
 
 // ---- words -------------------------------------------------------------------------------
@@ -138,7 +194,7 @@ void header(Frame& f, const Model& m, const Ui& ui) {
         right.push_back(m.plant == "sim" ? (w >= 100 ? "simulated sprayer" : "sim") : m.plant);
         if (!m.user.empty()) right.push_back(m.user);
     }
-    if (w >= 100) right.push_back(ui.units.system() == UnitSystem::metric ? "metric" : "imperial");
+    if (w >= 100) right.push_back(unit_system_name(ui.units.system()));
     right.push_back(m.clock);
     std::string text;
     for (const auto& r : right)
@@ -191,12 +247,25 @@ std::vector<Line> banner(const Model& m, int width) {
     return out;
 }
 
+// The range the daemon accepts, in the operator's units: " (1.00 to 5.00)"; "" until known.
+std::string entry_range(const Limits& l, const Units& u, bool setpoint) {
+    if (setpoint) {
+        if (l.setpoint_max_bar <= 0.0) return "";
+        return format(" (%.*f to %.*f)", u.pressure_decimals(),
+                      u.pressure_from_bar(l.setpoint_min_bar), u.pressure_decimals(),
+                      u.pressure_from_bar(l.setpoint_max_bar));
+    }
+    return format(" (%.*f to %.*f)", u.rate_decimals(), u.rate_from_lha(l.rate_min_lha),
+                  u.rate_decimals(), u.rate_from_lha(l.rate_max_lha));
+}
+
 std::vector<Line> bottom(const Model& m, const Ui& ui, int width, int lines) {
     std::vector<Line> out;
     if (ui.entry != Entry::none) {
         const bool setpoint = ui.entry == Entry::setpoint;
-        out.push_back({format("%s in %s: ", setpoint ? "set-point" : "target rate",
-                              setpoint ? ui.units.pressure_unit() : ui.units.rate_unit()) +
+        out.push_back({format("%s in %s%s: ", setpoint ? "set-point" : "target rate",
+                              setpoint ? ui.units.pressure_unit() : ui.units.rate_unit(),
+                              entry_range(m.limits, ui.units, setpoint).c_str()) +
                            ui.entry_text + "_",
                        Role::entry});
         out.push_back({"Enter sends, Esc cancels", Role::dim});
@@ -242,12 +311,13 @@ void key_bar(Frame& f, const Model& m, const Ui& ui) {
     } else if (ui.entry != Entry::none) {
         keys = {{"0-9.", "Type"}, {"Bksp", "Delete"}, {"Enter", "Send"}, {"Esc", "Cancel"}};
     } else {
-        keys = {{"?", "Help"}, {"p/r/m/o", "Mode"}, {"s", "Set-point"}, {"t", "Rate"}};
+        keys = {{"?", "Help"}, {"p/r/m/o", "Mode"}, {"s", "Set"}, {"t", "Rate"}};
         if (m.mode == "manual")
             keys.push_back({"↑↓", "Jog"});
         else
             keys.push_back({"+-", "Nudge"});
         keys.push_back({"1-9/a/n", "Sections"});
+        keys.push_back({"j", m.job ? "Stop job" : "Job"});
         keys.push_back({"g", "Gains"});
         keys.push_back({"q", "Quit"});
         if (!m.alarms.empty()) keys.push_back({"Space", "Ack"});
@@ -264,135 +334,228 @@ void key_bar(Frame& f, const Model& m, const Ui& ui) {
     }
 }
 
+// Why requested sections are closed: off closes them, and the boom closes when the sprayer stops.
+std::string closed_why(const Model& m) {
+    for (std::size_t i = 0; i < m.sections.size() && i < m.sections_open.size(); ++i)
+        if (m.sections[i] && !m.sections_open[i]) return m.mode == "off" ? "off" : "stopped";
+    return "";
+}
+
+void sections_rows(Frame& f, const Model& m, int y, int value_x, int end) {
+    long open = 0;
+    for (std::size_t i = 0; i < m.sections.size() && i < m.sections_open.size(); ++i)
+        open += m.sections[i] && m.sections_open[i] ? 1 : 0;
+    const std::string why = closed_why(m);
+    f.put(value_x, y,
+          why.empty() ? format("%ld/%zu open, %d nozzles", open, m.sections.size(), m.nozzles_open)
+                      : format("%ld/%zu open: %s", open, m.sections.size(), why.c_str()),
+          why.empty() ? Role::value : Role::warn, end);
+    int x = 1;
+    for (std::size_t i = 0; i < m.sections.size() && x + 3 <= end; ++i) {
+        const std::string n = std::to_string(i + 1);
+        // Open when asked for and seen open: a section just asked for shows (n) until the
+        // next status says its valve opened.
+        const bool is_open = m.sections[i] && i < m.sections_open.size() && m.sections_open[i];
+        // [n] open; (n) asked for but closed; n closed.
+        if (is_open)
+            x = f.put(x, y + 1, "[" + n + "]", Role::section_on, end);
+        else if (m.sections[i])
+            x = f.put(x, y + 1, "(" + n + ")", Role::warn, end);
+        else
+            x = f.put(x, y + 1, " " + n + " ", Role::section_off, end);
+    }
+}
+
+// The control loop's health: missed periods of the last minute, not a count that only grows.
+std::string rt_text(const Model& m, int width) {
+    const long long recent = m.rt.overruns - m.rt.overruns_minute_ago;
+    return fit({recent == 0 ? std::string("ok,") : format("%lld missed in 1 min,", recent),
+                "p99 " + latency_text(m.rt.latency_p99_us),
+                "max " + latency_text(m.rt.latency_max_us)},
+               width);
+}
+
+constexpr int kRowsBelowDigits = 11;  // mode ... RT: what the left column holds at 80x24
+
 void left_column(Frame& f, const Model& m, const Ui& ui, int top, int rows, int width) {
     const Units& u = ui.units;
     const bool live = m.connected() && m.have_status;
-    const int end = width - 1;
-    auto label = [&](int row, const char* text) { f.put(1, top + row, text, Role::label, end); };
-    auto value = [&](int row, const std::string& text, Role role = Role::value) {
-        return f.put(1 + kLabel, top + row, text, role, end);
+    const int end = width - 1, value_x = 1 + kLabel, room = end - value_x;
+    int row = 0;
+    auto label = [&](const char* text) { f.put(1, top + row, text, Role::label, end); };
+    auto value = [&](const std::string& text, Role role = Role::value) {
+        return f.put(value_x, top + row, text, role, end);
     };
 
-    // The pressure, large, beside its set-point.
-    const std::string big =
+    // The pressure, large, with its set-point beside it or, when the digits are larger, under.
+    const std::string big_text =
         live ? format("%.*f", u.pressure_decimals(), u.pressure_from_bar(m.pressure_bar)) : "--";
-    draw_big(f, 1, top, big, Role::pressure);
-    const int beside = 1 + std::max(big_width(big), 13) + 2;
-    f.put(beside, top, u.pressure_unit(), Role::pressure, end);
-    f.put(beside, top + 1, "set-point", Role::label, end);
-    f.put(beside, top + 2, live ? u.pressure_text(m.setpoint_bar) : "--", Role::setpoint, end);
+    const BigDigits big = choose_big(big_text, ui.ascii, rows, kRowsBelowDigits, end - 1);
+    draw_big(f, 1, top, big_text, big, Role::pressure);
+    const std::string setpoint = live ? u.pressure_text(m.setpoint_bar) : "--";
+    if (big.scale == 1) {
+        const int beside = 1 + std::max(big.width(big_text), 13) + 2;
+        f.put(beside, top, u.pressure_unit(), Role::pressure, end);
+        f.put(beside, top + 1, "set-point", Role::label, end);
+        f.put(beside, top + 2, setpoint, Role::setpoint, end);
+        row = 3;
+    } else {
+        row = big.rows();
+        int x = f.put(1, top + row, u.pressure_unit(), Role::pressure, end);
+        x = f.put(x + 3, top + row, "set-point ", Role::label, end);
+        f.put(x, top + row, setpoint, Role::setpoint, end);
+        ++row;
+    }
 
-    label(3, "mode");
+    label("mode");
     if (live) {
-        int x = value(3, mode_word(m.mode), Role::mode_badge);
+        const int x = value(mode_word(m.mode), Role::mode_badge);
         const bool automatic = m.mode == "pressure" || m.mode == "rate";
-        const std::string state = m.mode == "off"      ? "sections closed"
-                                  : m.mode == "manual" ? "you move the valve"
+        const std::string state = m.mode == "off"      ? "valves closed"
+                                  : m.mode == "manual" ? "↑↓ jog"
                                   : m.regulating       ? "regulating"
                                                        : "valve holds";
-        f.put(x + 1, top + 3, state, automatic && !m.regulating ? Role::warn : Role::good, end);
+        f.put(x + 1, top + row, state, automatic && !m.regulating ? Role::warn : Role::good, end);
     } else {
-        value(3, "--");
+        value("--");
     }
+    ++row;
 
-    label(4, "speed");
+    label("speed");
     if (live) {
-        const int x = value(4, u.speed_text(m.speed_kmh));
-        f.put(x + 1, top + 4, m.speed_source.empty() ? "" : "(" + m.speed_source + ")",
+        const int x = value(u.speed_text(m.speed_kmh));
+        f.put(x + 1, top + row, m.speed_source.empty() ? "" : "(" + m.speed_source + ")",
               m.speed_source == "none" ? Role::warn : Role::dim, end);
     } else {
-        value(4, "--");
+        value("--");
     }
+    ++row;
 
-    label(5, "rate");
+    label("rate");
     if (live) {
-        int x = value(5, u.rate_text(m.target_rate_lha));
-        f.put(x + 1, top + 5, "target", Role::dim, end);
-        x = value(6, u.rate_text(m.actual_rate_lha));
-        f.put(x + 1, top + 6, "actual", Role::dim, end);
+        int x = value(u.rate_text(m.target_rate_lha));
+        f.put(x + 1, top + row++, "target", Role::dim, end);
+        x = value(u.rate_text(m.actual_rate_lha));
+        f.put(x + 1, top + row++, "actual", Role::dim, end);
     } else {
-        value(5, "--");
+        value("--");
+        row += 2;
     }
 
-    label(7, "sections");
-    if (live && !m.sections.empty()) {
-        const long open = std::count(m.sections.begin(), m.sections.end(), true);
-        value(7, format("%ld/%zu open, %d nozzles", open, m.sections.size(), m.nozzles_open));
-        int x = 1;
-        for (std::size_t i = 0; i < m.sections.size() && x + 3 <= end; ++i) {
-            const std::string n = std::to_string(i + 1);
-            if (m.sections[i])
-                x = f.put(x, top + 8, "[" + n + "]", Role::section_on, end);
-            else
-                x = f.put(x, top + 8, " " + n + " ", Role::section_off, end);
-        }
-    } else {
-        value(7, "--");
-    }
+    label("sections");
+    if (live && !m.sections.empty())
+        sections_rows(f, m, top + row, value_x, end);
+    else
+        value("--");
+    row += 2;
 
-    label(9, "valve");
-    label(10, "motor");
+    label("job");
+    if (live)
+        value(m.job ? m.job->name : std::string("none (j starts one)"),
+              m.job ? Role::value : Role::dim);
+    else
+        value("--");
+    ++row;
+    label("sprayed");
     if (live) {
-        const int x = value(9, format("%.1f°", m.valve_deg_est));
-        f.put(x + 1, top + 9, "estimated", Role::dim, end);
-        value(10, format("%+.2f V", m.voltage_v),
-              std::fabs(m.voltage_v) > 0.005 ? Role::value : Role::dim);
+        const double ha = m.job ? m.job->area_ha : m.area_ha;
+        const double l = m.job ? m.job->volume_l : m.volume_l;
+        value(fit({format("%.2f ha,", ha), format("%.0f L", l), m.job ? "" : "in all"}, room));
     } else {
-        value(9, "--");
-        value(10, "--");
+        value("--");
     }
+    ++row;
 
-    label(11, "control");
-    label(12, "gains");
-    label(13, "bound");
-    label(14, "RT");
+    label("valve");
     if (live) {
-        value(11, m.controller);
-        value(12, format("E %g  a %g  hhat %g", m.gain_E, m.gain_a, m.gain_hhat),
-              m.controller == "paper-smc" ? Role::value : Role::dim);
+        const std::string valve =
+            format("%.1f°  motor %+.2f V", m.valve_deg_est, m.voltage_v);
+        value(columns(valve + "  estimated") <= room ? valve + "  estimated" : valve);
+    }
+    else
+        value("--");
+    ++row;
+
+    label("control");
+    if (live) {
+        // paper-smc's gain against its bound: while it runs, or when forced beyond it.
         const double margin = m.gain_E_max - m.gain_E;
-        int x = value(13, format("E < %.3g", m.gain_E_max));
-        f.put(x + 1, top + 13, format("margin %.2f", margin),
+        const bool paper = m.controller == "paper-smc";
+        const Role role = margin <= 0                            ? Role::alarm
+                          : paper && margin < 0.1 * m.gain_E_max ? Role::warn
+                                                                 : Role::value;
+        std::string text = m.controller;
+        if (margin <= 0)
+            text = fit({m.controller + ",", format("E %g ≥ %.3g", m.gain_E, m.gain_E_max)},
+                       room);
+        else if (paper)
+            text = fit({m.controller, format("E %g < %.3g", m.gain_E, m.gain_E_max)}, room);
+        value(text, role);
+    } else {
+        value("--");
+    }
+    ++row;
+
+    label("RT");
+    const bool missing = m.rt.overruns > m.rt.overruns_minute_ago;
+    if (live)
+        value(rt_text(m, room), missing || m.rt.latency_p99_us > 500.0 ? Role::warn : Role::value);
+    else
+        value("--");
+    ++row;
+
+    // With room to spare: what the technician wants besides.
+    if (!live) return;
+    if (row < rows) {
+        label("gains");
+        value(format("E %g  a %g  hhat %g", m.gain_E, m.gain_a, m.gain_hhat),
+              m.controller == "paper-smc" ? Role::value : Role::dim);
+        ++row;
+    }
+    if (row < rows) {
+        label("bound");
+        const double margin = m.gain_E_max - m.gain_E;
+        const int x = value(format("E < %.3g", m.gain_E_max));
+        f.put(x + 1, top + row, format("margin %.2f", margin),
               margin <= 0                   ? Role::alarm
               : margin < 0.1 * m.gain_E_max ? Role::warn
                                             : Role::good,
               end);
-        const bool missing = m.now.monotonic_s - m.rt.overruns_grew_s < 10.0;
-        const std::string rt =
-            fit({format("%lld missed", m.rt.overruns), "p99 " + latency_text(m.rt.latency_p99_us),
-                 "max " + latency_text(m.rt.latency_max_us)},
-                end - 1 - kLabel);
-        value(14, rt, missing || m.rt.latency_p99_us > 500.0 ? Role::warn : Role::value);
-    } else {
-        for (int r = 11; r <= 14; ++r)
-            value(r, "--");
+        ++row;
     }
+    if (row < rows) {
+        label("latency");
+        value(fit({"p50 " + latency_text(m.rt.latency_p50_us),
+                   "p99.9 " + latency_text(m.rt.latency_p999_us),
+                   format("%lld missed in all", m.rt.overruns)},
+                  room));
+        ++row;
+    }
+    if (m.valve_deg_sim && row < rows) {
+        label("sim");
+        value(fit({format("valve at %.1f°", *m.valve_deg_sim), "(the simulator's true angle)"},
+                  room));
+        ++row;
+    }
+}
 
-    // With room to spare: what the farm office and the technician want besides.
-    int row = kLeftRows;
-    if (live && row < rows) {
-        label(row, "sprayed");
-        value(row++, format("%.2f ha, %.0f L", m.area_ha, m.volume_l));
-    }
-    if (live && row < rows) {
-        label(row, "latency");
-        value(row++, fit({"p50 " + latency_text(m.rt.latency_p50_us),
-                          "p99.9 " + latency_text(m.rt.latency_p999_us)},
-                         end - 1 - kLabel));
-    }
-    if (live && m.valve_deg_sim && row < rows) {
-        label(row, "sim");
-        value(row++, format("valve at %.1f° (the simulator's true angle)", *m.valve_deg_sim));
-    }
+// Without UTF-8 braille dots would all read "*": the pressure is "*", the set-point "-".
+void ascii_marks(Frame& f, int x, int y, int cols, int rows) {
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+            const Cell& cell = f.at(x + c, y + r);
+            if (cell.glyph <= 0x2800 || cell.glyph > 0x28FF) continue;
+            f.set(x + c, y + r, cell.role == Role::pressure ? U'*' : U'-', cell.role);
+        }
 }
 
 void plot_box(Frame& f, const Model& m, const Ui& ui, int x, int y, int w, int h) {
     const Units& u = ui.units;
     f.box(x, y, w, h, "", Role::border);
     int tx = f.put(x + 2, y, " pressure ", Role::label);
-    tx = f.put(tx, y, "⣿", Role::pressure);
+    tx = f.put(tx, y, ui.ascii ? "*" : "⣿", Role::pressure);
     tx = f.put(tx, y, " set-point ", Role::label);
-    tx = f.put(tx, y, "⠉⠉", Role::setpoint);
+    tx = f.put(tx, y, ui.ascii ? "--" : "⠉⠉", Role::setpoint);
     f.put(tx, y, std::string(" ") + u.pressure_unit() + " ", Role::label);
     f.put_right(x + w - 2, y, std::string(" ") + span_label(ui.span) + " (v) ", Role::label);
 
@@ -415,6 +578,7 @@ void plot_box(Frame& f, const Model& m, const Ui& ui, int x, int y, int w, int h
         f.set(px - 1, py + r, U'┤', Role::border);
     }
     draw_plot(f, px, py, cols, rows, points, t0, t1, scale, u, m.history_every_s);
+    if (ui.ascii) ascii_marks(f, px, py, cols, rows);
 
     // The time axis, in the bottom border.
     const int by = y + h - 1;
@@ -541,13 +705,15 @@ void help_screen(Frame& f, int top, int bottom_row) {
         {"↑ ↓", "manual mode: jog the valve closed (more pressure) or open"},
         {"1-9  a  n", "open or close that section; a: all open, n: all closed"},
         {"g", "gains editor with the stability bound; asks before forcing"},
-        {"v Tab  u", "plot span 10 s, 60 s, 10 min; units metric or imperial"},
+        {"v Tab  u", "plot span 10 s, 60 s, 10 min; units metric, us, imperial"},
+        {"j", "start a job (area and volume); j twice stops the running one"},
         {"Space", "acknowledge the alarms; they stay listed until they clear"},
         {"Esc", "cancels typing, closes the gains editor and this help"},
+        {"sections", "[n] open, (n) asked for but closed (off, or stopped), n closed"},
         {"? F1  q F10", "this help; quit spraytop (sprayd keeps running)"},
         {"", ""},
         {"pressure", "at the nozzles (mean of 50 ms); set-point: what sprayd aims at"},
-        {"plot", "pressure ⣿ solid, set-point ⠉ dotted; scale in bar or psi"},
+        {"plot", "pressure solid (* in ASCII), set-point dotted (-); bar or psi"},
         {"bound", "gain E must stay below E_max (Theorem 2) or the loop may hunt"},
         {"RT", "the 1 kHz control loop: periods missed, wake-up latency"},
         {"alarms", "red until acknowledged, yellow after, gone when they clear"},

@@ -8,8 +8,35 @@ namespace sprayd::spraytop {
 namespace {
 constexpr double kPsiPerBar = 14.503773773;
 constexpr double kKmhPerMph = 1.609344;
-constexpr double kLhaPerGalAc = 9.353958;  // US gallons per acre
+// Litres per hectare in one gallon per acre: 3.785411784 L (US) or 4.54609 L (imperial) per
+// 0.40468564224 ha.
+constexpr double kLhaPerUsGalAc = 3.785411784 / 0.40468564224;
+constexpr double kLhaPerUkGalAc = 4.54609 / 0.40468564224;
 }  // namespace
+
+const char* unit_system_name(UnitSystem system) {
+    switch (system) {
+        case UnitSystem::metric:
+            return "metric";
+        case UnitSystem::us:
+            return "us";
+        case UnitSystem::imperial:
+            return "imperial";
+    }
+    return "metric";
+}
+
+std::optional<UnitSystem> parse_unit_system(const std::string& name) {
+    for (const UnitSystem s : {UnitSystem::metric, UnitSystem::us, UnitSystem::imperial})
+        if (name == unit_system_name(s)) return s;
+    return std::nullopt;
+}
+
+UnitSystem next_unit_system(UnitSystem system) {
+    return system == UnitSystem::metric ? UnitSystem::us
+           : system == UnitSystem::us   ? UnitSystem::imperial
+                                        : UnitSystem::metric;
+}
 
 std::string format(const char* fmt, ...) {
     char buffer[512];
@@ -44,13 +71,20 @@ double Units::speed_from_kmh(double kmh) const {
 }
 
 const char* Units::rate_unit() const {
-    return system_ == UnitSystem::metric ? "L/ha" : "gal/ac";
+    return system_ == UnitSystem::metric ? "L/ha"
+           : system_ == UnitSystem::us   ? "US gal/ac"
+                                         : "UK gal/ac";
+}
+double Units::lha_per_unit() const {
+    return system_ == UnitSystem::metric ? 1.0
+           : system_ == UnitSystem::us   ? kLhaPerUsGalAc
+                                         : kLhaPerUkGalAc;
 }
 double Units::rate_from_lha(double lha) const {
-    return system_ == UnitSystem::metric ? lha : lha / kLhaPerGalAc;
+    return lha / lha_per_unit();
 }
 double Units::rate_to_lha(double shown) const {
-    return system_ == UnitSystem::metric ? shown : shown * kLhaPerGalAc;
+    return shown * lha_per_unit();
 }
 int Units::rate_decimals() const {
     return system_ == UnitSystem::metric ? 0 : 1;

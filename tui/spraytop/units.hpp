@@ -1,12 +1,20 @@
-// What the operator reads and types: bar or psi, km/h or mph, L/ha or US gal/ac. The wire is
-// always metric (bar, km/h, L/ha); conversion happens only here, at the screen's edge.
+// What the operator reads and types: bar, km/h, L/ha (metric); or psi, mph and gallons per acre,
+// US gallons (us) or imperial (UK) gallons (imperial). The wire is always metric (bar, km/h,
+// L/ha); conversion happens only here, at the screen's edge.
 #pragma once
 
+#include <optional>
 #include <string>
 
 namespace sprayd::spraytop {
 
-enum class UnitSystem { metric, imperial };
+enum class UnitSystem { metric, us, imperial };
+
+/// "metric", "us", "imperial"; and back (nullopt for another word).
+const char* unit_system_name(UnitSystem system);
+std::optional<UnitSystem> parse_unit_system(const std::string& name);
+/// The next one, for the key that cycles them: metric, us, imperial, metric...
+UnitSystem next_unit_system(UnitSystem system);
 
 class Units {
   public:
@@ -32,6 +40,7 @@ class Units {
     std::string rate_text(double lha) const;
 
   private:
+    double lha_per_unit() const;
     UnitSystem system_;
 };
 

@@ -1,0 +1,86 @@
+#include "wording.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <utility>
+
+namespace sprayd::tui {
+
+namespace {
+
+void replace_all(std::string& s, const std::string& from, const std::string& to) {
+    for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+        s.replace(at, from.size(), to);
+}
+
+// Levenshtein distance: the edits (insert, delete, change) from a to b.
+std::size_t edits(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j)
+        row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+            diagonal = up;
+        }
+    }
+    return row[b.size()];
+}
+
+}  // namespace
+
+std::string plain_words(const nlohmann::json& request, std::string message) {
+    // The numbers' fields, as the words that come before them on sprayctl's line.
+    static const std::pair<const char*, const char*> fields[] = {
+        {"set_pressure", "bar"}, {"set_rate", "lha"}, {"set_speed", "kmh"},
+        {"jog", "ms"},           {"set_section", "section"}};
+    static const std::pair<const char*, const char*> words[] = {
+        {"set_pressure", "pressure"}, {"set_rate", "rate"}, {"set_speed", "speed"},
+        {"jog", "milliseconds"},      {"set_section", "section"}};
+    const std::string cls = request.value("class", "");
+    for (std::size_t i = 0; i < std::size(fields); ++i) {
+        if (cls != fields[i].first) continue;
+        const std::string field = std::string(fields[i].second) + " = ";
+        if (message.rfind(field, 0) == 0)
+            message.replace(0, field.size(), std::string(words[i].second) + " ");
+        replace_all(message, std::string("\"") + fields[i].second + "\"", words[i].second);
+    }
+    return message;
+}
+
+std::string command_line_words(const nlohmann::json& request, std::string message) {
+    message = plain_words(request, std::move(message));
+    replace_all(message, "send \"force\":true", "add --force");
+    replace_all(message, "with \"switch\":true", "with --switch");
+    replace_all(message, "\"force\":true", "--force");
+    replace_all(message, "\"switch\":true", "--switch");
+    return message;
+}
+
+int report_refusal(const nlohmann::json& request, const nlohmann::json& reply, bool print_json,
+                   const char* cmd) {
+    // With --json the script reads the error object; the person reads stderr in both cases.
+    if (print_json) std::printf("%s\n", reply.dump().c_str());
+    std::fprintf(stderr, "sprayctl%s%s: %s: %s\n", *cmd ? " " : "", cmd,
+                 reply.value("code", "error").c_str(),
+                 command_line_words(request, reply.value("message", "")).c_str());
+    return 1;
+}
+
+std::string nearest(const std::string& typed, const std::vector<std::string>& known) {
+    std::string best;
+    std::size_t best_edits = 3;
+    for (const auto& k : known) {
+        const std::size_t e = k.rfind(typed, 0) == 0 && !typed.empty() ? 1 : edits(typed, k);
+        if (e < best_edits) {
+            best = k;
+            best_edits = e;
+        }
+    }
+    return best;
+}
+
+}  // namespace sprayd::tui
