@@ -58,18 +58,22 @@ set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME sprayd)
 set(CPACK_PACKAGE_VENDOR "sprayd")
 set(CPACK_PACKAGE_CONTACT "${SPRAYD_MAINTAINER}")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Boom-pressure controller for agricultural sprayers")
+# CPack puts a summary of its own before each component's description (whose first line is its
+# synopsis) unless the summary is CPack's default: so the default it is.
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${CMAKE_PROJECT_NAME} built using CMake")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_INSTALL_DEFAULT_DIRECTORY_PERMISSIONS
     OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
-set(CPACK_STRIP_FILES ON)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
 set(CPACK_COMPONENTS_ALL sprayd spraybench)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_DEBUGINFO_PACKAGE ON)  # sprayd-dbgsym, spraybench-dbgsym
+# sprayd-dbgsym and spraybench-dbgsym: CPack splits the symbols off and strips the programs
+# (with CPACK_STRIP_FILES it would strip first and find nothing to split).
+set(CPACK_DEBIAN_DEBUGINFO_PACKAGE ON)
+set(CPACK_POST_BUILD_SCRIPTS ${PROJECT_SOURCE_DIR}/packaging/dbgsym.cmake)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 
 set(CPACK_DEBIAN_SPRAYD_PACKAGE_NAME sprayd)

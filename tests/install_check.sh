@@ -33,9 +33,20 @@ all=$(grep -c '^[a-z_]* *=' "$tmp/root/usr/share/sprayd/sprayd.toml")
 "$tmp/root/usr/sbin/sprayd" --check-config "$tmp/root/etc/sprayd/sprayd.toml" >/dev/null \
   || fail "the installed /etc/sprayd/sprayd.toml does not pass --check-config"
 # The completion offers the commands.
-bash -c "source /usr/share/bash-completion/bash_completion 2>/dev/null; source '$tmp/root/usr/share/bash-completion/completions/sprayctl'
-  COMP_WORDS=(sprayctl st); COMP_CWORD=1; _sprayctl; printf '%s\n' \"\${COMPREPLY[@]}\"" >"$tmp/completion" 2>/dev/null || true
+cat >"$tmp/complete.sh" <<'SH'
+source /usr/share/bash-completion/bash_completion 2>/dev/null
+# Without the bash-completion package, its one helper the script uses, reduced to what it does.
+type _init_completion >/dev/null 2>&1 || _init_completion() {
+  words=("${COMP_WORDS[@]}"); cword=$COMP_CWORD; cur=${COMP_WORDS[COMP_CWORD]}
+  prev=${COMP_WORDS[COMP_CWORD-1]}
+}
+source "$1"
+COMP_WORDS=(sprayctl st); COMP_CWORD=1; _sprayctl; printf '%s\n' "${COMPREPLY[@]}"
+COMP_WORDS=(sprayctl mode ''); COMP_CWORD=2; _sprayctl; printf '%s\n' "${COMPREPLY[@]}"
+SH
+bash "$tmp/complete.sh" "$tmp/root/usr/share/bash-completion/completions/sprayctl" >"$tmp/completion" 2>&1 || true
 grep -qx status "$tmp/completion" || fail "bash completion does not offer status for 'sprayctl st'"
+grep -qx manual "$tmp/completion" || fail "bash completion does not offer manual for 'sprayctl mode '"
 
 cpack -G DEB --config "$build/CPackConfig.cmake" -B "$tmp/pkg" >/dev/null
 deb=$(ls "$tmp/pkg"/sprayd_*.deb) bench=$(ls "$tmp/pkg"/spraybench_*.deb)
@@ -56,7 +67,7 @@ dpkg-deb -I "$deb" postrm | grep 'rm -rf /var/lib/sprayd' >/dev/null
 mkdir "$tmp/x" && dpkg-deb -x "$deb" "$tmp/x"
 file "$tmp/x/usr/sbin/sprayd" | grep -q 'not stripped' && fail "/usr/sbin/sprayd is not stripped"
 if command -v lintian >/dev/null; then
-  lintian --fail-on error,warning "$deb" "$bench" \
+  lintian --fail-on error,warning "$deb" "$bench" "$tmp/pkg"/*-dbgsym_*.ddeb \
     >"$tmp/lintian" 2>&1 || { cat "$tmp/lintian"; fail "lintian: errors or warnings (above)"; }
   echo "lintian: $(grep -c . "$tmp/lintian" || true) lines, no error or warning"
   sed 's/^/  /' "$tmp/lintian"
