@@ -136,6 +136,7 @@ void SpraydController::start_at(double angle_deg) {
     quiet_s_ = 0.0;
     idle_s_ = 0.0;
     trusted_ = false;
+    untrusted_s_ = 0.0;
     move_pending_ = false;
     stall_side_ = -1;
     last_correction_side_ = -1;
@@ -170,6 +171,16 @@ void SpraydController::begin_move(int nozzles_open) {
     move_nozzles_ = nozzles_open;
     move_volt_s_ = {0.0, 0.0};
     move_time_s_ = {0.0, 0.0};
+    move_meas_from_ = mean_meas();
+}
+
+void SpraydController::raise_start(int side) {
+    ValveSide& sd = side_[static_cast<std::size_t>(side)];
+    const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
+    // From the start voltage, not from the largest drive: a drive starts at start_v + k_p |e|,
+    // far above start_v, and a slow boom can make a move that happened look like a stall.
+    sd.start_v = std::min(cap, sd.start_v * 1.5 + 0.3);
+    ++sd.stalls;
 }
 
 double SpraydController::update(const ControlInput& in) {
@@ -226,6 +237,10 @@ double SpraydController::update(const ControlInput& in) {
         trusted_ = true;
         learn_move();
     }
+    // A boom that never looks quiet (noise x5 at 0.8 bar is as large as the stop band) is
+    // trusted once the bias has learnt at rest for idle_guard_s: 40 1/s has long converged.
+    untrusted_s_ = trusted_ || !settled ? 0.0 : untrusted_s_ + dt;
+    if (untrusted_s_ >= p_.idle_guard_s) trusted_ = true;
     if (!trusted_) {
         // Just started (perhaps on a transient: sections opening as regulation begins): hold
         // the valve until the bias has learnt where the boom says it is.
@@ -234,8 +249,9 @@ double SpraydController::update(const ControlInput& in) {
         return 0.0;
     }
     // Near 0 bar the map is flat: the boom shows no move there, stalled or not.
-    const double x_floor = model::angle_of_pressure(map, kStallFloorPa);
-    if (x_meas < x_floor || x_seen < x_floor) stall_side_ = -1;
+    // (Where the boom reads: a prediction below the floor is no reason not to watch.)
+    x_floor_ = model::angle_of_pressure(map, kStallFloorPa);
+    if (x_meas < x_floor_) stall_side_ = -1;
     check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
     idle_s_ = moving_ ? 0.0 : idle_s_ + dt;
 
@@ -329,10 +345,7 @@ void SpraydController::check_stall(double x_meas, double x_seen, double thresh_d
         return;
     }
     if (t_s_ - stall_seen_at_s_ < p_.stall_margin_s) return;
-    ValveSide& sd = side_[static_cast<std::size_t>(stall_side_)];
-    const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
-    sd.start_v = std::min(cap, std::max(sd.start_v, stall_u_max_) * 1.5 + 0.3);
-    ++sd.stalls;
+    raise_start(stall_side_);
     bias_ = stall_bias_from_;
     reseat();
     begin_move(move_nozzles_);
@@ -354,10 +367,27 @@ void SpraydController::learn_move() {
     const std::size_t i = move_time_s_[0] > 0.0 ? 0 : 1;
     if (move_time_s_[i] <= 0.0) return;
     const double predicted = xhat_ - move_from_deg_;
-    const double travel = predicted + bias_ - move_bias_deg_;
+    double travel = predicted + bias_ - move_bias_deg_;
+    const double dir = i == 0 ? 1.0 : -1.0;
+    // Near 0 bar the map (20) is flat: of a move that began or ended there the boom shows only
+    // part, so what it shows is a lower bound of the travel. It teaches only when that bound is
+    // beyond the predicted travel (the valve is at least that fast); else nothing.
+    const bool censored = move_meas_from_ < x_floor_ || mean_meas() < x_floor_;
+    if (censored) {
+        const double bound = mean_meas() - move_meas_from_;
+        if (dir * bound <= dir * predicted) return;
+        travel = bound;
+    }
     if (std::abs(predicted) < p_.learn_min_deg && std::abs(travel) < p_.learn_min_deg) return;
     ValveSide& sd = side_[i];
-    const double dir = i == 0 ? 1.0 : -1.0;
+    if (dir * predicted > p_.learn_min_deg && dir * travel < 0.25 * dir * predicted) {
+        // The boom shows less than a quarter of the predicted travel: the drive hardly broke the
+        // valve away. That is a start voltage above the drive (a stall the watch missed: a
+        // drive too small to stand out of the noise while it lasted), not a slow valve: raise
+        // the drive, do not teach the least squares a speed from motion that did not happen.
+        raise_start(static_cast<int>(i));
+        return;
+    }
     const double km = p_.design.km_deg_per_vs;
     const double phi0 = km * move_volt_s_[i], phi1 = -km * move_time_s_[i];
     double th0 = sd.speed_scale, th1 = sd.speed_scale * sd.stop_v;
@@ -381,6 +411,10 @@ void SpraydController::learn_move() {
     sd.stop_v = std::clamp(th1 / sd.speed_scale, p_.deadzone_scale_min * p_.design.c0_v, cap);
     // A valve that keeps moving down to stop_v starts at least there.
     sd.start_v = std::clamp(std::max(sd.start_v, sd.stop_v), sd.stop_v, cap);
+    // A move that went much further than predicted was driven well above the breakaway: a start
+    // voltage raised by a stall that was not one comes back half way to the stop voltage.
+    if (dir * travel > 1.5 * dir * predicted && dir * predicted > p_.learn_min_deg)
+        sd.start_v = std::max(sd.stop_v, 0.5 * (sd.start_v + sd.stop_v));
     ++sd.moves;
     // One valve, one motor: until the other direction has moved, what this one learnt is the
     // best guess for it too (and the prior it will learn from).
@@ -415,9 +449,7 @@ void SpraydController::advance(double u, double dt) {
             stall_seen_from_ = mean_seen();
             stall_bias_from_ = bias_;
             stall_seen_at_s_ = -1.0;
-            stall_u_max_ = 0.0;
         }
-        if (stall_side_ == s) stall_u_max_ = std::max(stall_u_max_, mag);
     }
     // The motor reaches the speed of (16) through its electrical and mechanical lags: a pulse of
     // a few periods moves the valve less than (16) says, and it coasts after the cut.

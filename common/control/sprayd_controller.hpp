@@ -106,6 +106,7 @@ class SpraydController final : public Controller {
     void advance(double u, double dt);
     void learn_move();
     void check_stall(double x_meas, double x_seen, double thresh_deg);
+    void raise_start(int side);  // a stall: the start voltage goes up (bounded)
     static int side_of(double u) { return u > 0.0 ? 0 : 1; }
 
     SpraydParams p_;
@@ -130,6 +131,7 @@ class SpraydController final : public Controller {
     double idle_s_ = 0;        // how long since the last move ended
     double quiet_needed_s_ = 0;
     bool trusted_ = false;  // the bias has agreed with the boom once since the start
+    double untrusted_s_ = 0.0;  // how long the bias has learnt at rest without being trusted
     double lag_gain_ = 1.0;
     double motor_gain_ = 1.0;
     double vel_ = 0.0;  // predicted valve speed, deg/s
@@ -145,12 +147,13 @@ class SpraydController final : public Controller {
     int move_nozzles_ = -1;
     std::array<double, 2> move_volt_s_{};  // integral of |u| while driven, per side (V s)
     std::array<double, 2> move_time_s_{};  // time driven, per side
+    double move_meas_from_ = 0.0;          // the boom's angle where the move began
+    double x_floor_ = 0.0;                 // the angle of kStallFloorPa on the live map
     // The stall watch of the current drive.
     double stall_meas_from_ = 0.0;
     double stall_seen_from_ = 0.0;
     double stall_seen_at_s_ = -1.0;  // when the prediction said the boom shows the drive
     double stall_bias_from_ = 0.0;
-    double stall_u_max_ = 0.0;
     int stall_side_ = -1;
     double t_s_ = 0;
 };
