@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <random>
@@ -132,8 +133,10 @@ double setpoint_at(const Drive& d, double t) {
 
 // Runs the drive through the supervisor, as the daemon's loop does: read, supervise (which
 // updates the controller), switch the sections, hold the voltage for one period.
+// `warm`, when given, is the controller to run (one that has already worked on this plant);
+// else a fresh one of `controller` is made for the run.
 Record run_drive(const Drive& d, std::string_view controller, const model::PlantParams& params,
-                 const control::ControllerSettings& settings) {
+                 const control::ControllerSettings& settings, control::Controller* warm = nullptr) {
     model::EvaluationModel plant(params);
     const int total = params.nozzle.count;
     plant.set_nozzles_open(nozzles_for(d.steady_sections, total));
@@ -143,13 +146,15 @@ Record run_drive(const Drive& d, std::string_view controller, const model::Plant
 
     control::ControllerSettings s = settings;
     s.oracle_plant = &plant;
-    auto ctl = control::make_controller(controller, s, kDt);
+    std::unique_ptr<control::Controller> fresh;
+    if (warm == nullptr) fresh = control::make_controller(controller, s, kDt);
+    control::Controller* ctl = warm != nullptr ? warm : fresh.get();
 
     rate::NozzleRating rating;
     rating.flow_lpm = params.nozzle.flow_lpm;
     rating.pressure_bar = params.nozzle.pressure_bar;
     control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{}, rating);
-    sup.set_controller(ctl.get());
+    sup.set_controller(ctl);
     sup.set_rate(d.rate_lha);
     sup.set_pressure_setpoint(setpoint_at(d, 0.0));
     sup.set_sections(d.initial_sections);
@@ -601,13 +606,36 @@ void keep_trace(const Record& r, std::string name, const BenchmarkOptions& optio
     run.traces.emplace_back(std::move(name), std::move(tr));
 }
 
-PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view controller,
+// The warm-up of a warm run: the sprayer's first seconds on this plant's boom in pressure mode,
+// moves both ways of none of the measured sizes.
+Drive warmup_drive(std::uint32_t sections) {
+    Drive d;
+    d.initial_bar = 2.5;
+    d.setpoints = {{0.0, 2.5}, {1.0, 3.5}, {3.0, 1.5}, {5.0, 4.0}, {7.0, 2.5}};
+    d.duration_s = 9.0;
+    d.initial_sections = d.steady_sections = sections;
+    return d;
+}
+
+PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view name,
                                    const BenchmarkOptions& options) {
     const model::PlantParams params = population_params(pp, options.plant);
     const double window_s = ripple_window_s(params);
     const std::uint32_t sections = lowest_sections(pp.sections_open);
     PopulationRun run;
-    run.controller = std::string(controller);
+    run.controller = std::string(name);
+    const bool warm = is_warm_name(name);
+    const std::string_view controller = warm ? base_of_warm_name(name) : name;
+    // Cold: a fresh controller for the run. Warm: a fresh controller that has first run the
+    // warm-up on a plant like this one, then the run (one warm-up per run: no run depends on
+    // another).
+    auto run_drive = [&](const Drive& d, std::string_view c, const model::PlantParams& p,
+                         const control::ControllerSettings& s) {
+        if (!warm) return sim::run_drive(d, c, p, s);
+        auto ctl = control::make_controller(c, s, kDt);
+        (void)sim::run_drive(warmup_drive(sections), c, p, s, ctl.get());
+        return sim::run_drive(d, c, p, s, ctl.get());
+    };
 
     // Every step and every ramp on its own, from rest: one does not start where another failed.
     for (const auto& st : population_steps()) {
@@ -674,6 +702,22 @@ bool at_least_as_good(const PopulationRun& mine, const PopulationRun& other, std
 
 }  // namespace
 
+bool learns_across_runs(std::string_view controller) {
+    return controller == "sprayd";
+}
+
+std::string warm_name(std::string_view controller) {
+    return std::string(controller) + std::string(kWarmSuffix);
+}
+
+bool is_warm_name(std::string_view name) {
+    return name.size() > kWarmSuffix.size() && name.ends_with(kWarmSuffix);
+}
+
+std::string_view base_of_warm_name(std::string_view name) {
+    return is_warm_name(name) ? name.substr(0, name.size() - kWarmSuffix.size()) : name;
+}
+
 std::vector<PopulationStep> population_steps() {
     return {{2.0, 3.0}, {3.0, 2.0}, {1.0, 5.0}, {5.0, 1.0}, {2.0, 2.1}, {0.8, 1.0}};
 }
@@ -731,16 +775,25 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
         d.plants = {population_plants(options.only_plant + 1, options.seed).back()};
     else
         d.plants = population_plants(options.plants, options.seed);
-    for (const auto& c : controllers)
-        if (c != "oracle") d.controllers.push_back(c);
+    // A controller that learns across runs also runs warm (its name with "-warm"), right after
+    // its cold runs; the others learn nothing that survives reset(), so warm they run as cold.
+    std::vector<std::string> shown;
+    for (const auto& c : controllers) {
+        if (c == "oracle" || is_warm_name(c)) continue;
+        shown.push_back(c);
+        if (learns_across_runs(c)) shown.push_back(warm_name(c));
+    }
+    d.controllers = shown;
     d.controllers.emplace_back("oracle");
+    if (std::find(controllers.begin(), controllers.end(), "oracle") != controllers.end())
+        shown.emplace_back("oracle");
     {
         // An unknown name fails here, before any thread starts.
         model::EvaluationModel probe(options.plant);
         control::ControllerSettings s = options.controllers;
         s.oracle_plant = &probe;
         for (const auto& c : d.controllers)
-            (void)control::make_controller(c, s, kDt);
+            (void)control::make_controller(base_of_warm_name(c), s, kDt);
     }
     d.runs.assign(d.plants.size(), {});
 
@@ -772,7 +825,7 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
         t.join();
     if (failure) std::rethrow_exception(failure);
 
-    auto results = summarize_population(d, controllers);
+    auto results = summarize_population(d, shown);
     if (detail != nullptr) *detail = std::move(d);
     return results;
 }
@@ -787,7 +840,9 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
     const std::size_t oracle = *index_of("oracle");
     std::vector<std::size_t> baselines;
     for (std::size_t c = 0; c < d.controllers.size(); ++c)
-        if (d.controllers[c] != "sprayd" && d.controllers[c] != "oracle") baselines.push_back(c);
+        if (d.controllers[c] != "oracle" && !learns_across_runs(d.controllers[c]) &&
+            !is_warm_name(d.controllers[c]))
+            baselines.push_back(c);
 
     std::vector<BenchmarkResult> out;
     for (const auto& name : controllers) {
@@ -800,7 +855,7 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
         double worst_settle = 0.0, area5 = 0.0, area10 = 0.0, iae = 0.0;
         double area5_min = std::numeric_limits<double>::infinity();
         bool all_settled = true;
-        const bool compare = name == "sprayd" && !baselines.empty();
+        const bool compare = base_of_warm_name(name) == "sprayd" && !baselines.empty();
         for (const auto& runs : d.runs) {
             const PopulationRun& r = runs[c];
             for (std::size_t i = 0; i < r.settle_s.size(); ++i) {

@@ -113,6 +113,17 @@ struct PopulationPlant {
     std::int64_t noise_seed = 1;
 };
 
+/// Cold and warm runs. Cold: each run from a fresh controller (its first move is on an unknown
+/// valve). Warm: each run from a fresh controller that has first run a fixed warm-up on the
+/// same plant (docs/BENCHMARKS.md), as the daemon keeps one controller on its valve all day.
+/// Only a controller that keeps something it learnt through reset() runs warm ("sprayd-warm");
+/// for the others a warm run is the cold run.
+inline constexpr std::string_view kWarmSuffix = "-warm";
+bool learns_across_runs(std::string_view controller);
+std::string warm_name(std::string_view controller);
+bool is_warm_name(std::string_view name);
+std::string_view base_of_warm_name(std::string_view name);
+
 /// Plants 0 .. n-1 for `seed`; plant i depends only on (seed, i).
 std::vector<PopulationPlant> population_plants(int n, std::int64_t seed);
 model::PlantParams population_params(const PopulationPlant& plant,
