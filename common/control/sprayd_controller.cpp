@@ -143,10 +143,12 @@ void SpraydController::start_at(double angle_deg) {
 }
 
 void SpraydController::reset(double pressure_pa) {
-    if (move_pending_ && move_time_s_[0] > 0.0) {
-        // A move up was cut short from outside (overpressure drove the valve open, or the mode
-        // went off): the valve may be faster than that move assumed. The next first move up is
-        // cautious again, and more so each time (bounded).
+    if (move_pending_ && move_time_s_[0] > 0.0 && move_peak_pa_ >= p_.first_move_limit_bar * 1e5) {
+        // A move up that passed the limit was cut short from outside (overpressure drove the
+        // valve open and the supervisor reset the controller): the valve may be faster than
+        // that move assumed. The next first move up is cautious again, and more so each time
+        // (bounded). A reset after a move that stayed under the limit (a mode change, a pause,
+        // a new run on the same valve) keeps what was learnt.
         side_[0].moves = 0;
         caution_ratio_ = std::min(4.0 * p_.first_move_ratio, 2.0 * caution_ratio_);
     }
@@ -172,6 +174,8 @@ void SpraydController::begin_move(int nozzles_open) {
     move_volt_s_ = {0.0, 0.0};
     move_time_s_ = {0.0, 0.0};
     move_meas_from_ = mean_meas();
+    move_followed_ = false;
+    move_peak_pa_ = 0.0;
 }
 
 void SpraydController::raise_start(int side) {
@@ -204,6 +208,7 @@ double SpraydController::update(const ControlInput& in) {
     }
     x_d_ = model::angle_of_pressure(map, in.setpoint_pa);  // (23), live map
     ripple_.push(in.pressure_pa);
+    if (move_pending_) move_peak_pa_ = std::max(move_peak_pa_, in.pressure_pa);
     push_rings(model::angle_of_pressure(map, in.pressure_pa), seen_);
     const double x_meas = mean_meas();
     const double x_seen = mean_seen();
@@ -291,7 +296,10 @@ double SpraydController::update(const ControlInput& in) {
                 if (x_now + caution_ratio_ * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
             }
-            if (!move_pending_) begin_move(in.nozzles_open);
+            if (!move_pending_)
+                begin_move(in.nozzles_open);
+            else if (new_target)
+                move_followed_ = true;  // one pending move over several targets: a ramp
             // Armed: advance() starts the watch on the first drive. A watch of this direction
             // that the boom has not answered yet goes on: small drives (a slow ramp) add up.
             if (stall_side_ != s) stall_side_ = -2;
@@ -302,6 +310,7 @@ double SpraydController::update(const ControlInput& in) {
         // The target moved on during the move (a ramp, a section): follow it, unless this is a
         // cautious first move that has not been measured yet.
         const bool cautious = aim_ != target_acted_;
+        move_followed_ = true;
         target_acted_ = x_d_;
         if (!cautious) aim_ = x_d_;
     }
@@ -364,6 +373,10 @@ void SpraydController::learn_move() {
     move_pending_ = false;
     if (p_.speed_learning <= 0.0 || move_nozzles_ != last_nozzles_) return;
     if (move_time_s_[0] > 0.0 && move_time_s_[1] > 0.0) return;  // a reversal: not one side
+    // A move that followed a moving target (a ramp) is many small drives, each starting near
+    // the breakaway: (16)-(17) of one drive does not describe their sum. The stall watch
+    // looks after them; the least squares learns from moves to one target.
+    if (move_followed_) return;
     const std::size_t i = move_time_s_[0] > 0.0 ? 0 : 1;
     if (move_time_s_[i] <= 0.0) return;
     const double predicted = xhat_ - move_from_deg_;

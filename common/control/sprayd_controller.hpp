@@ -148,6 +148,8 @@ class SpraydController final : public Controller {
     std::array<double, 2> move_volt_s_{};  // integral of |u| while driven, per side (V s)
     std::array<double, 2> move_time_s_{};  // time driven, per side
     double move_meas_from_ = 0.0;          // the boom's angle where the move began
+    bool move_followed_ = false;           // the target moved during the move (a ramp)
+    double move_peak_pa_ = 0.0;            // the highest boom pressure during the move
     double x_floor_ = 0.0;                 // the angle of kStallFloorPa on the live map
     // The stall watch of the current drive.
     double stall_meas_from_ = 0.0;
