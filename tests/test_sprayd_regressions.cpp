@@ -8,6 +8,7 @@
 #include "control/sprayd_controller.hpp"
 #include "control/supervisor.hpp"
 #include "model/evaluation_model.hpp"
+#include "sim/control_benchmark.hpp"
 #include "sim/metrics.hpp"
 
 using namespace sprayd;
@@ -75,6 +76,24 @@ Outcome step(const model::PlantParams& pp, double from_bar, double to_bar, doubl
     return run(
         pp, from_bar, [=](double) { return to_bar; }, run_s, to_bar);
 }
+
+// A plant of the population benchmark by its factors (as `spraybench control --scenario
+// population --detail` prints them), every nozzle open, the transducer's own noise seed.
+model::PlantParams population_plant(double km, double coulomb, double stiction, double closing_s,
+                                    double opening_s, double gas_l, double rpm, double flow,
+                                    double noise) {
+    sim::PopulationPlant p;
+    p.km_scale = km;
+    p.coulomb_scale = coulomb;
+    p.stiction_ratio = stiction;
+    p.delay_closing_s = closing_s;
+    p.delay_opening_s = opening_s;
+    p.gas_volume_l = gas_l;
+    p.pump_rpm = rpm;
+    p.nozzle_flow_scale = flow;
+    p.noise_scale = noise;
+    return sim::population_params(p, model::PlantParams{});
+}
 }  // namespace
 
 // 1. Stall with the motor energised: the valve's breakaway is above the design's c1, so the
@@ -140,4 +159,40 @@ TEST(SpraydRegression, DeadZoneTwiceTheDesignIsQuietAtTheSetPoint) {
         EXPECT_NEAR(o.late_error_pct, 0.0, 1.0) << a << " -> " << b;
         EXPECT_EQ(o.pulses_late, 0) << a << " -> " << b;  // quiet over the last 3 s
     }
+}
+
+// Found on the population benchmark (seed 1), each stuck 10 s after the change before.
+
+// The stall watch was switched off once the *predicted* boom passed under 0.3 bar, where the
+// map (20) is flat. On 5 -> 1 bar with a breakaway 3x the design's (plant 24) the drive near
+// the target stayed under it and the bias absorbed the predicted motion: 3.8 bar held against
+// 1 bar. The watch now looks only at where the boom reads.
+TEST(SpraydRegression, StallIsWatchedWhereTheBoomReads) {
+    const auto pp = population_plant(0.86, 1.63, 1.86, 0.191, 0.247, 1.31, 614, 1.50, 2.78);
+    const Outcome o = step(pp, 5.0, 1.0, 10.0);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
+    EXPECT_LT(o.settle_s, 8.0);  // slow (a stall or two, a move from 0 bar), not stuck
+}
+
+// A valve twice the model's speed opens past the map's flat end on its first 5 -> 1 bar move
+// (plant 74): the boom reads 0 bar wherever the ball is, and the moves out of there taught the
+// least squares speed x0.34 and a 12 V stop voltage. A move that begins or ends there now
+// teaches only the lower bound of its travel that the boom shows.
+TEST(SpraydRegression, FastValveComesBackFromTheFlatMapNearZeroBar) {
+    const auto pp = population_plant(1.99, 0.90, 1.25, 0.221, 0.109, 1.31, 696, 0.70, 3.79);
+    const Outcome o = step(pp, 5.0, 1.0, 10.0);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
+    EXPECT_LT(o.settle_s, 8.0);  // slow (a stall or two, a move from 0 bar), not stuck
+}
+
+// A slow ramp down on a valve whose breakaway is 3.2x the design's (plant 58): the ramp is
+// many small drives near the breakaway, and taught to the least squares as one move it gave
+// speed x0.58 on a x1.55 valve; every correction after the ramp then overshot 2.7x. Moves that
+// follow a moving target now teach the stall watch, not the least squares.
+TEST(SpraydRegression, SlowRampOnAHighBreakawayTeachesNoSpeed) {
+    const auto pp = population_plant(1.88, 1.72, 1.88, 0.249, 0.219, 1.07, 541, 0.76, 1.55);
+    const Outcome o = run(
+        pp, 4.0, [](double t) { return std::max(1.5, 4.0 - 0.25 * t); }, 20.0, 1.5);
+    EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
+    EXPECT_LT(o.settle_s, 14.0);
 }
