@@ -136,16 +136,19 @@ void SpraydController::start_at(double angle_deg) {
     quiet_s_ = 0.0;
     idle_s_ = 0.0;
     trusted_ = false;
+    untrusted_s_ = 0.0;
     move_pending_ = false;
     stall_side_ = -1;
     last_correction_side_ = -1;
 }
 
 void SpraydController::reset(double pressure_pa) {
-    if (move_pending_ && move_time_s_[0] > 0.0) {
-        // A move up was cut short from outside (overpressure drove the valve open, or the mode
-        // went off): the valve may be faster than that move assumed. The next first move up is
-        // cautious again, and more so each time (bounded).
+    if (move_pending_ && move_time_s_[0] > 0.0 && move_peak_pa_ >= p_.first_move_limit_bar * 1e5) {
+        // A move up that passed the limit was cut short from outside (overpressure drove the
+        // valve open and the supervisor reset the controller): the valve may be faster than
+        // that move assumed. The next first move up is cautious again, and more so each time
+        // (bounded). A reset after a move that stayed under the limit (a mode change, a pause,
+        // a new run on the same valve) keeps what was learnt.
         side_[0].moves = 0;
         caution_ratio_ = std::min(4.0 * p_.first_move_ratio, 2.0 * caution_ratio_);
     }
@@ -170,6 +173,18 @@ void SpraydController::begin_move(int nozzles_open) {
     move_nozzles_ = nozzles_open;
     move_volt_s_ = {0.0, 0.0};
     move_time_s_ = {0.0, 0.0};
+    move_meas_from_ = mean_meas();
+    move_followed_ = false;
+    move_peak_pa_ = 0.0;
+}
+
+void SpraydController::raise_start(int side) {
+    ValveSide& sd = side_[static_cast<std::size_t>(side)];
+    const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
+    // From the start voltage, not from the largest drive: a drive starts at start_v + k_p |e|,
+    // far above start_v, and a slow boom can make a move that happened look like a stall.
+    sd.start_v = std::min(cap, sd.start_v * 1.5 + 0.3);
+    ++sd.stalls;
 }
 
 double SpraydController::update(const ControlInput& in) {
@@ -193,6 +208,7 @@ double SpraydController::update(const ControlInput& in) {
     }
     x_d_ = model::angle_of_pressure(map, in.setpoint_pa);  // (23), live map
     ripple_.push(in.pressure_pa);
+    if (move_pending_) move_peak_pa_ = std::max(move_peak_pa_, in.pressure_pa);
     push_rings(model::angle_of_pressure(map, in.pressure_pa), seen_);
     const double x_meas = mean_meas();
     const double x_seen = mean_seen();
@@ -226,6 +242,10 @@ double SpraydController::update(const ControlInput& in) {
         trusted_ = true;
         learn_move();
     }
+    // A boom that never looks quiet (noise x5 at 0.8 bar is as large as the stop band) is
+    // trusted once the bias has learnt at rest for idle_guard_s: 40 1/s has long converged.
+    untrusted_s_ = trusted_ || !settled ? 0.0 : untrusted_s_ + dt;
+    if (untrusted_s_ >= p_.idle_guard_s) trusted_ = true;
     if (!trusted_) {
         // Just started (perhaps on a transient: sections opening as regulation begins): hold
         // the valve until the bias has learnt where the boom says it is.
@@ -234,8 +254,9 @@ double SpraydController::update(const ControlInput& in) {
         return 0.0;
     }
     // Near 0 bar the map is flat: the boom shows no move there, stalled or not.
-    const double x_floor = model::angle_of_pressure(map, kStallFloorPa);
-    if (x_meas < x_floor || x_seen < x_floor) stall_side_ = -1;
+    // (Where the boom reads: a prediction below the floor is no reason not to watch.)
+    x_floor_ = model::angle_of_pressure(map, kStallFloorPa);
+    if (x_meas < x_floor_) stall_side_ = -1;
     check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
     idle_s_ = moving_ ? 0.0 : idle_s_ + dt;
 
@@ -275,7 +296,10 @@ double SpraydController::update(const ControlInput& in) {
                 if (x_now + caution_ratio_ * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
             }
-            if (!move_pending_) begin_move(in.nozzles_open);
+            if (!move_pending_)
+                begin_move(in.nozzles_open);
+            else if (new_target)
+                move_followed_ = true;  // one pending move over several targets: a ramp
             // Armed: advance() starts the watch on the first drive. A watch of this direction
             // that the boom has not answered yet goes on: small drives (a slow ramp) add up.
             if (stall_side_ != s) stall_side_ = -2;
@@ -286,6 +310,7 @@ double SpraydController::update(const ControlInput& in) {
         // The target moved on during the move (a ramp, a section): follow it, unless this is a
         // cautious first move that has not been measured yet.
         const bool cautious = aim_ != target_acted_;
+        move_followed_ = true;
         target_acted_ = x_d_;
         if (!cautious) aim_ = x_d_;
     }
@@ -329,10 +354,7 @@ void SpraydController::check_stall(double x_meas, double x_seen, double thresh_d
         return;
     }
     if (t_s_ - stall_seen_at_s_ < p_.stall_margin_s) return;
-    ValveSide& sd = side_[static_cast<std::size_t>(stall_side_)];
-    const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
-    sd.start_v = std::min(cap, std::max(sd.start_v, stall_u_max_) * 1.5 + 0.3);
-    ++sd.stalls;
+    raise_start(stall_side_);
     bias_ = stall_bias_from_;
     reseat();
     begin_move(move_nozzles_);
@@ -351,13 +373,34 @@ void SpraydController::learn_move() {
     move_pending_ = false;
     if (p_.speed_learning <= 0.0 || move_nozzles_ != last_nozzles_) return;
     if (move_time_s_[0] > 0.0 && move_time_s_[1] > 0.0) return;  // a reversal: not one side
+    // A move that followed a moving target (a ramp) is many small drives, each starting near
+    // the breakaway: (16)-(17) of one drive does not describe their sum. The stall watch
+    // looks after them; the least squares learns from moves to one target.
+    if (move_followed_) return;
     const std::size_t i = move_time_s_[0] > 0.0 ? 0 : 1;
     if (move_time_s_[i] <= 0.0) return;
     const double predicted = xhat_ - move_from_deg_;
-    const double travel = predicted + bias_ - move_bias_deg_;
+    double travel = predicted + bias_ - move_bias_deg_;
+    const double dir = i == 0 ? 1.0 : -1.0;
+    // Near 0 bar the map (20) is flat: of a move that began or ended there the boom shows only
+    // part, so what it shows is a lower bound of the travel. It teaches only when that bound is
+    // beyond the predicted travel (the valve is at least that fast); else nothing.
+    const bool censored = move_meas_from_ < x_floor_ || mean_meas() < x_floor_;
+    if (censored) {
+        const double bound = mean_meas() - move_meas_from_;
+        if (dir * bound <= dir * predicted) return;
+        travel = bound;
+    }
     if (std::abs(predicted) < p_.learn_min_deg && std::abs(travel) < p_.learn_min_deg) return;
     ValveSide& sd = side_[i];
-    const double dir = i == 0 ? 1.0 : -1.0;
+    if (dir * predicted > p_.learn_min_deg && dir * travel < 0.25 * dir * predicted) {
+        // The boom shows less than a quarter of the predicted travel: the drive hardly broke the
+        // valve away. That is a start voltage above the drive (a stall the watch missed: a
+        // drive too small to stand out of the noise while it lasted), not a slow valve: raise
+        // the drive, do not teach the least squares a speed from motion that did not happen.
+        raise_start(static_cast<int>(i));
+        return;
+    }
     const double km = p_.design.km_deg_per_vs;
     const double phi0 = km * move_volt_s_[i], phi1 = -km * move_time_s_[i];
     double th0 = sd.speed_scale, th1 = sd.speed_scale * sd.stop_v;
@@ -381,6 +424,10 @@ void SpraydController::learn_move() {
     sd.stop_v = std::clamp(th1 / sd.speed_scale, p_.deadzone_scale_min * p_.design.c0_v, cap);
     // A valve that keeps moving down to stop_v starts at least there.
     sd.start_v = std::clamp(std::max(sd.start_v, sd.stop_v), sd.stop_v, cap);
+    // A move that went much further than predicted was driven well above the breakaway: a start
+    // voltage raised by a stall that was not one comes back half way to the stop voltage.
+    if (dir * travel > 1.5 * dir * predicted && dir * predicted > p_.learn_min_deg)
+        sd.start_v = std::max(sd.stop_v, 0.5 * (sd.start_v + sd.stop_v));
     ++sd.moves;
     // One valve, one motor: until the other direction has moved, what this one learnt is the
     // best guess for it too (and the prior it will learn from).
@@ -415,9 +462,7 @@ void SpraydController::advance(double u, double dt) {
             stall_seen_from_ = mean_seen();
             stall_bias_from_ = bias_;
             stall_seen_at_s_ = -1.0;
-            stall_u_max_ = 0.0;
         }
-        if (stall_side_ == s) stall_u_max_ = std::max(stall_u_max_, mag);
     }
     // The motor reaches the speed of (16) through its electrical and mechanical lags: a pulse of
     // a few periods moves the valve less than (16) says, and it coasts after the cut.
