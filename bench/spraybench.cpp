@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate_command.hpp"
 #include "config/toml_reader.hpp"
 #include "control_command.hpp"
 #include "history_command.hpp"
@@ -30,6 +31,8 @@ int main(int argc, char** argv) {
     sprayd::bench::add_control_command(app, control);
     sprayd::bench::RtOptions rt;
     sprayd::bench::add_rt_command(app, rt);
+    sprayd::bench::CalibrateBenchOptions calibrate;
+    sprayd::bench::add_calibrate_bench(app, calibrate);
     sprayd::bench::HistoryOptions history;
     sprayd::bench::add_history_command(app, history);
     app.add_subcommand("micro",
@@ -42,6 +45,7 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("control")) return sprayd::bench::run_control(control);
         if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
         if (app.got_subcommand("history")) return sprayd::bench::run_history(history);
+        if (app.got_subcommand("calibrate")) return sprayd::bench::run_calibrate_bench(calibrate);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     } catch (const sprayd::config::ConfigError& e) {

@@ -15,6 +15,12 @@ add_library(sprayd_common STATIC
   control/oracle.cpp
   control/stability.cpp
   control/registry.cpp
+  calibrate/fit.cpp
+  calibrate/params.cpp
+  calibrate/sequence.cpp
+  calibrate/identify.cpp
+  calibrate/sim_run.cpp
+  calibrate/result_io.cpp
   control/supervisor.cpp
   rate/rate.cpp
   protocol/protocol.cpp

@@ -6,6 +6,8 @@ pkg_check_modules(LIBGPS REQUIRED IMPORTED_TARGET libgps)
 add_library(sprayd_daemon STATIC
   daemon_config.cpp
   rt_loop.cpp
+  calibration_rt.cpp
+  calibration.cpp
   sim_plant_io.cpp
   can_plant_io.cpp
   can_speed_source.cpp

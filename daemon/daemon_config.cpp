@@ -269,6 +269,10 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
     read_regulation(root, c);
     read_gains(root, c);
     read_speed(root, c);
+    {
+        auto t = root.table("calibrate");
+        calibrate::read_calibrate_params(t, c.calibrate);
+    }
     root.finish();
 
     check_ordered_limits(c, problems);

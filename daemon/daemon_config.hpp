@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "calibrate/params.hpp"
 #include "can/plant_frames.hpp"
 #include "can_speed_source.hpp"
 #include "config/settings.hpp"
@@ -59,6 +60,7 @@ struct DaemonConfig {
     GpsdConfig speed_gpsd;
     double status_period_s = 1.0;        // STATUS= to systemd
     double slow_client_timeout_s = 5.0;  // a client that reads no telemetry this long is dropped
+    calibrate::CalibrateParams calibrate;  // [calibrate]: the commissioning sequence's limits
 };
 
 /// The bound E must stay below for the configured delay (and dead-zone uncertainty), and a

@@ -285,12 +285,15 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     std::vector<std::string> restored;
     const std::unique_ptr<history::Writer> hist = open_history(cfg, restored);
     const std::unique_ptr<PlantIo> io = open_plant_io(cfg);
+    if (const std::string cal = apply_stored_calibration(cfg); !cal.empty()) log::info(cal);
     Controllers ctl = build_controllers(cfg);
+    calibrate::Sequence calibration(cfg.calibrate, cfg.period_s);
     control::Supervisor sup(cfg.safety, cfg.regulation, cfg.boom.nozzle);
     sup.set_pressure_setpoint(cfg.initial_setpoint_bar);
     sup.set_rate(cfg.initial_rate_lha);
     sup.set_mode(control::Mode::off);  // start-up is always in off
     RtLoop rt(rt_options(cfg, o), *io, sup, std::move(ctl.all), ctl.active, cfg.speed);
+    rt.set_calibration(&calibration);
     SpeedSources speeds;
     try {
         speeds = make_speed_sources(cfg, so);

@@ -57,7 +57,9 @@ json apply_rate(RequestContext& c, Session& s, double lha,
 }
 
 json on_status(RequestContext& c, Session&, const json&, const json& id) {
-    return with_id(c.telemetry.status_json(c.clients()), id);
+    json st = c.telemetry.status_json(c.clients());
+    if (json cal = c.calibration.status_json(); !cal.empty()) st["calibration"] = std::move(cal);
+    return with_id(std::move(st), id);
 }
 
 json on_version(RequestContext& c, Session& s, const json&, const json& id) {
@@ -332,6 +334,11 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
     return protocol::error(id, Error::bad_value, "action \"" + action + "\" is not start or stop");
 }
 
+json on_calibrate(RequestContext& c, Session& s, const json& req, const json& id) {
+    json latest = c.telemetry.status_json(c.clients());
+    return c.calibration.handle(s.peer().user, req, id, now_t(c), latest);
+}
+
 constexpr RequestSpec kRequests[] = {
     {"status", Access::read_only, on_status},
     {"version", Access::read_only, on_version},
@@ -348,6 +355,7 @@ constexpr RequestSpec kRequests[] = {
     {"history", Access::read_only, on_history},
     {"export", Access::read_only, on_export},
     {"job", Access::write, on_job},
+    {"calibrate", Access::write, on_calibrate},
 };
 
 std::string known_names() {
@@ -380,6 +388,9 @@ json dispatch(RequestContext& c, Session& s, const json& req) {
         return protocol::error(id, Error::not_authorized,
                                "user " + s.peer().user + " may only read; \"" + cls +
                                    "\" needs root or membership of group " + c.cfg.control_group);
+    // Only calibrate may drive the valve while it runs: any other write ends it first.
+    if (spec->access == Access::write && spec->name != "calibrate")
+        c.calibration.abort_for(cls, s.peer().user, now_t(c));
     json reply = spec->handle(c, s, req, id);
     // A reply is named after its request: the table is the one place a name is written.
     if (reply.is_object() && !reply.contains("class")) reply["class"] = spec->name;

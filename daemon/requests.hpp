@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "calibration.hpp"
 #include "daemon_config.hpp"
 #include "export_service.hpp"
 #include "history_bridge.hpp"
@@ -33,6 +34,7 @@ struct RequestContext {
     ExportService& exports;
     const TimeBase& clock;
     std::function<std::size_t()> clients;
+    Calibration& calibration;
 };
 
 enum class Access { read_only, write };

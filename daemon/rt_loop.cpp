@@ -196,6 +196,10 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
         case K::set_speed:
             speed_readings_[static_cast<std::size_t>(speed::Source::fixed)] = {t_s, c.a, true};
             break;
+        case K::calibrate_start:
+        case K::calibrate_abort:
+            calibration_command(c);
+            break;
         case K::set_controller:
             if (c.i < controllers_.size()) {
                 active_ = c.i;
@@ -254,6 +258,7 @@ void RtLoop::cycle(double t_s, double dt_s) {
             RtEvent::Kind::speed_source_changed, control::Alarm::count,
             sel.active ? static_cast<std::uint8_t>(*sel.active) : RtSample::kNoSpeedSource, t_s});
 
+    calibration_cycle(r);
     const std::uint32_t applied = sup_.mode() == control::Mode::off ? 0u : sup_.sections();
     control::SupervisorInput in;
     in.t_s = t_s;

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "calibrate/sequence.hpp"
 #include "control/controller.hpp"
 #include "control/supervisor.hpp"
 #include "plant_io.hpp"
@@ -34,6 +35,8 @@ struct RtCommand {
         set_gains,       // a = E, b = a, c = h-hat
         set_controller,  // i = index
         set_speed,       // a = km/h for the fixed speed source
+        calibrate_start,  // i = the sections to open (docs/CALIBRATE.md)
+        calibrate_abort,  // i = calibrate::AbortReason
     };
     Kind kind = Kind::set_mode;
     std::uint32_t i = 0;
@@ -171,6 +174,12 @@ class RtLoop {
     /// One period, for tests that step the loop by hand (no thread, no sleeping).
     void step_once();
 
+    /// The commissioning sequence the calibrate_* commands run (call before start()); it
+    /// drives the valve as the controller while it runs, the supervisor above it
+    /// (daemon/calibration_rt.cpp).
+    void set_calibration(calibrate::Sequence* s) { calib_ = s; }
+    calibrate::Sequence* calibration() const { return calib_; }
+
   private:
     void run();
     void cycle(double t_s, double dt_s);
@@ -207,6 +216,15 @@ class RtLoop {
     std::atomic<std::uint64_t> plant_failures_{0}, last_failure_{0};
     bool plant_failed_ = false;  // the last read or write failed
     double last_t_ = 0.0;
+
+    // The commissioning sequence (daemon/calibration_rt.cpp).
+    void calibration_command(const RtCommand& c);
+    void calibration_cycle(const PlantReading& r);
+    void end_calibration();
+    calibrate::Sequence* calib_ = nullptr;
+    bool calibrating_ = false;
+    std::uint32_t saved_sections_ = 0;
+    double saved_setpoint_bar_ = 0.0;
 };
 
 }  // namespace sprayd::daemon

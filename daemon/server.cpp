@@ -48,8 +48,9 @@ Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
       history_(cfg, hist, clock_),
       telemetry_(cfg, rt, clock_, history_, intent_, std::move(controller_names)),
       exports_(io, cfg, hist != nullptr),
+      calibration_(cfg, rt, history_, intent_),
       requests_{cfg, rt, intent_, telemetry_, history_, exports_, clock_,
-                [this] { return sessions_.size(); }} {}
+                [this] { return sessions_.size(); }, calibration_} {}
 
 Server::~Server() {
     stop();
@@ -208,6 +209,7 @@ void Server::tick() {
     telemetry_.drain();
     const auto now = std::chrono::steady_clock::now();
     history_.check(now, telemetry_.latest().t_s);
+    calibration_.poll(telemetry_.latest().t_s);
     if (now >= next_clock_check_) {
         next_clock_check_ = now + std::chrono::seconds(1);
         note_clock_step();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "asio.hpp"
+#include "calibration.hpp"
 #include "daemon_config.hpp"
 #include "export_service.hpp"
 #include "history/writer.hpp"
@@ -72,6 +73,7 @@ class Server final : public SessionHost {
     HistoryBridge history_;
     Telemetry telemetry_;
     ExportService exports_;
+    Calibration calibration_;
     RequestContext requests_;
     bool stopped_ = false;
     bool bound_ = false;

@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "analyze_command.hpp"
+#include "calibrate_command.hpp"
 #include "control_commands.hpp"
 #include "history_commands.hpp"
 
@@ -19,9 +20,13 @@ int main(int argc, char** argv) {
     sprayd::tui::add_control_commands(app, control);
     sprayd::tui::HistoryOptions hist;
     sprayd::tui::add_history_commands(app, hist);
+    sprayd::tui::CalibrateOptions calibrate;
+    sprayd::tui::add_calibrate_command(app, calibrate);
     try {
         app.parse(argc, argv);
         if (app.got_subcommand("analyze")) return sprayd::tui::run_analyze(analyze);
+        if (app.got_subcommand("calibrate"))
+            return sprayd::tui::run_calibrate(calibrate, control.socket, control.json);
         if (sprayd::tui::is_history_command(app))
             return sprayd::tui::run_history(app, hist, control.socket, control.json);
         return sprayd::tui::run_control(app, control);

@@ -1,0 +1,78 @@
+// The fits of the commissioning sequence (docs/CALIBRATE.md): pure functions on recorded samples,
+// each result with its standard deviation and a refusal, with the reason, when the data cannot
+// tell. Linear problems by least squares, the others by Gauss-Newton (Levenberg's damping), both
+// with Eigen; the covariance is the residual variance times (J^T J)^-1.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace sprayd::calibrate {
+
+/// One identified quantity: its value and standard deviation, or why it could not be told.
+struct Estimate {
+    double value = 0.0;
+    double sd = 0.0;
+    std::string refused;  // empty: identified
+    bool ok() const { return refused.empty(); }
+    static Estimate refuse(std::string why) { return {0.0, 0.0, std::move(why)}; }
+};
+
+/// Non-linear least squares: `residuals(theta, r)` fills r (its size fixed by the first call).
+using Residuals = std::function<void(const Eigen::VectorXd& theta, Eigen::VectorXd& r)>;
+/// Keeps theta inside its physical range after each step (may be empty).
+using Project = std::function<void(Eigen::VectorXd& theta)>;
+
+struct NlsResult {
+    Eigen::VectorXd theta;
+    Eigen::MatrixXd covariance;  // sigma^2 (J^T J)^-1, sigma^2 from the residuals
+    double rms = 0.0;
+    bool ok = false;
+    std::string problem;  // why not ok: too few points, a direction the data does not tell
+};
+
+/// Gauss-Newton with a numerical Jacobian (central differences of `step` per parameter) and
+/// Levenberg damping where a full step does not lower the sum of squares.
+NlsResult gauss_newton(const Residuals& residuals, Eigen::VectorXd theta0,
+                       const Eigen::VectorXd& step, const Project& project = {},
+                       int max_iterations = 60);
+
+/// The trailing mean over `window` samples (the first ones over what there is).
+std::vector<double> moving_mean(std::span<const double> x, std::size_t window);
+
+/// The pump's ripple: the strongest line between `min_hz` and `max_hz` of the detrended signal.
+struct RippleFit {
+    Estimate hz;
+    double amplitude = 0.0;  // of the line, in the signal's units
+    double noise_sd = 0.0;   // what is left once the line is taken out
+};
+RippleFit fit_ripple(std::span<const double> x, double dt_s, double min_hz, double max_hz);
+
+/// The response of the pressure (as sqrt(p), nearly linear in the valve angle through (20)) to
+/// a pulse: the valve turns at a constant speed for `pulse_s` from `t_start_s`; the return sees
+/// it `delay_s` later (5); the pressure follows through the accumulator's first-order lag (10)
+/// and the hose's second-order section (6)-(7). The model is passed through the same trailing
+/// mean as the data (which removes the ripple).
+struct PulseResponse {
+    Estimate level_before;  // sqrt(bar)
+    Estimate level_after;   // sqrt(bar): where the hold settles
+    Estimate delay_s;
+    Estimate lag_s;  // the accumulator's
+    double hose_hz = 0.0, hose_damping = 0.0;
+    double rms = 0.0;
+};
+/// `s` is the filtered sqrt(pressure) from sample 0 at time 0, sampled every `dt_s`, through a
+/// trailing mean of `window` samples; the pulse runs from `t_start_s` for `pulse_s`.
+PulseResponse fit_pulse_response(std::span<const double> s, double dt_s, std::size_t window,
+                                 double t_start_s, double pulse_s);
+
+/// The model of fit_pulse_response before filtering, `n` samples (for tests and plots).
+std::vector<double> pulse_model(std::size_t n, double dt_s, double level_before,
+                                double slope_per_s, double t_start_s, double pulse_s,
+                                double delay_s, double lag_s, double hose_hz, double hose_damping);
+
+}  // namespace sprayd::calibrate

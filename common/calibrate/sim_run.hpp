@@ -1,0 +1,25 @@
+// The commissioning sequence on the simulated sprayer, through the same supervisor as the
+// daemon's loop (pressure mode, every nozzle open): what the tests and `spraybench calibrate` run.
+#pragma once
+
+#include "calibrate/identify.hpp"
+#include "calibrate/params.hpp"
+#include "control/supervisor.hpp"
+#include "model/plant_params.hpp"
+
+namespace sprayd::calibrate {
+
+struct SimRun {
+    RunState state = RunState::idle;
+    AbortReason reason = AbortReason::none;
+    Result result;       // fitted where the run was done
+    double start_bar = 0.0;
+    double min_bar = 0.0, max_bar = 0.0;  // the measured pressure's extremes during the run
+};
+
+/// Starts the plant at rest at `start_bar` and runs the sequence to its end.
+SimRun run_on_sim(const model::PlantParams& plant, const CalibrateParams& p,
+                  const model::ReducedParams& design, double start_bar = 2.0,
+                  const control::SafetyParams& safety = {});
+
+}  // namespace sprayd::calibrate

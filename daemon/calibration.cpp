@@ -1,0 +1,305 @@
+#include "calibration.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "config/toml_reader.hpp"
+#include "history/schema.hpp"
+#include "log.hpp"
+#include "protocol/protocol.hpp"
+#include "request_fields.hpp"
+
+namespace sprayd::daemon {
+
+using nlohmann::json;
+using protocol::Error;
+
+namespace {
+
+std::string now_iso() {
+    return history::iso_ms(TimeBase::system_clock_ms());
+}
+
+// The figures a technician reads first, for the log and the history's event.
+std::string summary(const calibrate::Result& r) {
+    auto v = [](const char* k, const calibrate::Estimate& e) {
+        return std::string(k) + "=" + (e.ok() ? config::format_number(e.value) : "refused");
+    };
+    return v("km_close", r.km_close) + " " + v("km_open", r.km_open) + " " +
+           v("c0_close", r.c0_close) + " " + v("c1_close", r.c1_close) + " " +
+           v("c0_open", r.c0_open) + " " + v("c1_open", r.c1_open) + " " +
+           v("delay_close_s", r.delay_close_s) + " " + v("delay_open_s", r.delay_open_s) + " " +
+           v("lag_s", r.lag_s) + " " + v("alpha", r.alpha) + " " + v("beta", r.beta) + " " +
+           v("gamma", r.gamma) + " " + v("ripple_hz", r.ripple_hz);
+}
+
+json stored_json(const calibrate::Stored& s) {
+    return {{"when", s.when}, {"by", s.by}, {"values", calibrate::to_json(s.result)}};
+}
+
+void set_all_designs(DaemonConfig& cfg, const model::ReducedParams& d) {
+    auto& c = cfg.model.controllers;
+    c.paper_smc.design = c.paper_smc_tuned.design = c.pid.design = c.valvecal.design =
+        c.sprayd.design = d;
+}
+
+}  // namespace
+
+std::string calibration_path(const DaemonConfig& cfg) {
+    const std::filesystem::path db(cfg.database);
+    return (db.has_parent_path() ? db.parent_path() : std::filesystem::path("."))
+        .append("calibration.toml")
+        .string();
+}
+
+std::string apply_stored_calibration(DaemonConfig& cfg) {
+    const std::string path = calibration_path(cfg);
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return "";
+    try {
+        const calibrate::Stored s = calibrate::load_stored(path);
+        const model::ReducedParams d =
+            calibrate::design_from(s.result, cfg.model.controllers.paper_smc.design);
+        set_all_designs(cfg, d);
+        return "calibration of " + s.when + " by " + s.by + " (" + path +
+               ") used over [design]: K_m " + config::format_number(d.km_deg_per_vs) +
+               " deg/(V s), c0 " + config::format_number(d.c0_v) + " V, c1 " +
+               config::format_number(d.c1_v) + " V, delays " +
+               config::format_number(d.delay_closing_s) + "/" +
+               config::format_number(d.delay_opening_s) + " s";
+    } catch (const std::exception& e) {
+        log::warning(std::string("calibration ignored, [design] used: ") + e.what());
+        return "";
+    }
+}
+
+Calibration::Calibration(const DaemonConfig& cfg, RtLoop& rt, HistoryBridge& history,
+                         Intent& intent)
+    : cfg_(cfg), rt_(rt), history_(history), intent_(intent), seq_(rt.calibration()) {
+    const std::string path = calibration_path(cfg);
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return;
+    try {
+        stored_ = calibrate::load_stored(path);
+        in_use_when_ = stored_->when;  // start-up applied it (apply_stored_calibration)
+    } catch (const std::exception& e) {
+        stored_problem_ = e.what();
+    }
+}
+
+void Calibration::note(const std::string& what, const std::string& user,
+                       std::optional<std::string> text, double t_s) {
+    history_.record("calibration", user, std::nullopt, what, std::move(text), t_s);
+}
+
+json Calibration::plan_json() const {
+    const auto& p = seq_->params();
+    json phases = json::array();
+    for (auto ph : {calibrate::Phase::ripple, calibrate::Phase::breakaway_close,
+                    calibrate::Phase::breakaway_open, calibrate::Phase::speed,
+                    calibrate::Phase::map, calibrate::Phase::breakaway_fine_close,
+                    calibrate::Phase::breakaway_fine_open, calibrate::Phase::open_stop,
+                    calibrate::Phase::approach, calibrate::Phase::back}) {
+        const bool reference = ph == calibrate::Phase::open_stop ||
+                               ph == calibrate::Phase::approach || ph == calibrate::Phase::back;
+        if (reference && !p.open_stop) continue;
+        phases.push_back(
+            {{"phase", calibrate::phase_name(ph)}, {"measuring", calibrate::phase_measuring(ph)}});
+    }
+    return {{"phases", phases},
+            {"min_bar", p.min_bar},
+            {"max_bar", p.max_bar},
+            {"max_s", p.max_s},
+            {"voltage_max_v", p.voltage_max_v},
+            {"open_stop", p.open_stop}};
+}
+
+json Calibration::start(const std::string& user, bool dry_run, const json& id, double t_s,
+                        const json& latest) {
+    if (running_ || fitting_)
+        return protocol::error(id, Error::busy,
+                               "a calibration is already running; abort it first "
+                               "(sprayctl calibrate shows it, Ctrl-C aborts)");
+    const auto& p = seq_->params();
+    const double bar = latest.value("pressure_bar", 0.0);
+    if (!latest.value("alarms", json::array()).empty())
+        return protocol::error(id, Error::wrong_mode,
+                               "an alarm is active (see status); calibrate needs a clean "
+                               "pressure signal and no overpressure");
+    if (bar < p.min_bar || bar > p.max_bar)
+        return protocol::error(
+            id, Error::wrong_mode,
+            "the pressure is " + config::format_number(std::round(bar * 1000.0) / 1000.0) +
+                " bar; calibrate starts within [calibrate] min_bar to max_bar (" +
+                config::format_number(p.min_bar) + " to " + config::format_number(p.max_bar) +
+                " bar): bring it there (pressure mode or jog), then start again");
+    json plan = plan_json();
+    if (dry_run) return with_id({{"dry_run", true}, {"plan", plan}}, id);
+    const int n = cfg_.boom.sections;
+    const std::uint32_t all = n >= 32 ? ~0u : ((1u << n) - 1u);
+    if (!rt_.push_command({RtCommand::Kind::calibrate_start, all, 0, 0, 0}))
+        return protocol::error(id, Error::busy, "the control loop is busy; try again");
+    running_ = true;
+    started_by_ = user;
+    last_phase_ = calibrate::Phase::idle;
+    pending_.reset();
+    outcome_.clear();
+    intent_.mode = control::Mode::off;  // where the sequence leaves it
+    note("started", user, std::nullopt, t_s);
+    log::info("calibration started by " + user);
+    return with_id({{"ok", true}, {"started", true}, {"plan", plan}}, id);
+}
+
+json Calibration::handle(const std::string& user, const json& req, const json& id, double t_s,
+                         const json& latest) {
+    if (seq_ == nullptr)
+        return protocol::error(id, Error::busy, "this sprayd has no calibration sequence");
+    json err;
+    std::string action;
+    const std::string actions = "start, abort, confirm, discard, show, forget";
+    if (!need_string(req, "action", action, err, id, actions)) return err;
+    if (action == "start") {
+        bool dry = false;
+        if (!optional_flag(req, "dry_run", dry, err, id)) return err;
+        return start(user, dry, id, t_s, latest);
+    }
+    if (action == "abort") {
+        if (!running_)
+            return protocol::error(id, Error::bad_value, "no calibration is running");
+        rt_.push_command({RtCommand::Kind::calibrate_abort,
+                          static_cast<std::uint32_t>(calibrate::AbortReason::operator_request), 0,
+                          0, 0});
+        return with_id({{"ok", true}, {"aborting", true}}, id);
+    }
+    if (action == "show") {
+        json j = status_json();
+        return with_id(j, id);
+    }
+    if (action == "confirm") {
+        if (!pending_)
+            return protocol::error(id, Error::bad_value,
+                                   "no result waits for confirmation; run calibrate first");
+        calibrate::Stored s{*pending_, now_iso(), user};
+        const std::string path = calibration_path(cfg_), tmp = path + ".new";
+        {
+            std::ofstream out(tmp, std::ios::trunc);
+            out << calibrate::to_toml(s);
+            if (!out.flush())
+                return protocol::error(id, Error::busy,
+                                       "cannot write " + tmp + "; check the state directory");
+        }
+        std::error_code ec;
+        std::filesystem::rename(tmp, path, ec);
+        if (ec)
+            return protocol::error(id, Error::busy,
+                                   "cannot write " + path + ": " + ec.message());
+        stored_ = s;
+        stored_problem_.clear();
+        pending_.reset();
+        note("confirmed", user, summary(s.result), t_s);
+        log::info("calibration confirmed by " + user + ", stored in " + path + ": " +
+                  summary(s.result));
+        return with_id({{"ok", true},
+                        {"stored", path},
+                        {"takes_effect", "at the next start of sprayd"},
+                        {"calibration", stored_json(s)}},
+                       id);
+    }
+    if (action == "discard") {
+        if (!pending_)
+            return protocol::error(id, Error::bad_value, "no result waits for confirmation");
+        pending_.reset();
+        note("discarded", user, std::nullopt, t_s);
+        return with_id({{"ok", true}, {"discarded", true}}, id);
+    }
+    if (action == "forget") {
+        const std::string path = calibration_path(cfg_);
+        std::error_code ec;
+        const bool had = std::filesystem::remove(path, ec);
+        if (ec) return protocol::error(id, Error::busy, "cannot remove " + path + ": " + ec.message());
+        stored_.reset();
+        stored_problem_.clear();
+        if (had) note("forgotten", user, std::nullopt, t_s);
+        return with_id({{"ok", true},
+                        {"forgotten", had},
+                        {"takes_effect", "at the next start of sprayd: [design] again"}},
+                       id);
+    }
+    return protocol::error(id, Error::bad_value,
+                           "action \"" + action + "\" is not one of " + actions);
+}
+
+void Calibration::abort_for(const std::string& request, const std::string& user, double t_s) {
+    if (!running_) return;
+    rt_.push_command({RtCommand::Kind::calibrate_abort,
+                      static_cast<std::uint32_t>(calibrate::AbortReason::write_request), 0, 0, 0});
+    note("aborting", user, "by the request " + request, t_s);
+}
+
+void Calibration::poll(double t_s) {
+    if (fitting_ && fitting_->wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+        pending_ = fitting_->get();
+        fitting_.reset();
+        outcome_ = "done: confirm to keep it, or discard";
+        note("measured", started_by_, summary(*pending_), t_s);
+        log::info("calibration measured: " + summary(*pending_));
+    }
+    if (!running_) return;
+    const calibrate::RunState st = seq_->state();
+    const calibrate::Phase ph = seq_->phase();
+    if (st == calibrate::RunState::running && ph != last_phase_) {
+        last_phase_ = ph;
+        note("phase " + std::string(calibrate::phase_name(ph)), started_by_,
+             std::string(calibrate::phase_measuring(ph)), t_s);
+    }
+    if (st == calibrate::RunState::aborted) {
+        running_ = false;
+        outcome_ = std::string(calibrate::abort_text(seq_->abort_reason()));
+        intent_.mode = control::Mode::off;
+        note("aborted", started_by_, outcome_, t_s);
+        log::warning("calibration " + outcome_ + "; the valve holds, mode off");
+    } else if (st == calibrate::RunState::done) {
+        running_ = false;
+        intent_.mode = control::Mode::off;
+        outcome_ = "fitting";
+        const calibrate::Sequence* seq = seq_;
+        const model::ReducedParams design = cfg_.model.controllers.paper_smc.design;
+        // The fit takes tens of milliseconds: off the io thread. The record stays untouched
+        // until the next start, which waits for it.
+        fitting_ = std::async(std::launch::async,
+                              [seq, design] { return calibrate::identify(seq->record(), design); });
+    }
+}
+
+json Calibration::status_json() const {
+    json j = json::object();
+    if (seq_ == nullptr) return j;
+    std::string state = running_ ? "running" : (fitting_ ? "fitting" : "idle");
+    j["state"] = state;
+    if (running_) {
+        j["phase"] = calibrate::phase_name(seq_->phase());
+        j["measuring"] = calibrate::phase_measuring(seq_->phase());
+        j["percent"] = std::round(seq_->percent() * 10.0) / 10.0;
+        j["elapsed_s"] = std::round(seq_->elapsed_s() * 10.0) / 10.0;
+        j["by"] = started_by_;
+    }
+    if (!outcome_.empty()) j["outcome"] = outcome_;
+    if (pending_) j["pending"] = calibrate::to_json(*pending_);
+    if (stored_) {
+        json s = stored_json(*stored_);
+        s["in_use"] = !in_use_when_.empty() && in_use_when_ == stored_->when;
+        j["stored"] = s;
+    }
+    if (!stored_problem_.empty()) j["stored_problem"] = stored_problem_;
+    const auto& d = cfg_.model.controllers.paper_smc.design;  // what the controllers run on
+    j["design"] = {{"km_deg_per_vs", d.km_deg_per_vs}, {"c0_v", d.c0_v},
+                   {"c1_v", d.c1_v},                   {"alpha", d.alpha},
+                   {"beta", d.beta},                   {"gamma_deg", d.gamma_deg},
+                   {"delay_closing_s", d.delay_closing_s},
+                   {"delay_opening_s", d.delay_opening_s}};
+    return j;
+}
+
+}  // namespace sprayd::daemon

@@ -1,0 +1,12 @@
+# The commissioning sequence: the fits, the sequence on the simulated sprayer, and sprayctl
+# calibrate against the real daemon (docs/CALIBRATE.md).
+sprayd_test(test_calibrate_fit)
+sprayd_test(test_calibrate_sequence)
+# A calibration takes a minute of real time: its own timeout.
+add_executable(test_calibrate_e2e test_calibrate_e2e.cpp)
+target_link_libraries(test_calibrate_e2e PRIVATE sprayd_daemon sprayd_common GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_calibrate_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(test_calibrate_e2e PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_calibrate_e2e sprayd sprayctl)
+gtest_discover_tests(test_calibrate_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,0 +1,147 @@
+// The commissioning sequence on the simulated sprayer (the evaluation model, through the same
+// supervisor as the daemon): what it measures against the plant's own constants, the limits it
+// keeps, and how it stops.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "calibrate/sim_run.hpp"
+#include "model/evaluation_model.hpp"
+
+using namespace sprayd;
+using calibrate::Estimate;
+
+namespace {
+
+void expect_pct(const Estimate& e, const Estimate& truth, double pct, const char* what) {
+    ASSERT_TRUE(e.ok()) << what << ": " << e.refused;
+    EXPECT_NEAR(e.value, truth.value, std::abs(truth.value) * pct / 100.0) << what;
+    EXPECT_GT(e.sd, 0.0) << what;
+}
+
+void expect_all(const calibrate::Result& r, const calibrate::Result& t) {
+    expect_pct(r.km_close, t.km_close, 5, "km_close");
+    expect_pct(r.km_open, t.km_open, 5, "km_open");
+    expect_pct(r.c0_close, t.c0_close, 5, "c0_close");
+    expect_pct(r.c0_open, t.c0_open, 5, "c0_open");
+    expect_pct(r.c1_close, t.c1_close, 7, "c1_close");
+    expect_pct(r.c1_open, t.c1_open, 7, "c1_open");
+    expect_pct(r.alpha, t.alpha, 5, "alpha");
+    expect_pct(r.beta, t.beta, 5, "beta");
+    expect_pct(r.gamma, t.gamma, 5, "gamma");
+    expect_pct(r.ripple_hz, t.ripple_hz, 1, "ripple_hz");
+    expect_pct(r.lag_s, t.lag_s, 15, "lag_s");
+    ASSERT_TRUE(r.delay_close_s.ok()) << r.delay_close_s.refused;
+    ASSERT_TRUE(r.delay_open_s.ok()) << r.delay_open_s.refused;
+    EXPECT_NEAR(r.delay_close_s.value, t.delay_close_s.value, 0.010);
+    EXPECT_NEAR(r.delay_open_s.value, t.delay_open_s.value, 0.010);
+    EXPECT_TRUE(r.angle_reference);
+}
+
+}  // namespace
+
+TEST(CalibrateSequence, MeasuresTheTableIIPlant) {
+    const model::PlantParams plant;
+    const calibrate::CalibrateParams p;
+    const auto run = calibrate::run_on_sim(plant, p, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    expect_all(run.result, calibrate::truth_of(plant, run.result.lag_at_bar));
+    EXPECT_LT(run.result.duration_s, p.max_s);
+    // The holds stay in the limits; only the angle reference takes the pressure away.
+    EXPECT_LT(run.max_bar, p.max_bar + p.margin_bar);
+    // Theorem 2 for the larger delay (0.23 s and its uncertainty): E < pi / (2 h) = 6.8.
+    EXPECT_NEAR(run.result.e_max, 6.8, 0.1);
+    EXPECT_NEAR(run.result.suggested.hhat_s, 0.23, 0.01);
+}
+
+TEST(CalibrateSequence, MeasuresAPerturbedValveAndMount) {
+    // K_m x1.4, the dead zone x0.75 with a breakaway 1.3 x the running one, other delays, a
+    // larger accumulator, a faster pump and smaller nozzles: nothing like [design].
+    model::PlantParams plant = model::perturbed(model::PlantParams{}, 1.4, 0.75);
+    plant.motor.stiction_nm = 1.3 * plant.motor.coulomb_nm;
+    plant.valve.delay_closing_s = 0.18;
+    plant.valve.delay_opening_s = 0.27;
+    plant.accumulator.gas_volume_l = 1.1;
+    plant.pump.speed_rpm = 900;
+    plant.nozzle.flow_lpm *= 0.8;
+    plant.sensor.noise_bar = 0.006;
+    plant.sensor.seed = 77;
+    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    expect_all(run.result, calibrate::truth_of(plant, run.result.lag_at_bar));
+}
+
+TEST(CalibrateSequence, WithoutTheAngleReferenceKmIsRelativeToTheDesign) {
+    const model::PlantParams plant = model::perturbed(model::PlantParams{}, 1.5, 1.0);
+    calibrate::CalibrateParams p;
+    p.open_stop = false;
+    const auto run = calibrate::run_on_sim(plant, p, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    EXPECT_FALSE(run.result.angle_reference);
+    EXPECT_EQ(run.result.km_close.value, 1.71);  // the gauge: [design]'s K_m
+    ASSERT_FALSE(run.result.notes.empty());
+    // What does not depend on the angle's scale is still measured.
+    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
+    expect_pct(run.result.c0_close, t.c0_close, 5, "c0_close");
+    expect_pct(run.result.alpha, t.alpha, 5, "alpha");
+    EXPECT_NEAR(run.result.delay_close_s.value, 0.23, 0.01);
+    // The design it gives makes the same predictions: the ratio K_m / (x + gamma) is the
+    // valve's, so the controllers behave the same.
+    EXPECT_NEAR(run.result.km_open.value / run.result.km_close.value, 1.0, 0.05);
+}
+
+TEST(CalibrateSequence, AValveThatDoesNotMoveIsReported) {
+    // A breakaway above the drive's 12 V: the valve never moves.
+    model::PlantParams plant;
+    plant.motor.coulomb_nm = plant.motor.stiction_nm = 1.5;  // c0 = c1 = 15 V
+    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    EXPECT_EQ(run.state, calibrate::RunState::aborted);
+    EXPECT_EQ(run.reason, calibrate::AbortReason::no_movement);
+}
+
+TEST(CalibrateSequence, AbortStopsTheDriveAtOnce) {
+    const model::PlantParams plant;
+    model::EvaluationModel m(plant);
+    calibrate::Sequence seq({}, 0.001);
+    seq.arm();
+    seq.reset(m.measured_pressure_pa());
+    control::ControlInput in;
+    bool driven = false;
+    for (int k = 0; k < 4000 && !driven; ++k) {
+        in.pressure_pa = m.measured_pressure_pa();
+        const double u = seq.update(in);
+        driven = u != 0.0;
+        m.step(u, 0.001);
+    }
+    ASSERT_TRUE(driven);
+    seq.abort(calibrate::AbortReason::operator_request);
+    EXPECT_EQ(seq.state(), calibrate::RunState::aborted);
+    EXPECT_EQ(seq.update(in), 0.0);
+    EXPECT_EQ(seq.abort_reason(), calibrate::AbortReason::operator_request);
+}
+
+TEST(CalibrateSequence, ARegulationGapAbortsIt) {
+    // The supervisor restarts its controller after a period without regulation: for the
+    // sequence that means someone else had the valve.
+    calibrate::Sequence seq({}, 0.001);
+    seq.arm();
+    seq.reset(2e5);
+    EXPECT_EQ(seq.state(), calibrate::RunState::running);
+    seq.reset(2e5);
+    EXPECT_EQ(seq.state(), calibrate::RunState::aborted);
+    EXPECT_EQ(seq.abort_reason(), calibrate::AbortReason::pressure_signal);
+}
+
+TEST(CalibrateSequence, LeavingThePressureLimitsAbortsIt) {
+    calibrate::Sequence seq({}, 0.001);
+    seq.arm();
+    seq.reset(2e5);
+    control::ControlInput in;
+    in.pressure_pa = 2e5;
+    for (int k = 0; k < 200; ++k)
+        seq.update(in);
+    in.pressure_pa = 6.5e5;  // above max_bar + 1
+    seq.update(in);
+    EXPECT_EQ(seq.state(), calibrate::RunState::aborted);
+    EXPECT_EQ(seq.abort_reason(), calibrate::AbortReason::over_limit);
+}
