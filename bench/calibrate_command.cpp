@@ -106,7 +106,14 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
     for (int i = o.first; i < o.first + o.plants; ++i) {
         const model::PlantParams p = sim::population_params(plants[static_cast<std::size_t>(i)], nominal);
         const calibrate::SimRun run = calibrate::run_on_sim(p, cp, table2);
+        const sim::PopulationPlant& pp = plants[static_cast<std::size_t>(i)];
         json row = {{"plant", i},
+                    {"factors", {{"km", pp.km_scale}, {"coulomb", pp.coulomb_scale},
+                                 {"stiction_ratio", pp.stiction_ratio},
+                                 {"delay_closing_s", pp.delay_closing_s},
+                                 {"delay_opening_s", pp.delay_opening_s},
+                                 {"gas_volume_l", pp.gas_volume_l}, {"pump_rpm", pp.pump_rpm},
+                                 {"nozzle_flow", pp.nozzle_flow_scale}, {"noise", pp.noise_scale}}},
                     {"state", calibrate::run_state_name(run.state)},
                     {"reason", calibrate::abort_text(run.reason)}};
         std::string line = "| " + std::to_string(i) + " | " +

@@ -124,10 +124,14 @@ json Calibration::start(const std::string& user, bool dry_run, const json& id, d
                                "(sprayctl calibrate shows it, Ctrl-C aborts)");
     const auto& p = seq_->params();
     const double bar = latest.value("pressure_bar", 0.0);
-    if (!latest.value("alarms", json::array()).empty())
-        return protocol::error(id, Error::wrong_mode,
-                               "an alarm is active (see status); calibrate needs a clean "
-                               "pressure signal and no overpressure");
+    for (const auto& a : latest.value("alarms", json::array())) {
+        const std::string code = a.value("code", "");
+        if (code == "overpressure" || code.rfind("pressure_", 0) == 0)
+            return protocol::error(id, Error::wrong_mode,
+                                   "alarm " + code +
+                                       " is active; calibrate needs a clean pressure signal and "
+                                       "no overpressure: clear it first (see status)");
+    }
     if (bar < p.min_bar || bar > p.max_bar)
         return protocol::error(
             id, Error::wrong_mode,

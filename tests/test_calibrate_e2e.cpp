@@ -49,6 +49,15 @@ json status(const std::string& socket) {
     return r.reply("{\"class\":\"status\"}\n");
 }
 
+// The simulated sprayer starts at 2 bar; the first samples take a moment to arrive.
+void wait_for_pressure(const std::string& socket) {
+    for (int i = 0; i < 100; ++i) {
+        if (status(socket).value("pressure_bar", 0.0) > 1.5) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    FAIL() << "no pressure from the simulated sprayer in 5 s";
+}
+
 }  // namespace
 
 TEST(CalibrateE2E, SprayctlMeasuresAPerturbedValveAndTheRestartUsesIt) {
@@ -58,6 +67,7 @@ TEST(CalibrateE2E, SprayctlMeasuresAPerturbedValveAndTheRestartUsesIt) {
     const std::string db = dir + "/history.db";
     {
         DaemonProcess d(config, {}, {}, db);
+        wait_for_pressure(d.socket());
         std::string out, err;
         const int rc = sprayd::test::run_command(
             {kCtl, "--socket", d.socket(), "--json", "calibrate", "--yes"}, &out, &err, d.dir());
@@ -109,6 +119,7 @@ TEST(CalibrateE2E, SprayctlMeasuresAPerturbedValveAndTheRestartUsesIt) {
 
 TEST(CalibrateE2E, AnotherWriteRequestAbortsItAndTheValveHoldsInOff) {
     DaemonProcess d;
+    wait_for_pressure(d.socket());
     sprayd::test::Raw r(d.socket());
     r.line();
     const json start = r.reply("{\"class\":\"calibrate\",\"action\":\"start\"}\n");
@@ -132,6 +143,7 @@ TEST(CalibrateE2E, AnotherWriteRequestAbortsItAndTheValveHoldsInOff) {
 
 TEST(CalibrateE2E, CtrlCInSprayctlAbortsIt) {
     DaemonProcess d;
+    wait_for_pressure(d.socket());
     const std::string out = d.dir() + "/ctl.out";
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);

@@ -44,7 +44,8 @@ TEST(CalibrateSequence, MeasuresTheTableIIPlant) {
     const model::PlantParams plant;
     const calibrate::CalibrateParams p;
     const auto run = calibrate::run_on_sim(plant, p, model::ReducedParams{});
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason) << " in "
+                                                  << calibrate::phase_name(run.phase);
     expect_all(run.result, calibrate::truth_of(plant, run.result.lag_at_bar));
     EXPECT_LT(run.result.duration_s, p.max_s);
     // The holds stay in the limits; only the angle reference takes the pressure away.
@@ -67,7 +68,8 @@ TEST(CalibrateSequence, MeasuresAPerturbedValveAndMount) {
     plant.sensor.noise_bar = 0.006;
     plant.sensor.seed = 77;
     const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason) << " in "
+                                                  << calibrate::phase_name(run.phase);
     expect_all(run.result, calibrate::truth_of(plant, run.result.lag_at_bar));
 }
 
@@ -76,7 +78,8 @@ TEST(CalibrateSequence, WithoutTheAngleReferenceKmIsRelativeToTheDesign) {
     calibrate::CalibrateParams p;
     p.open_stop = false;
     const auto run = calibrate::run_on_sim(plant, p, model::ReducedParams{});
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason) << " in "
+                                                  << calibrate::phase_name(run.phase);
     EXPECT_FALSE(run.result.angle_reference);
     EXPECT_EQ(run.result.km_close.value, 1.71);  // the gauge: [design]'s K_m
     ASSERT_FALSE(run.result.notes.empty());

@@ -74,8 +74,9 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
         p_bar[i] = rec.pressure_pa[i] * 1e-5;
 
     // Ripple, from the first hold.
-    if (rec.ripple_end > 0) {
-        const RippleFit rf = fit_ripple({p_bar.data(), rec.ripple_end}, dt, 10.0, 60.0);
+    if (rec.ripple_end > rec.ripple_start) {
+        const RippleFit rf = fit_ripple(
+            {p_bar.data() + rec.ripple_start, rec.ripple_end - rec.ripple_start}, dt, 10.0, 60.0);
         out.ripple_hz = rf.hz;
     } else {
         out.ripple_hz = Estimate::refuse("the record has no hold to see the ripple in");

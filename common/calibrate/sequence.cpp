@@ -9,6 +9,7 @@ namespace {
 constexpr std::size_t kMaxMoves = 512;
 constexpr double kStopLowBar = 0.3;  // the pressure is gone: the valve is past the map's zero
 constexpr double kBarPerPa = 1e-5;
+constexpr double kSettleS = 1.0;  // after the boom opens, before the ripple hold
 int side(int dir) {
     return dir > 0 ? 0 : 1;
 }
@@ -148,7 +149,9 @@ void Sequence::reset(double) {
     armed_ = false;
     rec_.samples = 0;
     rec_.moves.clear();
-    rec_.ripple_end = 0;
+    rec_.ripple_end = rec_.ripple_start = 0;
+    ripple_start_ = capacity_;
+    last_u_ = 0.0;
     rec_.open_stop_done = false;
     rec_.window = ripple_.period_samples();
     n_.store(0, std::memory_order_relaxed);
@@ -204,21 +207,34 @@ void Sequence::begin(double u_v, std::size_t drive_n, std::size_t hold_n, MoveKi
 
 double Sequence::update(const control::ControlInput& in) {
     if (state_.load(std::memory_order_relaxed) != RunState::running) return 0.0;
-    const std::size_t i = n_.load(std::memory_order_relaxed);
+    // Missed periods (a longer dt) are filled with this reading and the voltage that was held,
+    // so that the record stays on the period's grid and every duration is in time.
+    const auto k = static_cast<std::size_t>(
+        std::clamp(std::round(in.dt_s / dt_s_), 1.0, 1000.0));
+    const std::size_t first = n_.load(std::memory_order_relaxed);
+    const std::size_t i = first + k - 1;
     if (i + 1 >= capacity_) {
         finish(RunState::aborted, AbortReason::time_limit);
         return 0.0;
     }
-    rec_.pressure_pa[i] = in.pressure_pa;
-    cum_[i + 1] = cum_[i] + in.pressure_pa;
+    for (std::size_t j = first; j <= i; ++j) {
+        rec_.pressure_pa[j] = in.pressure_pa;
+        cum_[j + 1] = cum_[j] + in.pressure_pa;
+        rec_.voltage_v[j] = last_u_;
+        if (phase() == Phase::ripple && j >= ripple_start_) ripple_.push(in.pressure_pa);
+    }
     n_.store(i + 1, std::memory_order_relaxed);
-    if (phase() == Phase::ripple) ripple_.push(in.pressure_pa);
     if (!check_limits(i)) return 0.0;
     if (open_ended_) open_ended(i);
     if (!open_ended_ && i >= until_) next_op(i);
     if (state_.load(std::memory_order_relaxed) != RunState::running) return 0.0;
     const double u = open_ended_ || i < drive_end_ ? op_u_ : 0.0;
     rec_.voltage_v[i] = u;
+    // A move ends where its voltage first went to zero (later than planned after a missed
+    // period that held it).
+    if (u == 0.0 && last_u_ != 0.0 && !rec_.moves.empty() && rec_.moves.back().end > i)
+        rec_.moves.back().end = i;
+    last_u_ = u;
     update_percent(i);
     return u;
 }
@@ -253,8 +269,11 @@ void Sequence::evaluate_last(std::size_t i) {
     const double y = std::abs(delta) / t_s / std::sqrt(p_mid);
     const double u = std::abs(mv.voltage_v);
     Rate& r = rate_[side(dir)];
-    r.last_y = y;
-    r.last_u = u;
+    // Of the probes, the strongest: its rate depends least on the c0 still unknown.
+    if (mv.kind != MoveKind::probe || u >= r.last_u) {
+        r.last_y = y;
+        r.last_u = u;
+    }
     if (mv.kind == MoveKind::pulse) {
         r.n += 1;
         r.su += u;
@@ -350,6 +369,7 @@ bool Sequence::plan(std::size_t i) {
     switch (phase()) {
         case Phase::ripple:
             if (count_++ > 0) {
+                rec_.ripple_start = ripple_start_;
                 rec_.ripple_end = i;
                 rec_.window = ripple_.period_samples();
                 // Make the window a whole number of ripple periods of at least 60 ms.
@@ -358,7 +378,8 @@ bool Sequence::plan(std::size_t i) {
                 // The noise of the window's mean: successive windows' differences.
                 double s2 = 0.0;
                 int k = 0;
-                for (std::size_t j = 2 * rec_.window; j < i; j += rec_.window, ++k) {
+                for (std::size_t j = ripple_start_ + 2 * rec_.window; j < i;
+                     j += rec_.window, ++k) {
                     const double d = mean_bar(j) - mean_bar(j - rec_.window);
                     s2 += d * d;
                 }
@@ -366,7 +387,9 @@ bool Sequence::plan(std::size_t i) {
                 rec_.threshold_bar = std::max(0.008, 6.0 * sd);
                 return false;
             }
-            begin(0.0, 0, samples_for(p_.ripple_s), MoveKind::pulse);
+            // The boom has just been opened: let it settle before the ripple is measured.
+            ripple_start_ = i + samples_for(kSettleS);
+            begin(0.0, 0, samples_for(kSettleS + p_.ripple_s), MoveKind::pulse);
             return true;
         case Phase::breakaway_close:
             return plan_breakaway(i, 1);
@@ -476,7 +499,9 @@ bool Sequence::plan_speed(std::size_t i) {
 bool Sequence::plan_map(std::size_t i) {
     const double p = mean_bar(i);
     if (count_ >= p_.map_points) return false;
-    if (going_ > 0 && p > p_.max_bar - p_.margin_bar - p_.step_bar) going_ = -1;
+    // The map steepens towards the top faster than the rate's sqrt(p) scaling: turn back with
+    // room for a step and a half.
+    if (going_ > 0 && p > p_.max_bar - p_.margin_bar - 1.5 * p_.step_bar) going_ = -1;
     if (going_ < 0 && p < p_.min_bar + p_.margin_bar + 0.5 * p_.step_bar) return false;
     ++count_;
     const double u = p_.voltage_max_v;
@@ -554,7 +579,7 @@ void Sequence::update_percent(std::size_t i) {
     const double in_phase = static_cast<double>(i - phase_start_) * dt_s_;
     switch (phase()) {
         case Phase::ripple:
-            weight = 5, frac = in_phase / p_.ripple_s;
+            weight = 5, frac = in_phase / (p_.ripple_s + kSettleS);
             break;
         case Phase::breakaway_close:
         case Phase::breakaway_open:

@@ -79,7 +79,8 @@ struct Record {
     std::vector<double> voltage_v;
     std::size_t samples = 0;
     std::vector<Move> moves;      // capacity reserved up front
-    std::size_t ripple_end = 0;   // samples [0, ripple_end) are the first hold
+    std::size_t ripple_start = 0;  // samples [ripple_start, ripple_end) are the ripple hold
+    std::size_t ripple_end = 0;
     std::size_t window = 1;       // the trailing mean that averages the ripple out
     double threshold_bar = 0.01;  // a change smaller than this is noise
     bool open_stop_done = false;  // the angle reference ran to its end
@@ -150,6 +151,8 @@ class Sequence final : public control::Controller {
     std::atomic<AbortReason> reason_{AbortReason::none};
     std::atomic<std::size_t> n_{0};
     bool armed_ = false;
+    double last_u_ = 0.0;         // the voltage held since the last update
+    std::size_t ripple_start_ = 0;
 
     // The operation under way.
     double op_u_ = 0.0;

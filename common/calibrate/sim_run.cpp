@@ -39,6 +39,7 @@ SimRun run_on_sim(const model::PlantParams& plant, const CalibrateParams& p,
     }
     out.state = seq.state();
     out.reason = seq.abort_reason();
+    out.phase = seq.phase();
     if (out.state == RunState::done) out.result = identify(seq.record(), design);
     return out;
 }

@@ -12,6 +12,7 @@ namespace sprayd::calibrate {
 struct SimRun {
     RunState state = RunState::idle;
     AbortReason reason = AbortReason::none;
+    Phase phase = Phase::idle;  // where it ended
     Result result;       // fitted where the run was done
     double start_bar = 0.0;
     double min_bar = 0.0, max_bar = 0.0;  // the measured pressure's extremes during the run
