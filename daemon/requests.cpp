@@ -83,6 +83,7 @@ json on_status(RequestContext& c, Session&, const json&, const json& id) {
     // What the section valves do (closed in off, and when the sprayer stops), beside the
     // operator's request in "sections".
     st["sections_open"] = sections_array(c.telemetry.latest().sections_applied, c.cfg.boom.sections);
+    if (json cal = c.calibration.status_json(); !cal.empty()) st["calibration"] = std::move(cal);
     return with_id(std::move(st), id);
 }
 
@@ -406,6 +407,9 @@ json on_ack(RequestContext& c, Session& s, const json&, const json& id) {
                      now_t(c));
     log::info("alarms acknowledged by " + s.peer().user + ": " + cleared.dump());
     return ok({{"cleared", cleared}, {"still_active", active}}, id);
+json on_calibrate(RequestContext& c, Session& s, const json& req, const json& id) {
+    json latest = c.telemetry.status_json(c.clients());
+    return c.calibration.handle(s.peer().user, req, id, now_t(c), latest);
 }
 
 constexpr RequestSpec kRequests[] = {
@@ -425,6 +429,7 @@ constexpr RequestSpec kRequests[] = {
     {"export", Access::read_only, on_export},
     {"job", Access::write, on_job},
     {"ack", Access::write, on_ack},
+    {"calibrate", Access::write, on_calibrate},
 };
 
 std::string known_names() {
@@ -457,6 +462,9 @@ json dispatch(RequestContext& c, Session& s, const json& req) {
         return protocol::error(id, Error::not_authorized,
                                "user " + s.peer().user + " may only read; \"" + cls +
                                    "\" needs root or membership of group " + c.cfg.control_group);
+    // Only calibrate may drive the valve while it runs: any other write ends it first.
+    if (spec->access == Access::write && spec->name != "calibrate")
+        c.calibration.abort_for(cls, s.peer().user, now_t(c));
     json reply = spec->handle(c, s, req, id);
     // A reply is named after its request: the table is the one place a name is written.
     if (reply.is_object() && !reply.contains("class")) reply["class"] = spec->name;

@@ -199,6 +199,10 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
         case K::set_speed:
             speed_readings_[static_cast<std::size_t>(speed::Source::fixed)] = {t_s, c.a, true};
             break;
+        case K::calibrate_start:
+        case K::calibrate_abort:
+            calibration_command(c);
+            break;
         case K::set_controller:
             if (c.i < controllers_.size()) {
                 active_ = c.i;
@@ -250,6 +254,7 @@ void RtLoop::cycle(double t_s, double dt_s) {
     const speed::Selection sel = speed_.step(t_s, speed_readings_);
     push_state_events(t_s, r.section_request, sel);
 
+    calibration_cycle(r);
     const std::uint32_t applied = sup_.mode() == control::Mode::off ? 0u : sup_.sections();
     control::SupervisorInput in;
     in.t_s = t_s;

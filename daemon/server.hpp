@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "asio.hpp"
+#include "calibration.hpp"
 #include "daemon_config.hpp"
 #include "export_service.hpp"
 #include "history/writer.hpp"
@@ -84,6 +85,7 @@ class Server final : public SessionHost {
     Telemetry telemetry_;
     ExportService exports_;
     PeerLookup lookups_;  // on the export service's thread
+    Calibration calibration_;
     RequestContext requests_;
     bool stopped_ = false;
     bool bound_ = false;

@@ -158,3 +158,4 @@ add_test(NAME cli.usage_exits_2 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_usa
 add_test(NAME readme.first_session
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_first_session.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(readme.first_session PROPERTIES TIMEOUT 150 RUN_SERIAL TRUE)
+include(${CMAKE_CURRENT_SOURCE_DIR}/calibrate.cmake)
