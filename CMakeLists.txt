@@ -60,6 +60,7 @@ include(GNUInstallDirs)
 
 add_subdirectory(common)
 add_subdirectory(common/history)
+add_subdirectory(common/record)
 add_subdirectory(daemon)
 add_subdirectory(tui)
 add_subdirectory(bench)

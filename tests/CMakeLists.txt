@@ -138,3 +138,4 @@ target_compile_definitions(test_daemon_config PRIVATE SPRAYD_BIN_DIR="${CMAKE_BI
 add_dependencies(test_daemon_config sprayd)
 sprayd_daemon_test(test_log)
 sprayd_daemon_test(test_auth)
+include(${CMAKE_CURRENT_SOURCE_DIR}/record.cmake)
