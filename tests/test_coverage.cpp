@@ -144,7 +144,7 @@ TEST(Coverage, PivotTurnSweepsTwoHalfDiscs) {
     const double expected = std::numbers::pi / 2.0 * (16.0 * 16.0 + 8.0 * 8.0);
     EXPECT_NEAR(c.sprayed_m2(), expected, expected * 1e-3);
     EXPECT_LT(c.overlap_m2(), expected * 1e-3);
-    EXPECT_EQ(c.rejected_pieces(), 0u);
+    EXPECT_EQ(c.geometry_faults(), 0u);
 }
 
 TEST(Coverage, NothingIsSweptAcrossALift) {

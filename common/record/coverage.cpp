@@ -36,6 +36,9 @@ Polygon to_polygon(const Ring& r) {
     Polygon p;
     for (const auto& c : r)
         bg::append(p.outer(), Point(snap(c.x_m), snap(c.y_m)));
+    // A corner twice (a boom end that stays put, as the inner end in a turn of half the boom's
+    // width) makes Boost.Geometry's union lose ground: one of each.
+    bg::unique(p);
     bg::correct(p);  // orientation and closing point as Boost.Geometry wants them
     return p;
 }
@@ -92,7 +95,7 @@ struct Coverage::Tiles {
         double once_m2 = 0.0, twice_m2 = 0.0;
     };
     double size_m;
-    std::uint64_t rejected = 0;
+    std::uint64_t faults = 0;
     std::map<std::pair<long, long>, Tile> tiles;
 
     long index(double v) const { return static_cast<long>(std::floor(v / size_m)); }
@@ -113,7 +116,7 @@ struct Coverage::Tiles {
             if (part_m2 < kNegligible_m2) return {0.0, 0.0};
             // More than the piece itself cannot be right: leave it out and count it.
             if (part_m2 > bg::area(piece) + 1e-6) {
-                ++rejected;
+                ++faults;
                 return {0.0, 0.0};
             }
         }
@@ -123,8 +126,12 @@ struct Coverage::Tiles {
         bg::union_(t.once, part, once);
         t.once = std::move(once);
         const double once_m2 = bg::area(t.once);
+        const double again_m2 = bg::area(again);
+        // |A u B| = |A| + |B| - |A n B|, or the union went wrong (counted, to be seen).
+        if (std::abs(once_m2 - (t.once_m2 + bg::area(part) - again_m2)) > 1e-6 * (1.0 + once_m2))
+            ++faults;
         double twice_grew = 0.0;
-        if (bg::area(again) > kNegligible_m2) {
+        if (again_m2 > kNegligible_m2) {
             Multi twice;
             bg::union_(t.twice, again, twice);
             t.twice = std::move(twice);
@@ -186,8 +193,8 @@ void Coverage::add(const Ring& piece) {
         }
 }
 
-std::uint64_t Coverage::rejected_pieces() const {
-    return tiles_->rejected;
+std::uint64_t Coverage::geometry_faults() const {
+    return tiles_->faults;
 }
 
 double Coverage::gaps_m2() const {

@@ -54,9 +54,10 @@ class Coverage {
     /// The sum of every strip's area: sprayed + overlap when nothing is sprayed three times.
     double swept_m2() const { return swept_m2_; }
     const BoomGeometry& geometry() const { return g_; }
-    /// Pieces left out because clipping one to its tile gave more than the piece (never seen
-    /// since the corners are put on a 0.1 mm grid; counted so that it would show).
-    std::uint64_t rejected_pieces() const;
+    /// Steps whose Boost.Geometry result failed a check: a piece clipped to its tile larger
+    /// than the piece (left out), a union that is not |A| + |B| - |A n B|. Counted so that it
+    /// shows; none in the tests since corners are on a 0.1 mm grid and never repeated.
+    std::uint64_t geometry_faults() const;
 
   private:
     struct Tiles;

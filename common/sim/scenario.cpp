@@ -148,6 +148,23 @@ void read_faults(const toml::table& doc, Scenario& sc, std::vector<config::Probl
     }
 }
 
+void read_track(config::TableReader& root, Scenario& sc) {
+    auto t = root.table("track");
+    if (!t.present()) return;
+    record::FieldTrack tr;
+    t.number("start_lat_deg", tr.start.lat_deg, -89.0, 89.0, "deg");
+    t.number("start_lon_deg", tr.start.lon_deg, -180.0, 180.0, "deg");
+    t.number("heading_deg", tr.heading_deg, 0.0, 360.0, "deg");
+    t.number("row_length_m", tr.row_length_m, 1.0, 10000.0, "m");
+    t.integer("rows", tr.rows, 1, 1000);
+    t.number("row_spacing_m", tr.row_spacing_m, 0.5, 100.0, "m");
+    std::string turn = "right";
+    t.choice("first_turn", turn, {"right", "left"});
+    tr.first_turn_right = turn == "right";
+    t.finish();
+    sc.track = tr;
+}
+
 }  // namespace
 
 Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
@@ -170,6 +187,8 @@ Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
     perturb.number("deadzone_scale", dz, 0.0, 10.0);
     perturb.finish();
     if (km != 1.0 || dz != 1.0) sc.plant = model::perturbed(sc.plant, km, dz);
+
+    read_track(root, sc);
 
     root.seen("speed");  // arrays of tables, read below
     root.seen("sections");

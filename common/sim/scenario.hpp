@@ -4,10 +4,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "model/plant_params.hpp"
+#include "record/field_track.hpp"
 
 namespace sprayd::sim {
 
@@ -43,6 +45,7 @@ struct Scenario {
     std::vector<SectionSwitch> sections;
     std::vector<Fault> faults;
     model::PlantParams plant;  // with the scenario's overrides and perturbations applied
+    std::optional<record::FieldTrack> track;  // [track]: the way the sprayer drives, if any
 
     /// Speed at scenario time t (linear between points; 0 when there are none).
     double speed_kmh(double t_s) const;
