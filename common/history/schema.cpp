@@ -72,8 +72,38 @@ constexpr const char* kAggregateColumns = R"sql((
   actual_rate_mean REAL NOT NULL, actual_rate_min REAL NOT NULL, actual_rate_max REAL NOT NULL,
   mode INTEGER NOT NULL, sections INTEGER NOT NULL);)sql";
 
+// Version 2: the spray record (docs/RECORD.md). The job's record fields and coverage totals,
+// its products, and the positions while a job runs. Only additions: a version 1 file keeps
+// every row, its jobs with NULL record fields and no positions.
+constexpr const char* kV2 = R"sql(
+ALTER TABLE jobs ADD COLUMN field TEXT;
+ALTER TABLE jobs ADD COLUMN crop TEXT;
+ALTER TABLE jobs ADD COLUMN operator TEXT;
+ALTER TABLE jobs ADD COLUMN water_lha REAL;
+ALTER TABLE jobs ADD COLUMN note TEXT;
+ALTER TABLE jobs ADD COLUMN overlap_ha REAL;
+ALTER TABLE jobs ADD COLUMN gaps_ha REAL;
+ALTER TABLE jobs ADD COLUMN boom TEXT;
+CREATE TABLE job_products(
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  name TEXT NOT NULL,
+  dose REAL NOT NULL,
+  unit TEXT NOT NULL);
+CREATE INDEX job_products_job ON job_products(job_id);
+CREATE TABLE positions(
+  t_ms INTEGER PRIMARY KEY,
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  fix INTEGER NOT NULL,
+  lat_deg REAL, lon_deg REAL, alt_m REAL, track_deg REAL, speed_kmh REAL, hdop REAL,
+  satellites INTEGER,
+  sections INTEGER NOT NULL,
+  target_rate_lha REAL NOT NULL,
+  actual_rate_lha REAL NOT NULL);
+CREATE INDEX positions_job ON positions(job_id, t_ms);
+)sql";
+
 std::string migration(int from_version) {
-    std::string sql = from_version == 0 ? kV1 : "";
+    std::string sql = from_version == 0 ? kV1 : from_version == 1 ? kV2 : "";
     const auto at = sql.find("%AGGREGATES%");
     if (at != std::string::npos)
         sql.replace(at, 12,
@@ -99,13 +129,13 @@ bool is_corruption(const DbError& e) {
 }
 }  // namespace
 
-void migrate(Db& db) {
+void migrate(Db& db, int to_version) {
     const auto version = db.scalar_int("PRAGMA user_version");
     if (version > kSchemaVersion)
         throw std::runtime_error("the history database has schema version " +
                                  std::to_string(version) + ", newer than this sprayd's " +
                                  std::to_string(kSchemaVersion));
-    for (auto v = version; v < kSchemaVersion; ++v) {
+    for (auto v = version; v < to_version; ++v) {
         db.exec("BEGIN IMMEDIATE");
         try {
             db.exec(migration(static_cast<int>(v)));

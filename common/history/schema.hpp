@@ -11,11 +11,12 @@
 
 namespace sprayd::history {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
-/// Brings `db` to kSchemaVersion in one transaction per step. Throws DbError, or
-/// std::runtime_error for a file written by a newer sprayd.
-void migrate(Db& db);
+/// Brings `db` to `to_version` (kSchemaVersion; an older one only to make test files) in one
+/// transaction per step. Throws DbError, or std::runtime_error for a file written by a newer
+/// sprayd.
+void migrate(Db& db, int to_version = kSchemaVersion);
 
 /// WAL, synchronous=NORMAL, a short busy timeout: the writer's settings.
 void configure_for_writing(Db& db, int busy_timeout_ms);

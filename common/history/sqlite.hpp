@@ -66,6 +66,12 @@ class Stmt {
     /// The text, or NULL when there is none: an optional field is always bound, so that no
     /// value of an earlier row can stay behind in it.
     Stmt& bind_or_null(int i, const std::optional<std::string>& v);
+    Stmt& bind_real_or_null(int i, const std::optional<double>& v) {
+        return v ? bind(i, *v) : bind_null(i);
+    }
+    Stmt& bind_int_or_null(int i, const std::optional<int>& v) {
+        return v ? bind(i, *v) : bind_null(i);
+    }
     /// Steps once: true while there is a row. Throws DbError, after a reset that also clears
     /// the bindings (the next use starts from nothing, however this one ended).
     bool step();

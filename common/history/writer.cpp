@@ -130,6 +130,16 @@ void Writer::open() {
     }
 }
 
+void Writer::write_job_totals(const JobTrack& j) {
+    if (!j.coverage) return;
+    job_coverage_.bind(1, j.id)
+        .bind(2, round_to(j.coverage->area_ha, 1e-6))
+        .bind(3, round_to(j.coverage->volume_l, 1e-4))
+        .bind(4, round_to(j.coverage->overlap_ha, 1e-6))
+        .bind(5, round_to(j.coverage->gaps_ha, 1e-6))
+        .run();
+}
+
 void Writer::prepare() {
     ins_sample_ = Stmt(db_,
                        "INSERT OR IGNORE INTO samples VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, "
@@ -147,7 +157,16 @@ void Writer::prepare() {
                         "UPDATE alarms SET cleared_ms = ?2, cleared_by = 'condition' WHERE code = "
                         "?1 AND cleared_ms IS NULL");
     ins_state_ = Stmt(db_, "INSERT OR REPLACE INTO state VALUES (?1, ?2, ?3)");
-    ins_job_ = Stmt(db_, "INSERT INTO jobs (name, started_ms) VALUES (?1, ?2)");
+    ins_job_ = Stmt(db_,
+                    "INSERT INTO jobs (name, started_ms, field, crop, operator, water_lha, note, "
+                    "boom) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+    ins_product_ = Stmt(db_, "INSERT INTO job_products VALUES (?1, ?2, ?3, ?4)");
+    ins_position_ = Stmt(db_,
+                         "INSERT OR IGNORE INTO positions VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
+                         "?9, ?10, ?11, ?12, ?13)");
+    job_coverage_ = Stmt(db_,
+                         "UPDATE jobs SET area_ha = ?2, volume_l = ?3, overlap_ha = ?4, gaps_ha "
+                         "= ?5 WHERE id = ?1");
     stop_job_ =
         Stmt(db_, "UPDATE jobs SET stopped_ms = ?2, area_ha = ?3, volume_l = ?4 WHERE id = ?1");
     update_job_ = Stmt(db_, "UPDATE jobs SET area_ha = ?2, volume_l = ?3 WHERE id = ?1");
@@ -275,7 +294,22 @@ void Writer::set_state(const std::string& key, const std::string& value, std::in
 }
 
 void Writer::job_start(const std::string& name, std::int64_t t_ms) {
-    push(JobStart{name, t_ms});
+    JobRecord r;
+    r.name = name;
+    push(JobStart{std::move(r), t_ms});
+}
+
+void Writer::job_start(const JobRecord& record, std::int64_t t_ms) {
+    push(JobStart{record, t_ms});
+}
+
+void Writer::job_coverage(const CoverageTotals& totals, std::int64_t t_ms) {
+    push(JobCoverage{totals, t_ms});
+}
+
+void Writer::add_positions(const std::vector<PositionRow>& rows) {
+    for (const auto& r : rows)
+        push(r);
 }
 
 void Writer::job_stop(std::int64_t t_ms) {
@@ -459,7 +493,7 @@ bool Writer::commit_batch(bool final) {
                 add_to(a60, r, 60000, closed60);
             }
             // The totals are the daemon's own, whatever the table kept.
-            if (job) {
+            if (job && !job->coverage) {
                 if (!job->have_ref) {
                     job->ref_area = r.area_ha_total;
                     job->ref_volume = r.volume_l_total;
@@ -485,24 +519,61 @@ bool Writer::commit_batch(bool final) {
             } else if (const auto* s = std::get_if<StateSet>(&op)) {
                 ins_state_.bind(1, s->key).bind(2, s->value).bind(3, s->t_ms).run();
             } else if (const auto* js = std::get_if<JobStart>(&op)) {
-                if (job)
+                if (job) {
+                    write_job_totals(*job);
                     stop_job_.bind(1, job->id)
                         .bind(2, js->t_ms)
                         .bind(3, job->area)
                         .bind(4, job->volume)
                         .run();
-                ins_job_.bind(1, js->name).bind(2, js->t_ms).run();
+                }
+                const JobRecord& rec = js->record;
+                ins_job_.bind(1, rec.name)
+                    .bind(2, js->t_ms)
+                    .bind_or_null(3, rec.field)
+                    .bind_or_null(4, rec.crop)
+                    .bind_or_null(5, rec.operator_name)
+                    .bind_real_or_null(6, rec.water_lha)
+                    .bind_or_null(7, rec.note)
+                    .bind_or_null(8, rec.boom)
+                    .run();
                 JobTrack j;
                 j.id = sqlite3_last_insert_rowid(db_.get());
+                for (const auto& p : rec.products)
+                    ins_product_.bind(1, j.id).bind(2, p.name).bind(3, p.dose).bind(4, p.unit).run();
                 job = j;
             } else if (const auto* je = std::get_if<JobStop>(&op)) {
-                if (job)
+                if (job) {
+                    write_job_totals(*job);
                     stop_job_.bind(1, job->id)
                         .bind(2, je->t_ms)
                         .bind(3, round_to(job->area, 1e-6))
                         .bind(4, round_to(job->volume, 1e-4))
                         .run();
+                }
                 job.reset();
+            } else if (const auto* jc = std::get_if<JobCoverage>(&op)) {
+                if (job) {
+                    job->coverage = jc->totals;
+                    job->area = jc->totals.area_ha;
+                    job->volume = jc->totals.volume_l;
+                }
+            } else if (const auto* pr = std::get_if<PositionRow>(&op)) {
+                if (job)
+                    ins_position_.bind(1, pr->t_ms)
+                        .bind(2, job->id)
+                        .bind(3, pr->fix)
+                        .bind_real_or_null(4, pr->lat_deg)
+                        .bind_real_or_null(5, pr->lon_deg)
+                        .bind_real_or_null(6, pr->alt_m)
+                        .bind_real_or_null(7, pr->track_deg)
+                        .bind_real_or_null(8, pr->speed_kmh)
+                        .bind_real_or_null(9, pr->hdop)
+                        .bind_int_or_null(10, pr->satellites)
+                        .bind(11, static_cast<std::int64_t>(pr->sections))
+                        .bind(12, round_to(pr->target_rate_lha, 0.1))
+                        .bind(13, round_to(pr->actual_rate_lha, 0.1))
+                        .run();
             }
         };
         // In time order: a job started before these samples counts them, one stopped before
@@ -528,11 +599,13 @@ bool Writer::commit_batch(bool final) {
             insert_agg(ins_1s_, a);
         for (const auto& a : closed60)
             insert_agg(ins_1m_, a);
-        if (job)
+        if (job) {
             update_job_.bind(1, job->id)
                 .bind(2, round_to(job->area, 1e-6))
                 .bind(3, round_to(job->volume, 1e-4))
                 .run();
+            write_job_totals(*job);
+        }
         // Retention: a small step every ten batches.
         if (++batches_ % 10 == 0 && !backlog_.empty()) {
             const std::int64_t now = backlog_.back().t_ms;

@@ -18,6 +18,7 @@
 #include <variant>
 #include <vector>
 
+#include "history/job_record.hpp"
 #include "history/sqlite.hpp"
 
 namespace sprayd::history {
@@ -106,7 +107,14 @@ class Writer {
     void alarm_cleared(const std::string& code, std::int64_t t_ms);
     void set_state(const std::string& key, const std::string& value, std::int64_t t_ms);
     void job_start(const std::string& name, std::int64_t t_ms);
+    /// A job with its record (products, field, ...), replacing a running one.
+    void job_start(const JobRecord& record, std::int64_t t_ms);
     void job_stop(std::int64_t t_ms);
+    /// The running job's totals from its coverage, as of `t_ms`: from then on they are the
+    /// job's area and volume (not the speed x width estimate of the samples).
+    void job_coverage(const CoverageTotals& totals, std::int64_t t_ms);
+    /// Positions of the running job, in time order (dropped when no job runs).
+    void add_positions(const std::vector<PositionRow>& rows);
 
     WriterStatus status() const;
     /// CPU time the writer thread has used, s (for benchmarks).
@@ -128,13 +136,18 @@ class Writer {
         std::int64_t t_ms;
     };
     struct JobStart {
-        std::string name;
+        JobRecord record;
+        std::int64_t t_ms;
+    };
+    struct JobCoverage {
+        CoverageTotals totals;
         std::int64_t t_ms;
     };
     struct JobStop {
         std::int64_t t_ms;
     };
-    using Op = std::variant<EventRow, AlarmUp, AlarmDown, StateSet, JobStart, JobStop>;
+    using Op = std::variant<EventRow, AlarmUp, AlarmDown, StateSet, JobStart, JobStop, JobCoverage,
+                            PositionRow>;
 
     struct Agg {
         std::int64_t start = -1;
@@ -149,6 +162,7 @@ class Writer {
         double ref_area = 0, ref_volume = 0;
         bool have_ref = false;
         double area = 0, volume = 0;
+        std::optional<CoverageTotals> coverage;  // once given, the job's totals
     };
 
     void push(Op op);  // into the inbox
@@ -165,7 +179,9 @@ class Writer {
     Restored restored_;
     Db db_;
     Stmt ins_sample_, ins_1s_, ins_1m_, ins_event_, ins_alarm_, clear_alarm_, ins_state_, ins_job_,
-        stop_job_, update_job_, prune_samples_, prune_1s_, prune_1m_;
+        stop_job_, update_job_, prune_samples_, prune_1s_, prune_1m_, ins_product_, ins_position_,
+        job_coverage_;
+    void write_job_totals(const JobTrack& j);
 
     mutable std::mutex m_;
     std::condition_variable cv_, flushed_cv_;
