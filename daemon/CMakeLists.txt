@@ -21,13 +21,19 @@ add_library(sprayd_daemon STATIC
   request_fields.cpp
   telemetry.cpp
   history_bridge.cpp
+  record_config.cpp
+  record_bridge.cpp
+  record_request.cpp
+  position_source.cpp
+  position_sim.cpp
+  position_gpsd.cpp
   export_service.cpp
   time_base.cpp
   auth.cpp
   log.cpp
 )
 target_include_directories(sprayd_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sprayd_daemon PUBLIC sprayd_common sprayd_history Boost::boost Threads::Threads
+target_link_libraries(sprayd_daemon PUBLIC sprayd_common sprayd_history sprayd_record Boost::boost Threads::Threads
                                      PRIVATE PkgConfig::LIBGPS PkgConfig::SYSTEMD sprayd_warnings)
 
 add_executable(sprayd main.cpp)

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "control/stability.hpp"
+#include "record_config.hpp"
 
 namespace sprayd::daemon {
 
@@ -69,6 +70,7 @@ void read_history(config::TableReader& root, DaemonConfig& c) {
     t.number("seconds_days", h.seconds_days, 0.01, 3650.0, "days");
     t.number("minutes_days", h.minutes_days, 0.01, 36500.0, "days");
     t.number("max_backlog_s", h.max_backlog_s, 1.0, 3600.0, "s");
+    t.number("position_hz", h.position_hz, 0.1, 50.0, "Hz");
     const double every = 1000.0 / h.sample_hz;
     if (std::abs(every - std::round(every)) > 1e-9)
         t.problem("sample_hz", "is " + config::format_number(h.sample_hz) +
@@ -136,6 +138,9 @@ void read_boom(config::TableReader& root, DaemonConfig& c) {
     t.number("nozzle_pressure_bar", b.nozzle.pressure_bar, 0.1, 20.0, "bar");
     t.number("nozzle_exponent", b.nozzle.exponent, 0.2, 1.0);
     t.number("nozzle_spacing_m", b.nozzle.spacing_m, 0.05, 5.0, "m");
+    t.number("antenna_forward_m", b.antenna_forward_m, -50.0, 50.0, "m");
+    t.number("antenna_right_m", b.antenna_right_m, -50.0, 50.0, "m");
+    t.seen("section_widths_m");  // a list: read_record_settings
     t.finish();
 }
 
@@ -269,6 +274,7 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
     read_regulation(root, c);
     read_gains(root, c);
     read_speed(root, c);
+    read_record_settings(doc, root, c, problems);
     root.finish();
 
     check_ordered_limits(c, problems);

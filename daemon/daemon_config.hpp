@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "can/plant_frames.hpp"
 #include "can_speed_source.hpp"
@@ -20,6 +21,10 @@ using CanIoConfig = can::PlantFrameLayout;
 struct BoomConfig {
     int sections = 6;
     int nozzles_per_section = 8;
+    // The coverage's geometry (docs/RECORD.md): each section's width, left to right (empty:
+    // nozzles_per_section x nozzle spacing each), and the GNSS antenna from the boom's centre.
+    std::vector<double> section_widths_m;
+    double antenna_forward_m = 0.0, antenna_right_m = 0.0;
     rate::NozzleRating nozzle;  // flow at pressure, exponent, spacing
 };
 
@@ -40,7 +45,9 @@ struct DaemonConfig {
         double seconds_days = 90.0;
         double minutes_days = 3650.0;
         double max_backlog_s = 600.0;
+        double position_hz = 5.0;  // positions kept while a job runs
     } history;
+    std::string position_source = "auto";  // [position] source: auto, gpsd, none
     std::string control_group = "sprayd";
     int rt_priority = 80;
     bool lock_memory = true;

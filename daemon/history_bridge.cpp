@@ -21,14 +21,21 @@ HistoryBridge::HistoryBridge(const DaemonConfig& cfg, history::Writer* hist,
     every_s_ = static_cast<double>(every) * cfg.period_s;
     if (hist_ != nullptr && hist_->restored().open_job) {
         const auto& j = *hist_->restored().open_job;
-        job_ = Job{j.name, j.started_ms, {}};
+        job_ = Job{j.name, j.started_ms, {}, j.id, {}};
+        job_->record.name = j.name;
         job_->totals.base_area_ha = j.area_ha;
         job_->totals.base_volume_l = j.volume_l;
     }
 }
 
+void HistoryBridge::set_record(RecordBridge* r) {
+    record_ = r;
+    if (record_ != nullptr && job_ && job_->restored_id != 0) record_->job_restored(job_->restored_id);
+}
+
 void HistoryBridge::sample(const RtSample& s) {
     if (job_) job_->totals.see(s.area_ha, s.volume_l);
+    if (record_ != nullptr) record_->sample(s, job_.has_value());
     if (hist_ == nullptr) return;
     p_sum_pa_ += s.pressure_pa;
     ++p_n_;
@@ -56,6 +63,7 @@ void HistoryBridge::sample(const RtSample& s) {
 }
 
 void HistoryBridge::flush() {
+    if (record_ != nullptr) record_->flush();
     if (hist_ == nullptr || rows_.empty()) return;
     hist_->add_samples(rows_);
     rows_.clear();
@@ -174,11 +182,21 @@ void HistoryBridge::add_soft_alarms(json& list) const {
 
 json HistoryBridge::job_start(const std::string& name, const std::string& actor,
                               const RtSample& latest, bool have_sample) {
+    history::JobRecord rec;
+    rec.name = name;
+    return job_start(rec, actor, latest, have_sample);
+}
+
+json HistoryBridge::job_start(const history::JobRecord& rec, const std::string& actor,
+                              const RtSample& latest, bool have_sample) {
+    const std::string& name = rec.name;
     std::optional<std::string> before;
     if (job_) before = job_->name;
-    job_ = Job{name, clock_.ms(latest.t_s), {}};
+    if (job_ && record_ != nullptr) record_->job_stopped();
+    job_ = Job{name, clock_.ms(latest.t_s), {}, 0, rec};
     if (have_sample) job_->totals.see(latest.area_ha, latest.volume_l);
-    if (hist_ != nullptr) hist_->job_start(name, job_->started_ms);
+    if (record_ != nullptr) record_->job_started();
+    if (hist_ != nullptr) hist_->job_start(rec, job_->started_ms);
     record("job", actor, before, name, "started", latest.t_s);
     log::info("job \"" + name + "\" started by " + actor);
     return *job_json(latest);
@@ -186,6 +204,7 @@ json HistoryBridge::job_start(const std::string& name, const std::string& actor,
 
 std::optional<json> HistoryBridge::job_stop(const std::string& actor, const RtSample& latest) {
     if (!job_) return std::nullopt;
+    if (record_ != nullptr) record_->job_stopped();
     json sum = *job_json(latest);
     if (hist_ != nullptr) hist_->job_stop(clock_.ms(latest.t_s));
     record("job", actor, job_->name, std::nullopt,
@@ -199,10 +218,36 @@ std::optional<json> HistoryBridge::job_stop(const std::string& actor, const RtSa
 
 std::optional<json> HistoryBridge::job_json(const RtSample& latest) const {
     if (!job_) return std::nullopt;
-    return json{{"name", job_->name},
-                {"started", history::iso_ms(job_->started_ms)},
-                {"area_ha", round_to(job_->totals.area_ha(latest.area_ha), 1e-4)},
-                {"volume_l", round_to(job_->totals.volume_l(latest.volume_l), 0.01)}};
+    json j = {{"name", job_->name},
+              {"started", history::iso_ms(job_->started_ms)},
+              {"area_ha", round_to(job_->totals.area_ha(latest.area_ha), 1e-4)},
+              {"volume_l", round_to(job_->totals.volume_l(latest.volume_l), 0.01)},
+              {"area_from", "speed x width"}};
+    if (record_ != nullptr && record_->has_coverage()) {
+        const auto t = record_->totals();
+        j["area_ha"] = round_to(t.area_ha, 1e-4);
+        j["volume_l"] = round_to(t.volume_l, 0.01);
+        j["overlap_ha"] = round_to(t.overlap_ha, 1e-4);
+        j["gaps_ha"] = round_to(t.gaps_ha, 1e-4);
+        j["area_from"] = "coverage";
+    }
+    const auto& r = job_->record;
+    if (r.field) j["field"] = *r.field;
+    if (r.crop) j["crop"] = *r.crop;
+    if (r.operator_name) j["operator"] = *r.operator_name;
+    if (r.water_lha) j["water_lha"] = *r.water_lha;
+    if (r.note) j["note"] = *r.note;
+    if (!r.products.empty()) {
+        json products = json::array();
+        for (const auto& p : r.products)
+            products.push_back({{"name", p.name}, {"dose", p.dose}, {"unit", p.unit}});
+        j["products"] = std::move(products);
+    }
+    return j;
+}
+
+json HistoryBridge::position_json() const {
+    return record_ != nullptr ? record_->position_json() : json(nullptr);
 }
 
 json HistoryBridge::status_json() const {

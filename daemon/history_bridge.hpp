@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "daemon_config.hpp"
+#include "history/job_record.hpp"
 #include "history/job_totals.hpp"
 #include "history/writer.hpp"
+#include "record_bridge.hpp"
 #include "rt_loop.hpp"
 #include "time_base.hpp"
 
@@ -26,6 +28,9 @@ class HistoryBridge {
     HistoryBridge(const DaemonConfig& cfg, history::Writer* hist, const TimeBase& clock);
 
     bool enabled() const { return hist_ != nullptr; }
+    /// The job's record (positions, coverage), once the daemon has it; the job restored at
+    /// start-up gets its coverage back.
+    void set_record(RecordBridge* r);
 
     /// Each period from the loop, in order; `flush()` hands the stored ones to the writer.
     void sample(const RtSample& s);
@@ -55,8 +60,14 @@ class HistoryBridge {
     /// The job: started (replacing a running one) or stopped; the reply's summary.
     nlohmann::json job_start(const std::string& name, const std::string& actor,
                              const RtSample& latest, bool have_sample);
+    /// The same with the job's record (products, field, crop, operator, ...).
+    nlohmann::json job_start(const history::JobRecord& rec, const std::string& actor,
+                             const RtSample& latest, bool have_sample);
     std::optional<nlohmann::json> job_stop(const std::string& actor, const RtSample& latest);
     std::optional<nlohmann::json> job_json(const RtSample& latest) const;
+
+    /// The `position` part of `status` (the newest fix); null without a position source.
+    nlohmann::json position_json() const;
 
     /// The `history` part of `status`; null when the history is off.
     nlohmann::json status_json() const;
@@ -97,8 +108,11 @@ class HistoryBridge {
         std::string name;
         std::int64_t started_ms = 0;
         history::JobTotals totals;
+        std::int64_t restored_id = 0;  // the id of a job restored at start-up
+        history::JobRecord record;
     };
     std::optional<Job> job_;
+    RecordBridge* record_ = nullptr;
 };
 
 }  // namespace sprayd::daemon

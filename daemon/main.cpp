@@ -19,6 +19,7 @@
 #include "history/writer.hpp"
 #include "lifecycle.hpp"
 #include "log.hpp"
+#include "position_source.hpp"
 #include "rt_loop.hpp"
 #include "server.hpp"
 #include "sim_plant_io.hpp"
@@ -301,6 +302,11 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
         rt.set_speed_source(static_cast<speed::Source>(i), speeds[i].get());
 
     Server server(ioc, cfg, rt, ctl.names, ctl.active, hist.get());
+    try {
+        server.set_position_source(make_position_source(cfg));
+    } catch (const config::ConfigError& e) {
+        throw StartupError(e.what());
+    }
     try {
         server.start();
     } catch (const std::exception& e) {

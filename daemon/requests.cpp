@@ -8,6 +8,7 @@
 #include "history/schema.hpp"
 #include "log.hpp"
 #include "protocol/protocol.hpp"
+#include "record_request.hpp"
 #include "request_fields.hpp"
 #include "units/round.hpp"
 #include "version.hpp"
@@ -320,7 +321,10 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
                                        "\"name\" must be a text of 1 to 100 characters");
             name = req["name"].get<std::string>();
         }
-        return ok({{"job", c.history.job_start(name, s.peer().user, latest,
+        history::JobRecord rec;
+        rec.name = name;
+        if (auto bad = read_job_record(req, s.peer().user, c.cfg, rec, id)) return *bad;
+        return ok({{"job", c.history.job_start(rec, s.peer().user, latest,
                                                c.telemetry.have_sample())}},
                   id);
     }

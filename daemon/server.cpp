@@ -45,11 +45,17 @@ Server::Server(asio::io_context& io, const DaemonConfig& cfg, RtLoop& rt,
       timer_(io),
       control_gid_(lookup_group(cfg.control_group)),
       intent_(initial_intent(cfg, active_controller)),
+      record_(cfg, hist, clock_),
       history_(cfg, hist, clock_),
       telemetry_(cfg, rt, clock_, history_, intent_, std::move(controller_names)),
       exports_(io, cfg, hist != nullptr),
       requests_{cfg, rt, intent_, telemetry_, history_, exports_, clock_,
                 [this] { return sessions_.size(); }} {}
+
+void Server::set_position_source(std::unique_ptr<PositionSource> src) {
+    record_.set_source(std::move(src));
+    history_.set_record(&record_);
+}
 
 Server::~Server() {
     stop();

@@ -31,6 +31,8 @@ class Server final : public SessionHost {
            std::vector<std::string> controller_names, std::size_t active_controller,
            history::Writer* hist = nullptr);
     ~Server();
+    /// Where positions for the job's record come from (null: none).
+    void set_position_source(std::unique_ptr<PositionSource> src);
 
     /// Binds the socket (removing a stale one) and starts accepting. Throws std::runtime_error.
     void start();
@@ -69,6 +71,7 @@ class Server final : public SessionHost {
     gid_t control_gid_;
     TimeBase clock_;
     Intent intent_;
+    RecordBridge record_;
     HistoryBridge history_;
     Telemetry telemetry_;
     ExportService exports_;

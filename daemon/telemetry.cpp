@@ -202,6 +202,7 @@ json Telemetry::status_json(std::size_t clients) const {
     if (!std::isnan(s.valve_deg_true)) j["valve_deg_sim"] = round_to(s.valve_deg_true, 1e-4);
     if (json h = history_.status_json(); !h.is_null()) j["history"] = std::move(h);
     if (auto job = history_.job_json(s)) j["job"] = std::move(*job);
+    if (json pos = history_.position_json(); !pos.is_null()) j["position"] = std::move(pos);
     return j;
 }
 

@@ -238,6 +238,7 @@ int run_job(const HistoryOptions& opt, const std::string& socket, bool as_json) 
                 name += (i > 1 ? " " : "") + a[i];
             req["name"] = name;
         }
+        put_job_record(opt.record, req);
     } else if (a[0] == "stop" && a.size() == 1) {
         req = {{"class", "job"}, {"action", "stop"}};
     } else {
@@ -294,6 +295,7 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
         ->check(CLI::Range(0, 200));
     auto* j = app.add_subcommand("job", "job start [NAME] | job stop | job: the job being sprayed");
     j->add_option("args", opt.job_args, "start [NAME] or stop");
+    add_job_record_options(j, opt.record);
     for (auto* sub : {e, h, j})
         sub->fallthrough();
 }

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "record_options.hpp"
+
 namespace sprayd::tui {
 
 struct HistoryOptions {
@@ -14,6 +16,7 @@ struct HistoryOptions {
     double span_s = 600;
     int events = 20;
     std::vector<std::string> job_args;
+    JobRecordOptions record;  // job start's record fields
 };
 
 /// Registers export, history and job.

@@ -13,7 +13,7 @@ namespace {
 constexpr FaultKind kAllFaults[] = {FaultKind::pressure_open,   FaultKind::pressure_short,
                                     FaultKind::pressure_stuck,  FaultKind::pressure_lost,
                                     FaultKind::nozzles_blocked, FaultKind::rt_stall,
-                                    FaultKind::speed_lost};
+                                    FaultKind::speed_lost,      FaultKind::gps_lost};
 
 const toml::array* array_of(const toml::table& doc, std::string_view key,
                             std::vector<config::Problem>& problems) {
@@ -44,6 +44,8 @@ std::string_view fault_name(FaultKind k) {
             return "rt_stall";
         case FaultKind::speed_lost:
             return "speed_lost";
+        case FaultKind::gps_lost:
+            return "gps_lost";
     }
     return "?";
 }
@@ -139,7 +141,7 @@ void read_faults(const toml::table& doc, Scenario& sc, std::vector<config::Probl
             std::string kind = "pressure_open";
             t.choice("kind", kind,
                      {"pressure_open", "pressure_short", "pressure_stuck", "pressure_lost",
-                      "nozzles_blocked", "rt_stall", "speed_lost"});
+                      "nozzles_blocked", "rt_stall", "speed_lost", "gps_lost"});
             for (FaultKind k : kAllFaults)
                 if (fault_name(k) == kind) f.kind = k;
             t.finish();

@@ -21,6 +21,7 @@ enum class FaultKind : std::uint8_t {
     nozzles_blocked,  // every nozzle clogs: the pressure rises towards the relief valve
     rt_stall,         // the control loop stops for the duration (tests the watchdog)
     speed_lost,       // the scenario's speed stops arriving (tests the speed fallback)
+    gps_lost,         // the simulated receiver on the [track] has no fix
 };
 
 struct SpeedPoint {

@@ -1,0 +1,171 @@
+// The spray record with the real daemon on the simulated sprayer: a field run on the
+// scenario's [track] whose area, overlap and volume the geometry gives, and a run with the
+// GPS fix lost for 10 s (the gap is marked, nothing is invented).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <thread>
+
+#include "client.hpp"
+#include "daemon_process.hpp"
+#include "history/schema.hpp"
+#include "history/sqlite.hpp"
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using sprayd::test::DaemonProcess;
+using sprayd::tui::Client;
+namespace h = sprayd::history;
+
+namespace {
+constexpr double kSpeed_kmh = 50.0;
+constexpr double kSpeed_mps = kSpeed_kmh / 3.6;
+constexpr double kBoom_m = 24.0;  // the shipped boom: 6 sections of 8 nozzles at 0.5 m
+
+// Still for 2 s (the job starts meanwhile), then up to 50 km/h in 1 s, all sections open.
+std::string scenario(int rows, double row_m, const std::string& extra) {
+    return "name = \"record\"\n"
+           "[track]\nstart_lat_deg = 51.98\nstart_lon_deg = 5.66\nheading_deg = 30\n"
+           "row_length_m = " + std::to_string(row_m) + "\nrows = " + std::to_string(rows) +
+           "\nrow_spacing_m = 24\n"
+           "[[speed]]\nt_s = 0\nkmh = 0\n[[speed]]\nt_s = 2\nkmh = 0\n"
+           "[[speed]]\nt_s = 3\nkmh = " + std::to_string(kSpeed_kmh) + "\n"
+           "[[sections]]\nt_s = 0\non = [1, 2, 3, 4, 5, 6]\n" + extra;
+}
+
+struct ScenarioDir {
+    std::string dir = sprayd::test::make_temp_dir();
+    ~ScenarioDir() { std::filesystem::remove_all(dir); }
+    std::string write(const std::string& text) {
+        const std::string path = dir + "/scenario.toml";
+        std::ofstream(path) << text;
+        return path;
+    }
+};
+
+double distance_by(double loop_t_s) {  // the scenario's speed integrated
+    if (loop_t_s <= 2.0) return 0.0;
+    if (loop_t_s <= 3.0) return 0.5 * kSpeed_mps * (loop_t_s - 2.0) * (loop_t_s - 2.0);
+    return 0.5 * kSpeed_mps + kSpeed_mps * (loop_t_s - 3.0);
+}
+
+json status(Client& c) {
+    return c.request({{"class", "status"}});
+}
+
+// Starts a job with its record, regulates at 3 bar and waits until the loop time `end_s` and
+// the end of the track (where the simulated receiver reports speed 0).
+json spray_until(Client& c, double end_s) {
+    const json started = c.request({{"class", "job"},
+                                    {"action", "start"},
+                                    {"name", "north field"},
+                                    {"field", "Achterveld 3"},
+                                    {"crop", "winter wheat"},
+                                    {"water_lha", 200},
+                                    {"products", {{{"name", "Capalo"}, {"dose", 1.2}, {"unit", "l/ha"}}}}});
+    EXPECT_EQ(started.value("ok", false), true) << started.dump();
+    c.request({{"class", "set_pressure"}, {"bar", 3.0}});
+    c.request({{"class", "set_mode"}, {"mode", "pressure"}});
+    for (int i = 0; i < 600; ++i) {
+        const json st = status(c);
+        if (st["uptime_s"].get<double>() >= end_s && st.contains("position") &&
+            st["position"].value("speed_kmh", -1.0) == 0.0)
+            break;
+        std::this_thread::sleep_for(200ms);
+    }
+    return c.request({{"class", "job"}, {"action", "stop"}});
+}
+}  // namespace
+
+TEST(RecordE2E, FieldRunMatchesTheGeometry) {
+    ScenarioDir run;
+    const int rows = 3;
+    const double row_m = 100.0;
+    const std::string sc = run.write(scenario(rows, row_m, ""));
+    DaemonProcess d("", {"--scenario", sc});
+    Client c(d.socket());
+    json st = status(c);
+    for (int i = 0; i < 50 && st.value("position", json{{"fix", "none"}})["fix"] == "none"; ++i) {
+        std::this_thread::sleep_for(100ms);
+        st = status(c);
+    }
+    ASSERT_TRUE(st.contains("position")) << st.dump();
+    EXPECT_EQ(st["position"]["fix"], "3d");
+    EXPECT_NEAR(st["position"]["lat_deg"].get<double>(), 51.98, 1e-3);
+    const double track_m = rows * row_m + (rows - 1) * std::numbers::pi * 12.0;
+    double end_s = 3.0;
+    while (distance_by(end_s) < track_m + 3.0)
+        end_s += 0.1;
+    const json stopped = spray_until(c, end_s);
+    ASSERT_EQ(stopped.value("ok", false), true) << stopped.dump();
+    const json& sum = stopped["stopped"];
+    EXPECT_EQ(sum["area_from"], "coverage");
+    // Rows one boom apart: no overlap; each turn of radius w/2 sweeps a half disc of radius w.
+    const double area_m2 = rows * row_m * kBoom_m + (rows - 1) * std::numbers::pi / 2 * kBoom_m * kBoom_m;
+    EXPECT_NEAR(sum["area_ha"].get<double>() * 1e4, area_m2, area_m2 * 0.01) << sum.dump();
+    EXPECT_LT(sum["overlap_ha"].get<double>() * 1e4, area_m2 * 0.01);
+    d.stop();
+
+    h::Db db = h::open_read_only(d.db());
+    h::Stmt job(db, "SELECT field, crop, operator, water_lha, area_ha, volume_l FROM jobs");
+    ASSERT_TRUE(job.step());
+    EXPECT_EQ(job.text(0), "Achterveld 3");
+    EXPECT_EQ(job.text(1), "winter wheat");
+    EXPECT_FALSE(std::string(job.text(2)).empty());  // the connecting user
+    EXPECT_NEAR(job.real(4) * 1e4, area_m2, area_m2 * 0.01);
+    // The volume is each stretch's area at the rate applied on it; with the same rate
+    // everywhere it is the area times the mean rate of the positions on the rows.
+    const double volume_l = job.real(5);
+    h::Stmt rate(db, "SELECT avg(actual_rate_lha), count(*), min(fix) FROM positions WHERE speed_kmh > 49");
+    ASSERT_TRUE(rate.step());
+    EXPECT_NEAR(volume_l, job.real(4) * rate.real(0), volume_l * 0.02);
+    EXPECT_GT(volume_l, 0.0);
+    EXPECT_EQ(rate.int64(2), 3);
+    h::Stmt n(db, "SELECT count(*), min(t_ms), max(t_ms) FROM positions");
+    ASSERT_TRUE(n.step());
+    const double span_s = static_cast<double>(n.int64(2) - n.int64(1)) / 1000.0;
+    EXPECT_NEAR(static_cast<double>(n.int64(0)), span_s * 5.0 + 1.0, 3.0);  // 5 Hz
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM job_products WHERE name = 'Capalo'"), 1);
+}
+
+TEST(RecordE2E, FixLostForTenSecondsIsAGapNotAGuess) {
+    ScenarioDir run;
+    const double row_m = 400.0;
+    const std::string sc =
+        run.write(scenario(1, row_m, "[[fault]]\nt_s = 10\nduration_s = 10\nkind = \"gps_lost\"\n"));
+    DaemonProcess d("", {"--scenario", sc});
+    Client c(d.socket());
+    double end_s = 3.0;
+    while (distance_by(end_s) < row_m + 3.0)
+        end_s += 0.1;
+    bool saw_no_fix = false;
+    std::thread watch([&] {
+        Client w(d.socket());
+        for (int i = 0; i < 300 && !saw_no_fix; ++i) {
+            const json st = status(w);
+            if (st.contains("position") && st["position"]["fix"] == "none") saw_no_fix = true;
+            std::this_thread::sleep_for(100ms);
+        }
+    });
+    const json stopped = spray_until(c, end_s);
+    watch.join();
+    EXPECT_TRUE(saw_no_fix);
+    ASSERT_EQ(stopped.value("ok", false), true) << stopped.dump();
+    // 10 s at 50 km/h unsprayed as far as the record knows, give or take a position (0.2 s)
+    // each side.
+    const double lost_m = kSpeed_mps * 10.0;
+    const double area_m2 = (row_m - lost_m) * kBoom_m;
+    EXPECT_NEAR(stopped["stopped"]["area_ha"].get<double>() * 1e4, area_m2,
+                2 * 0.2 * kSpeed_mps * kBoom_m);
+    d.stop();
+    h::Db db = h::open_read_only(d.db());
+    h::Stmt gap(db, "SELECT count(*), min(t_ms), max(t_ms) FROM positions WHERE fix = 0");
+    ASSERT_TRUE(gap.step());
+    EXPECT_NEAR(static_cast<double>(gap.int64(0)), 50.0, 2.0);  // 10 s at 5 Hz
+    EXPECT_NEAR(static_cast<double>(gap.int64(2) - gap.int64(1)), 9800.0, 400.0);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM positions WHERE fix = 0 AND lat_deg IS NOT NULL"), 0);
+}
