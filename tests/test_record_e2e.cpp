@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <set>
 #include <thread>
 
 #include "client.hpp"
@@ -130,6 +132,48 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     const double span_s = static_cast<double>(n.int64(2) - n.int64(1)) / 1000.0;
     EXPECT_NEAR(static_cast<double>(n.int64(0)), span_s * 5.0 + 1.0, 3.0);  // 5 Hz
     EXPECT_EQ(db.scalar_int("SELECT count(*) FROM job_products WHERE name = 'Capalo'"), 1);
+
+    // The as-applied map read back: its polygons measured from their lon/lat on a sphere (not
+    // sprayd's projection), every section there, the rates those of the positions.
+    const std::string out = run.dir + "/job.geojson";
+    const std::string cmd = std::string(SPRAYD_BIN_DIR "/sprayctl export --job 1 --format geojson --db ") +
+                            d.db() + " -o " + out;
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::ifstream in(out);
+    const json map = json::parse(in);
+    ASSERT_EQ(map["type"], "FeatureCollection");
+    EXPECT_EQ(map["job"]["field"], "Achterveld 3");
+    double map_m2 = 0.0, map_l = 0.0;
+    std::set<int> sections;
+    constexpr double kR_m = 6371008.8, kRad = std::numbers::pi / 180.0;
+    for (const auto& f : map["features"]) {
+        const auto& p = f["properties"];
+        sections.insert(p["section"].get<int>());
+        if (p["speed_kmh"].get<double>() > 49.0) {  // at full speed, not while it picks up
+            EXPECT_NEAR(p["applied_rate_lha"].get<double>(), rate.real(0), rate.real(0) * 0.05);
+        }
+        map_l += p["applied_rate_lha"].get<double>() * p["area_m2"].get<double>() / 1e4;
+        EXPECT_TRUE(p.contains("target_rate_lha") && p.contains("speed_kmh") && p.contains("start"));
+        const json polys = f["geometry"]["type"] == "Polygon" ? json::array({f["geometry"]["coordinates"]})
+                                                              : f["geometry"]["coordinates"];
+        for (const auto& poly : polys) {
+            const auto& ring = poly[0];
+            ASSERT_EQ(ring.front(), ring.back());  // closed
+            double twice = 0.0;
+            for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
+                const double x0 = ring[i][0].get<double>() * kRad * kR_m * std::cos(51.98 * kRad);
+                const double y0 = ring[i][1].get<double>() * kRad * kR_m;
+                const double x1 = ring[i + 1][0].get<double>() * kRad * kR_m * std::cos(51.98 * kRad);
+                const double y1 = ring[i + 1][1].get<double>() * kRad * kR_m;
+                twice += x0 * y1 - x1 * y0;
+            }
+            EXPECT_GT(twice, 0.0);  // counter-clockwise, as RFC 7946 asks
+            map_m2 += 0.5 * twice;
+        }
+    }
+    EXPECT_EQ(sections, (std::set<int>{1, 2, 3, 4, 5, 6}));
+    EXPECT_NEAR(map_m2, area_m2, area_m2 * 0.01);
+    EXPECT_NEAR(map_l, volume_l, volume_l * 0.01);  // the strips' rates carry the volume
 }
 
 TEST(RecordE2E, FixLostForTenSecondsIsAGapNotAGuess) {

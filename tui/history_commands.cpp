@@ -275,7 +275,8 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
         "export",
         "Export samples, events, alarms or jobs as CSV, JSON or JSON lines, through sprayd or "
         "straight from a database file (--db)");
-    e->add_option("--table", opt.table, "samples, events, alarms or jobs")->required();
+    auto* table = e->add_option("--table", opt.table, "samples, events, alarms or jobs");
+    add_job_export_option(e, table, opt.record_export);
     e->add_option("--from", opt.from,
                   "From this time (ISO 8601 UTC, e.g. 2026-12-13T06:00Z, or seconds since 1970)");
     e->add_option("--to", opt.to, "Up to (not including) this time");
@@ -312,7 +313,11 @@ int run_history(CLI::App& app, const HistoryOptions& opt, const std::string& soc
                        : app.got_subcommand("history") ? "history"
                                                        : "job";
     try {
-        if (app.got_subcommand("export")) return run_export(opt, path);
+        if (app.got_subcommand("export")) {
+            if (opt.record_export.job) return run_job_export(opt.record_export, opt.format, opt.db, opt.output);
+            if (opt.table.empty()) throw Usage("export: give --table TABLE, or --job ID for a job's map");
+            return run_export(opt, path);
+        }
         if (app.got_subcommand("history")) return run_history_cmd(opt, path, json_out);
         return run_job(opt, path, json_out);
     } catch (const Usage& e) {

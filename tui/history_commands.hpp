@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "record_export.hpp"
 #include "record_options.hpp"
 
 namespace sprayd::tui {
@@ -17,6 +18,7 @@ struct HistoryOptions {
     int events = 20;
     std::vector<std::string> job_args;
     JobRecordOptions record;  // job start's record fields
+    JobExportOptions record_export;  // export --job
 };
 
 /// Registers export, history and job.

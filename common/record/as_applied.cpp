@@ -1,0 +1,184 @@
+#include "record/as_applied.hpp"
+
+// Boost 1.74's rescaling policy leaves a member GCC cannot prove set once inlined here.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <boost/geometry.hpp>
+#include <boost/geometry/geometries/multi_polygon.hpp>
+#include <boost/geometry/geometries/point_xy.hpp>
+#include <boost/geometry/geometries/polygon.hpp>
+#pragma GCC diagnostic pop
+#include <cmath>
+#include <numbers>
+#include <optional>
+
+#include "history/schema.hpp"
+#include "units/round.hpp"
+
+namespace sprayd::record {
+
+namespace bg = boost::geometry;
+using Point = bg::model::d2::point_xy<double>;
+using Polygon = bg::model::polygon<Point>;
+using Multi = bg::model::multi_polygon<Polygon>;
+
+namespace {
+constexpr double kRateStep = 0.02;  // a new strip where the rate moves this much
+constexpr double kMinMove_m = 0.05;
+
+struct Open {
+    AppliedStrip strip;
+    Multi ground;
+    double first_rate = 0.0, rate_m2 = 0.0, target_m2 = 0.0, speed_m2 = 0.0;
+};
+
+Polygon polygon_of(const Ring& r) {
+    Polygon p;
+    for (const auto& c : r)  // on the coverage's 0.1 mm grid, each corner once
+        bg::append(p.outer(), Point(std::round(c.x_m * 1e4) / 1e4, std::round(c.y_m * 1e4) / 1e4));
+    bg::unique(p);
+    bg::correct(p);
+    return p;
+}
+
+void close(Open& o, std::vector<AppliedStrip>& out) {
+    if (o.strip.area_m2 <= 0.0) return;
+    o.strip.applied_rate_lha = o.rate_m2 / o.strip.area_m2;
+    o.strip.target_rate_lha = o.target_m2 / o.strip.area_m2;
+    o.strip.speed_kmh = o.speed_m2 / o.strip.area_m2;
+    for (const auto& poly : o.ground) {
+        Ring r;
+        for (std::size_t i = 0; i + 1 < poly.outer().size(); ++i)  // the closing point dropped
+            r.push_back({poly.outer()[i].x(), poly.outer()[i].y()});
+        o.strip.rings.push_back(std::move(r));
+    }
+    out.push_back(std::move(o.strip));
+}
+}  // namespace
+
+AsApplied as_applied(const JobData& job, double max_strip_s) {
+    AsApplied out;
+    const auto& ps = job.positions;
+    const history::PositionRow* first = nullptr;
+    for (const auto& p : ps)
+        if (p.fix >= 2 && p.lat_deg && p.lon_deg) {
+            first = &p;
+            break;
+        }
+    if (first == nullptr) return out;
+    out.projection = LocalProjection({*first->lat_deg, *first->lon_deg});
+    const int n = job.boom.sections();
+    std::vector<std::optional<Open>> open(static_cast<std::size_t>(n));
+    auto close_all = [&] {
+        for (auto& o : open)
+            if (o) {
+                close(*o, out.strips);
+                o.reset();
+            }
+    };
+    std::optional<Pose> last;
+    double heading = 0.0;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+        const auto& p = ps[i];
+        if (p.fix < 2 || !p.lat_deg || !p.lon_deg) {  // a gap: nothing is drawn across it
+            close_all();
+            last.reset();
+            continue;
+        }
+        const Xy at = out.projection.to_local({*p.lat_deg, *p.lon_deg});
+        if (p.track_deg) {
+            heading = *p.track_deg;
+        } else if (last && std::hypot(at.x_m - last->at.x_m, at.y_m - last->at.y_m) > kMinMove_m) {
+            heading = std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 /
+                      std::numbers::pi;
+        }
+        const Pose pose{at, heading};
+        if (last) {
+            const auto& a = ps[i - 1];  // the strip to here has the last position's sections
+            for (int s = 0; s < n; ++s) {
+                auto& o = open[static_cast<std::size_t>(s)];
+                const bool on = (a.sections >> s & 1u) != 0;
+                if (o && (!on || static_cast<double>(p.t_ms - o->strip.start_ms) > max_strip_s * 1000.0 ||
+                          std::abs(a.actual_rate_lha - o->first_rate) > kRateStep * std::max(1.0, o->first_rate))) {
+                    close(*o, out.strips);
+                    o.reset();
+                }
+                if (!on) continue;
+                if (!o) {
+                    o.emplace();
+                    o->strip.section = s;
+                    o->strip.start_ms = a.t_ms;
+                    o->first_rate = a.actual_rate_lha;
+                }
+                for (const Ring& r : sweep_section(job.boom, *last, pose, s)) {
+                    const Polygon poly = polygon_of(r);
+                    const double m2 = bg::area(poly);
+                    Multi grown;
+                    bg::union_(o->ground, poly, grown);
+                    o->ground = std::move(grown);
+                    o->strip.area_m2 += m2;
+                    o->rate_m2 += a.actual_rate_lha * m2;
+                    o->target_m2 += a.target_rate_lha * m2;
+                    o->speed_m2 += a.speed_kmh.value_or(0.0) * m2;
+                }
+                o->strip.end_ms = p.t_ms;
+            }
+        }
+        last = pose;
+    }
+    close_all();
+    return out;
+}
+
+nlohmann::json geojson(const JobData& job, const AsApplied& map) {
+    using nlohmann::json;
+    using units::round_to;
+    json features = json::array();
+    for (const auto& s : map.strips) {
+        json polys = json::array();
+        for (const auto& r : s.rings) {
+            json ring = json::array();
+            // RFC 7946: exterior rings counter-clockwise, closed, [lon, lat].
+            Ring ccw = r;
+            double twice = 0.0;
+            for (std::size_t i = 0; i < ccw.size(); ++i) {
+                const Xy& a = ccw[i];
+                const Xy& b = ccw[(i + 1) % ccw.size()];
+                twice += a.x_m * b.y_m - b.x_m * a.y_m;
+            }
+            if (twice < 0.0) std::reverse(ccw.begin(), ccw.end());
+            for (std::size_t i = 0; i <= ccw.size(); ++i) {
+                const LatLon g = map.projection.to_geo(ccw[i % ccw.size()]);
+                ring.push_back({round_to(g.lon_deg, 1e-8), round_to(g.lat_deg, 1e-8)});
+            }
+            polys.push_back(json::array({ring}));
+        }
+        json geometry = polys.size() == 1
+                            ? json{{"type", "Polygon"}, {"coordinates", polys[0]}}
+                            : json{{"type", "MultiPolygon"}, {"coordinates", polys}};
+        features.push_back({{"type", "Feature"},
+                            {"geometry", std::move(geometry)},
+                            {"properties",
+                             {{"section", s.section + 1},
+                              {"applied_rate_lha", round_to(s.applied_rate_lha, 0.1)},
+                              {"target_rate_lha", round_to(s.target_rate_lha, 0.1)},
+                              {"speed_kmh", round_to(s.speed_kmh, 0.01)},
+                              {"start", history::iso_ms(s.start_ms)},
+                              {"end", history::iso_ms(s.end_ms)},
+                              {"area_m2", round_to(s.area_m2, 0.01)}}}});
+    }
+    json rec = {{"id", job.id}, {"name", job.record.name}, {"started", history::iso_ms(job.started_ms)},
+                {"area_ha", job.area_ha}, {"volume_l", job.volume_l}};
+    if (job.stopped_ms) rec["stopped"] = history::iso_ms(*job.stopped_ms);
+    if (job.record.field) rec["field"] = *job.record.field;
+    if (job.record.crop) rec["crop"] = *job.record.crop;
+    if (job.record.operator_name) rec["operator"] = *job.record.operator_name;
+    if (job.overlap_ha) rec["overlap_ha"] = *job.overlap_ha;
+    json products = json::array();
+    for (const auto& p : job.record.products)
+        products.push_back({{"name", p.name}, {"dose", p.dose}, {"unit", p.unit}});
+    rec["products"] = std::move(products);
+    return {{"type", "FeatureCollection"}, {"job", std::move(rec)}, {"features", std::move(features)}};
+}
+
+}  // namespace sprayd::record

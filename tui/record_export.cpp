@@ -1,0 +1,54 @@
+#include "record_export.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "history/schema.hpp"
+#include "record/as_applied.hpp"
+#include "record/job_data.hpp"
+#include "usage_error.hpp"
+
+namespace sprayd::tui {
+
+void add_job_export_option(CLI::App* export_cmd, CLI::Option* table, JobExportOptions& opt) {
+    export_cmd->add_option("--job", opt.job, "A job's as-applied map (with --format geojson and --db)")
+        ->excludes(table);
+}
+
+int run_job_export(const JobExportOptions& opt, const std::string& format, const std::string& db,
+                   const std::string& output) {
+    if (format != "geojson")
+        throw Usage("--format: \"" + format +
+                    "\" is not a job format; a job's map is written as geojson (--format geojson)");
+    if (db.empty())
+        throw Usage("--job needs --db FILE: a job's map is read straight from the history file");
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        history::Db d = history::open_read_only(db);
+        const record::JobData job = record::load_job(d, *opt.job);
+        const record::AsApplied map = record::as_applied(job);
+        const std::string text = record::geojson(job, map).dump();
+        if (output.empty()) {
+            std::cout << text << '\n';
+        } else {
+            std::ofstream out(output, std::ios::binary);
+            out << text << '\n';
+            if (!out) {
+                std::fprintf(stderr, "sprayctl export: cannot write %s\n", output.c_str());
+                return 1;
+            }
+        }
+        std::fprintf(stderr, "sprayctl export: job %lld, %zu strips from %zu positions%s%s in %.2f s\n",
+                     static_cast<long long>(job.id), map.strips.size(), job.positions.size(),
+                     output.empty() ? "" : " to ", output.c_str(),
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "sprayctl export: %s\n", e.what());
+        return 1;
+    }
+}
+
+}  // namespace sprayd::tui
