@@ -9,6 +9,7 @@
 #include "control_command.hpp"
 #include "history_command.hpp"
 #include "micro.hpp"
+#include "record_command.hpp"
 #include "rt_command.hpp"
 #include "sim_command.hpp"
 
@@ -32,6 +33,8 @@ int main(int argc, char** argv) {
     sprayd::bench::add_rt_command(app, rt);
     sprayd::bench::HistoryOptions history;
     sprayd::bench::add_history_command(app, history);
+    sprayd::bench::RecordOptions record;
+    sprayd::bench::add_record_command(app, record);
     app.add_subcommand("micro",
                        "Google Benchmark micro figures: simulator real-time factor, controller "
                        "step cost (options after it go to Google Benchmark, e.g. "
@@ -42,6 +45,7 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("control")) return sprayd::bench::run_control(control);
         if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
         if (app.got_subcommand("history")) return sprayd::bench::run_history(history);
+        if (app.got_subcommand("record")) return sprayd::bench::run_record(record);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     } catch (const sprayd::config::ConfigError& e) {
