@@ -10,6 +10,7 @@
 #include "control_command.hpp"
 #include "history_command.hpp"
 #include "micro.hpp"
+#include "record_command.hpp"
 #include "rt_command.hpp"
 #include "sim_command.hpp"
 #include "version.hpp"
@@ -37,6 +38,8 @@ int main(int argc, char** argv) {
     sprayd::bench::add_calibrate_bench(app, calibrate);
     sprayd::bench::HistoryOptions history;
     sprayd::bench::add_history_command(app, history);
+    sprayd::bench::RecordOptions record;
+    sprayd::bench::add_record_command(app, record);
     app.add_subcommand("micro",
                        "Google Benchmark micro figures: simulator real-time factor, controller "
                        "step cost (options after it go to Google Benchmark, e.g. "
@@ -48,6 +51,7 @@ int main(int argc, char** argv) {
         if (app.got_subcommand("rt")) return sprayd::bench::run_rt(rt, argv[0]);
         if (app.got_subcommand("history")) return sprayd::bench::run_history(history);
         if (app.got_subcommand("calibrate")) return sprayd::bench::run_calibrate_bench(calibrate);
+        if (app.got_subcommand("record")) return sprayd::bench::run_record(record);
     } catch (const CLI::ParseError& e) {
         // CLI11's own codes (105...) are not sprayd's: a usage error is 2, as for sprayctl.
         return app.exit(e) == 0 ? 0 : 2;

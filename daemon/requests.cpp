@@ -8,6 +8,7 @@
 #include "history/schema.hpp"
 #include "log.hpp"
 #include "protocol/protocol.hpp"
+#include "record_request.hpp"
 #include "request_fields.hpp"
 #include "units/round.hpp"
 #include "version.hpp"
@@ -377,7 +378,10 @@ json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
                 "the job \"" + running->value("name", std::string()) + "\" is running (started " +
                     running->value("started", std::string()) +
                     "): stop it first, or start the new one with \"switch\":true to close it");
-        return ok({{"job", c.history.job_start(name, s.peer().user, latest,
+        history::JobRecord rec;
+        rec.name = name;
+        if (auto bad = read_job_record(req, s.peer().user, c.cfg, rec, id)) return *bad;
+        return ok({{"job", c.history.job_start(rec, s.peer().user, latest,
                                                c.telemetry.have_sample())}},
                   id);
     }

@@ -209,6 +209,7 @@ json Telemetry::status_json(std::size_t clients) const {
             src->add_status(j);
     if (json h = history_.status_json(); !h.is_null()) j["history"] = std::move(h);
     if (auto job = history_.job_json(s)) j["job"] = std::move(*job);
+    if (json pos = history_.position_json(); !pos.is_null()) j["position"] = std::move(pos);
     return j;
 }
 

@@ -234,6 +234,7 @@ int run_job(const HistoryOptions& opt, const std::string& socket, bool as_json) 
             req["name"] = name;
         }
         if (opt.switch_jobs) req["switch"] = true;
+        put_job_record(opt.record, req);
     } else if (a[0] == "stop" && a.size() == 1) {
         req = {{"class", "job"}, {"action", "stop"}};
     } else {
@@ -266,7 +267,8 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
         "export",
         "Export samples, events, alarms or jobs as CSV, JSON or JSON lines, through sprayd or "
         "straight from a database file (--db)");
-    e->add_option("--table", opt.table, "samples, events, alarms or jobs")->required();
+    auto* table = e->add_option("--table", opt.table, "samples, events, alarms or jobs");
+    add_job_export_option(e, table, opt.record_export);
     e->add_option("--from", opt.from,
                   "From this time (ISO 8601: 2026-12-13T06:00Z, 2026-12-13T07:00+01:00; UTC when no "
                   "offset is given; or seconds since 1970)");
@@ -290,6 +292,7 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
     j->add_flag("--switch", opt.switch_jobs,
                 "job start: close the running job and start this one (without it, a running "
                 "job is kept and the start refused)");
+    add_job_record_options(j, opt.record);
     for (auto* sub : {e, h, j})
         sub->fallthrough();
 }
@@ -306,7 +309,11 @@ int run_history(CLI::App& app, const HistoryOptions& opt, const std::string& soc
                        : app.got_subcommand("history") ? "history"
                                                        : "job";
     try {
-        if (app.got_subcommand("export")) return run_export(opt, path, json_out);
+        if (app.got_subcommand("export")) {
+            if (opt.record_export.job) return run_job_export(opt.record_export, opt.format, opt.db, opt.output);
+            if (opt.table.empty()) throw Usage("export: give --table TABLE, or --job ID for a job's map");
+            return run_export(opt, path, json_out);
+        }
         if (app.got_subcommand("history")) return run_history_cmd(opt, path, json_out);
         return run_job(opt, path, json_out);
     } catch (const Usage& e) {

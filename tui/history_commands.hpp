@@ -6,6 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "record_export.hpp"
+#include "record_options.hpp"
+
 namespace sprayd::tui {
 
 struct HistoryOptions {
@@ -15,6 +18,8 @@ struct HistoryOptions {
     int events = 20;
     std::vector<std::string> job_args;
     bool switch_jobs = false;  // job start --switch
+    JobRecordOptions record;  // job start's record fields
+    JobExportOptions record_export;  // export --job
 };
 
 /// Registers export, history and job.

@@ -13,7 +13,7 @@ namespace {
 constexpr FaultKind kAllFaults[] = {FaultKind::pressure_open,   FaultKind::pressure_short,
                                     FaultKind::pressure_stuck,  FaultKind::pressure_lost,
                                     FaultKind::nozzles_blocked, FaultKind::rt_stall,
-                                    FaultKind::speed_lost};
+                                    FaultKind::speed_lost,      FaultKind::gps_lost};
 
 const toml::array* array_of(const toml::table& doc, std::string_view key,
                             std::vector<config::Problem>& problems) {
@@ -44,6 +44,8 @@ std::string_view fault_name(FaultKind k) {
             return "rt_stall";
         case FaultKind::speed_lost:
             return "speed_lost";
+        case FaultKind::gps_lost:
+            return "gps_lost";
     }
     return "?";
 }
@@ -139,13 +141,30 @@ void read_faults(const toml::table& doc, Scenario& sc, std::vector<config::Probl
             std::string kind = "pressure_open";
             t.choice("kind", kind,
                      {"pressure_open", "pressure_short", "pressure_stuck", "pressure_lost",
-                      "nozzles_blocked", "rt_stall", "speed_lost"});
+                      "nozzles_blocked", "rt_stall", "speed_lost", "gps_lost"});
             for (FaultKind k : kAllFaults)
                 if (fault_name(k) == kind) f.kind = k;
             t.finish();
             sc.faults.push_back(f);
         }
     }
+}
+
+void read_track(config::TableReader& root, Scenario& sc) {
+    auto t = root.table("track");
+    if (!t.present()) return;
+    record::FieldTrack tr;
+    t.number("start_lat_deg", tr.start.lat_deg, -89.0, 89.0, "deg");
+    t.number("start_lon_deg", tr.start.lon_deg, -180.0, 180.0, "deg");
+    t.number("heading_deg", tr.heading_deg, 0.0, 360.0, "deg");
+    t.number("row_length_m", tr.row_length_m, 1.0, 10000.0, "m");
+    t.integer("rows", tr.rows, 1, 1000);
+    t.number("row_spacing_m", tr.row_spacing_m, 0.5, 100.0, "m");
+    std::string turn = "right";
+    t.choice("first_turn", turn, {"right", "left"});
+    tr.first_turn_right = turn == "right";
+    t.finish();
+    sc.track = tr;
 }
 
 }  // namespace
@@ -170,6 +189,8 @@ Scenario parse_scenario(std::string_view text, const model::PlantParams& base,
     perturb.number("deadzone_scale", dz, 0.0, 10.0);
     perturb.finish();
     if (km != 1.0 || dz != 1.0) sc.plant = model::perturbed(sc.plant, km, dz);
+
+    read_track(root, sc);
 
     root.seen("speed");  // arrays of tables, read below
     root.seen("sections");

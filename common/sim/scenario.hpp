@@ -4,10 +4,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "model/plant_params.hpp"
+#include "record/field_track.hpp"
 
 namespace sprayd::sim {
 
@@ -19,6 +21,7 @@ enum class FaultKind : std::uint8_t {
     nozzles_blocked,  // every nozzle clogs: the pressure rises towards the relief valve
     rt_stall,         // the control loop stops for the duration (tests the watchdog)
     speed_lost,       // the scenario's speed stops arriving (tests the speed fallback)
+    gps_lost,         // the simulated receiver on the [track] has no fix
 };
 
 struct SpeedPoint {
@@ -43,6 +46,7 @@ struct Scenario {
     std::vector<SectionSwitch> sections;
     std::vector<Fault> faults;
     model::PlantParams plant;  // with the scenario's overrides and perturbations applied
+    std::optional<record::FieldTrack> track;  // [track]: the way the sprayer drives, if any
 
     /// Speed at scenario time t (linear between points; 0 when there are none).
     double speed_kmh(double t_s) const;
