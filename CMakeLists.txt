@@ -35,7 +35,8 @@ endif()
 # Hardening, as Debian builds its packages: fortified libc calls, stack protector, full RELRO
 # and immediate binding (the compiler's default PIE stays).
 option(SPRAYD_HARDEN "Build with _FORTIFY_SOURCE=2, -fstack-protector-strong and -z relro -z now" ON)
-if(SPRAYD_HARDEN AND NOT SPRAYD_FUZZ)
+# (Not with the sanitizers, whose own checks the fortified calls would bypass.)
+if(SPRAYD_HARDEN AND NOT SPRAYD_FUZZ AND NOT SPRAYD_SANITIZE)
   add_compile_options(-fstack-protector-strong $<$<NOT:$<CONFIG:Debug>>:-D_FORTIFY_SOURCE=2>)
   add_link_options(LINKER:-z,relro LINKER:-z,now)
 endif()

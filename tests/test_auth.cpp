@@ -83,7 +83,9 @@ struct Listener {
             std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
             if (::connect(c, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) ::_exit(3);
             char b;
-            (void)::read(c, &b, 1);  // until the parent has looked
+            // Until the parent has looked; its result is not needed (and a fortified read must
+            // have it used: a (void) cast does not count).
+            if (::read(c, &b, 1) < 0) ::_exit(0);
             ::_exit(0);
         }
         Peer p;
@@ -132,7 +134,8 @@ TEST(Auth, PeerGroupsAreThePeersOwn) {
     int sv[2];
     ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
     std::vector<gid_t> mine(static_cast<std::size_t>(::getgroups(0, nullptr)));
-    ::getgroups(static_cast<int>(mine.size()), mine.data());
+    ASSERT_EQ(::getgroups(static_cast<int>(mine.size()), mine.data()),
+              static_cast<int>(mine.size()));
     auto got = peer_groups(sv[0], ::getuid(), ::getgid());
     std::sort(mine.begin(), mine.end());
     std::sort(got.begin(), got.end());

@@ -89,8 +89,11 @@ class GpsFake {
         pid_ = ::fork();
         if (pid_ == 0) {
             ::setpgid(0, 0);
-            std::freopen(out.c_str(), "w", stdout);
-            std::freopen(out.c_str(), "a", stderr);
+            // The child's output to the log; a child that cannot open it ends (and a
+            // fortified freopen must have its result used).
+            if (std::freopen(out.c_str(), "w", stdout) == nullptr ||
+                std::freopen(out.c_str(), "a", stderr) == nullptr)
+                ::_exit(127);
             if (once)
                 ::execlp("gpsfake", "gpsfake", "-q", "-n", "-1", "-c", cycle.c_str(), "-P",
                          port.c_str(), log.c_str(), nullptr);

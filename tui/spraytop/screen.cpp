@@ -377,106 +377,113 @@ std::string rt_text(const Model& m, int width) {
 
 constexpr int kRowsBelowDigits = 11;  // mode ... RT: what the left column holds at 80x24
 
-void left_column(Frame& f, const Model& m, const Ui& ui, int top, int rows, int width) {
-    const Units& u = ui.units;
-    const bool live = m.connected() && m.have_status;
-    const int end = width - 1, value_x = 1 + kLabel, room = end - value_x;
-    int row = 0;
-    auto label = [&](const char* text) { f.put(1, top + row, text, Role::label, end); };
-    auto value = [&](const std::string& text, Role role = Role::value) {
-        return f.put(value_x, top + row, text, role, end);
-    };
+// The left column, row by row: a label, and its value from column kLabel on.
+struct Column {
+    Frame& f;
+    int top, end, row = 0;
+    int value_x() const { return 1 + kLabel; }
+    int room() const { return end - value_x(); }
+    void label(const char* text) const { f.put(1, top + row, text, Role::label, end); }
+    int value(const std::string& text, Role role = Role::value) const {
+        return f.put(value_x(), top + row, text, role, end);
+    }
+    void after(int x, const std::string& text, Role role) const {
+        f.put(x + 1, top + row, text, role, end);
+    }
+};
 
-    // The pressure, large, with its set-point beside it or, when the digits are larger, under.
+// The pressure, large, with its set-point beside it or, when the digits are larger, under.
+void pressure_rows(Column& c, const Model& m, const Ui& ui, bool live, int rows) {
+    const Units& u = ui.units;
     const std::string big_text =
         live ? format("%.*f", u.pressure_decimals(), u.pressure_from_bar(m.pressure_bar)) : "--";
-    const BigDigits big = choose_big(big_text, ui.ascii, rows, kRowsBelowDigits, end - 1);
-    draw_big(f, 1, top, big_text, big, Role::pressure);
+    const BigDigits big = choose_big(big_text, ui.ascii, rows, kRowsBelowDigits, c.end - 1);
+    draw_big(c.f, 1, c.top, big_text, big, Role::pressure);
     const std::string setpoint = live ? u.pressure_text(m.setpoint_bar) : "--";
     if (big.scale == 1) {
         const int beside = 1 + std::max(big.width(big_text), 13) + 2;
-        f.put(beside, top, u.pressure_unit(), Role::pressure, end);
-        f.put(beside, top + 1, "set-point", Role::label, end);
-        f.put(beside, top + 2, setpoint, Role::setpoint, end);
-        row = 3;
-    } else {
-        row = big.rows();
-        int x = f.put(1, top + row, u.pressure_unit(), Role::pressure, end);
-        x = f.put(x + 3, top + row, "set-point ", Role::label, end);
-        f.put(x, top + row, setpoint, Role::setpoint, end);
-        ++row;
+        c.f.put(beside, c.top, u.pressure_unit(), Role::pressure, c.end);
+        c.f.put(beside, c.top + 1, "set-point", Role::label, c.end);
+        c.f.put(beside, c.top + 2, setpoint, Role::setpoint, c.end);
+        c.row = 3;
+        return;
     }
+    c.row = big.rows();
+    int x = c.f.put(1, c.top + c.row, u.pressure_unit(), Role::pressure, c.end);
+    x = c.f.put(x + 3, c.top + c.row, "set-point ", Role::label, c.end);
+    c.f.put(x, c.top + c.row, setpoint, Role::setpoint, c.end);
+    ++c.row;
+}
 
-    label("mode");
+// What the operator reads: mode, speed, rate, sections.
+void operator_rows(Column& c, const Model& m, const Units& u, bool live) {
+    c.label("mode");
     if (live) {
-        const int x = value(mode_word(m.mode), Role::mode_badge);
+        const int x = c.value(mode_word(m.mode), Role::mode_badge);
         const bool automatic = m.mode == "pressure" || m.mode == "rate";
         const std::string state = m.mode == "off"      ? "valves closed"
                                   : m.mode == "manual" ? "↑↓ jog"
                                   : m.regulating       ? "regulating"
                                                        : "valve holds";
-        f.put(x + 1, top + row, state, automatic && !m.regulating ? Role::warn : Role::good, end);
+        c.after(x, state, automatic && !m.regulating ? Role::warn : Role::good);
     } else {
-        value("--");
+        c.value("--");
     }
-    ++row;
-
-    label("speed");
+    ++c.row;
+    c.label("speed");
     if (live) {
-        const int x = value(u.speed_text(m.speed_kmh));
-        f.put(x + 1, top + row, m.speed_source.empty() ? "" : "(" + m.speed_source + ")",
-              m.speed_source == "none" ? Role::warn : Role::dim, end);
+        const int x = c.value(u.speed_text(m.speed_kmh));
+        c.after(x, m.speed_source.empty() ? "" : "(" + m.speed_source + ")",
+                m.speed_source == "none" ? Role::warn : Role::dim);
     } else {
-        value("--");
+        c.value("--");
     }
-    ++row;
-
-    label("rate");
+    ++c.row;
+    c.label("rate");
     if (live) {
-        int x = value(u.rate_text(m.target_rate_lha));
-        f.put(x + 1, top + row++, "target", Role::dim, end);
-        x = value(u.rate_text(m.actual_rate_lha));
-        f.put(x + 1, top + row++, "actual", Role::dim, end);
+        c.after(c.value(u.rate_text(m.target_rate_lha)), "target", Role::dim);
+        ++c.row;
+        c.after(c.value(u.rate_text(m.actual_rate_lha)), "actual", Role::dim);
+        ++c.row;
     } else {
-        value("--");
-        row += 2;
+        c.value("--");
+        c.row += 2;
     }
-
-    label("sections");
+    c.label("sections");
     if (live && !m.sections.empty())
-        sections_rows(f, m, top + row, value_x, end);
+        sections_rows(c.f, m, c.top + c.row, c.value_x(), c.end);
     else
-        value("--");
-    row += 2;
+        c.value("--");
+    c.row += 2;
+}
 
-    label("job");
+// The job, what was sprayed, the valve, the controller and the loop's health.
+void machine_rows(Column& c, const Model& m, bool live) {
+    c.label("job");
     if (live)
-        value(m.job ? m.job->name : std::string("none (j starts one)"),
-              m.job ? Role::value : Role::dim);
+        c.value(m.job ? m.job->name : std::string("none (j starts one)"),
+                m.job ? Role::value : Role::dim);
     else
-        value("--");
-    ++row;
-    label("sprayed");
+        c.value("--");
+    ++c.row;
+    c.label("sprayed");
     if (live) {
         const double ha = m.job ? m.job->area_ha : m.area_ha;
         const double l = m.job ? m.job->volume_l : m.volume_l;
-        value(fit({format("%.2f ha,", ha), format("%.0f L", l), m.job ? "" : "in all"}, room));
+        c.value(fit({format("%.2f ha,", ha), format("%.0f L", l), m.job ? "" : "in all"}, c.room()));
     } else {
-        value("--");
+        c.value("--");
     }
-    ++row;
-
-    label("valve");
+    ++c.row;
+    c.label("valve");
     if (live) {
-        const std::string valve =
-            format("%.1f°  motor %+.2f V", m.valve_deg_est, m.voltage_v);
-        value(columns(valve + "  estimated") <= room ? valve + "  estimated" : valve);
+        const std::string valve = format("%.1f°  motor %+.2f V", m.valve_deg_est, m.voltage_v);
+        c.value(columns(valve + "  estimated") <= c.room() ? valve + "  estimated" : valve);
+    } else {
+        c.value("--");
     }
-    else
-        value("--");
-    ++row;
-
-    label("control");
+    ++c.row;
+    c.label("control");
     if (live) {
         // paper-smc's gain against its bound: while it runs, or when forced beyond it.
         const double margin = m.gain_E_max - m.gain_E;
@@ -487,56 +494,64 @@ void left_column(Frame& f, const Model& m, const Ui& ui, int top, int rows, int 
         std::string text = m.controller;
         if (margin <= 0)
             text = fit({m.controller + ",", format("E %g ≥ %.3g", m.gain_E, m.gain_E_max)},
-                       room);
+                       c.room());
         else if (paper)
-            text = fit({m.controller, format("E %g < %.3g", m.gain_E, m.gain_E_max)}, room);
-        value(text, role);
+            text = fit({m.controller, format("E %g < %.3g", m.gain_E, m.gain_E_max)}, c.room());
+        c.value(text, role);
     } else {
-        value("--");
+        c.value("--");
     }
-    ++row;
-
-    label("RT");
+    ++c.row;
+    c.label("RT");
     const bool missing = m.rt.overruns > m.rt.overruns_minute_ago;
     if (live)
-        value(rt_text(m, room), missing || m.rt.latency_p99_us > 500.0 ? Role::warn : Role::value);
+        c.value(rt_text(m, c.room()),
+                missing || m.rt.latency_p99_us > 500.0 ? Role::warn : Role::value);
     else
-        value("--");
-    ++row;
+        c.value("--");
+    ++c.row;
+}
 
-    // With room to spare: what the technician wants besides.
-    if (!live) return;
-    if (row < rows) {
-        label("gains");
-        value(format("E %g  a %g  hhat %g", m.gain_E, m.gain_a, m.gain_hhat),
-              m.controller == "paper-smc" ? Role::value : Role::dim);
-        ++row;
+// With room to spare: what the technician wants besides.
+void technician_rows(Column& c, const Model& m, int rows) {
+    if (c.row < rows) {
+        c.label("gains");
+        c.value(format("E %g  a %g  hhat %g", m.gain_E, m.gain_a, m.gain_hhat),
+                m.controller == "paper-smc" ? Role::value : Role::dim);
+        ++c.row;
     }
-    if (row < rows) {
-        label("bound");
+    if (c.row < rows) {
+        c.label("bound");
         const double margin = m.gain_E_max - m.gain_E;
-        const int x = value(format("E < %.3g", m.gain_E_max));
-        f.put(x + 1, top + row, format("margin %.2f", margin),
-              margin <= 0                   ? Role::alarm
-              : margin < 0.1 * m.gain_E_max ? Role::warn
-                                            : Role::good,
-              end);
-        ++row;
+        c.after(c.value(format("E < %.3g", m.gain_E_max)), format("margin %.2f", margin),
+                margin <= 0                   ? Role::alarm
+                : margin < 0.1 * m.gain_E_max ? Role::warn
+                                              : Role::good);
+        ++c.row;
     }
-    if (row < rows) {
-        label("latency");
-        value(fit({"p50 " + latency_text(m.rt.latency_p50_us),
-                   "p99.9 " + latency_text(m.rt.latency_p999_us),
-                   format("%lld missed in all", m.rt.overruns)},
-                  room));
-        ++row;
+    if (c.row < rows) {
+        c.label("latency");
+        c.value(fit({"p50 " + latency_text(m.rt.latency_p50_us),
+                     "p99.9 " + latency_text(m.rt.latency_p999_us),
+                     format("%lld missed in all", m.rt.overruns)},
+                    c.room()));
+        ++c.row;
     }
-    if (m.valve_deg_sim && row < rows) {
-        label("sim");
-        value(fit({format("valve at %.1f°", *m.valve_deg_sim), "(the simulator's true angle)"},
-                  room));
-        ++row;
+    if (m.valve_deg_sim && c.row < rows) {
+        c.label("sim");
+        c.value(fit({format("valve at %.1f°", *m.valve_deg_sim), "(the simulator's true angle)"},
+                    c.room()));
+        ++c.row;
     }
+}
+
+void left_column(Frame& f, const Model& m, const Ui& ui, int top, int rows, int width) {
+    const bool live = m.connected() && m.have_status;
+    Column c{f, top, width - 1};
+    pressure_rows(c, m, ui, live, rows);
+    operator_rows(c, m, ui.units, live);
+    machine_rows(c, m, live);
+    if (live) technician_rows(c, m, rows);
 }
 
 // Without UTF-8 braille dots would all read "*": the pressure is "*", the set-point "-".
