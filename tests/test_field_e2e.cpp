@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <thread>
 #include <vector>
@@ -161,10 +162,21 @@ TEST(FieldE2E, TimesAreReadInLocalTimeAndTakenWithAnOffset) {
     EXPECT_NE(shown.out.find("+01:00"), std::string::npos) << shown.out;
     // The export takes the offset: the same instant as UTC gives the same rows. (The history
     // commits every 0.5 s.)
+    // Half an hour ago, written as UTC and as the time one hour east: an offset ignored would
+    // read half an hour ahead, after the job's event.
     std::this_thread::sleep_for(1200ms);
-    const CliRun utc = sprayctl(d, {"export", "--table", "events", "--from", "2000-01-01T00:00Z"});
-    const CliRun east =
-        sprayctl(d, {"export", "--table", "events", "--from", "2000-01-01T01:00:00+01:00"});
+    auto written = [](std::time_t t, const char* zone) {
+        std::tm tm{};
+        gmtime_r(&t, &tm);
+        char text[40];
+        std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
+        return std::string(text) + zone;
+    };
+    const std::time_t half_hour_ago = std::time(nullptr) - 1800;
+    const CliRun utc =
+        sprayctl(d, {"export", "--table", "events", "--from", written(half_hour_ago, "Z")});
+    const CliRun east = sprayctl(
+        d, {"export", "--table", "events", "--from", written(half_hour_ago + 3600, "+01:00")});
     EXPECT_EQ(east.rc, 0) << east.err;
     EXPECT_EQ(utc.out, east.out);
     EXPECT_NE(east.out.find("East"), std::string::npos) << east.out;
