@@ -148,7 +148,7 @@ TEST_F(Screen, TwoHundredBySixtyUsesTheRoom) {
     EXPECT_NE(text.find("simulated sprayer"), std::string::npos);
     EXPECT_NE(row_with(text, "sprayed").find("1.23 ha, 246 L"), std::string::npos);
     EXPECT_NE(row_with(text, "sim ").find("valve at 71.4°"), std::string::npos);
-    EXPECT_NE(row_with(text, "RT ").find("ok, p99 109 µs max 4.6 ms"), std::string::npos) << text;
+    EXPECT_NE(row_with(text, "RT ").find("ok, p99 109 µs, max 4.6 ms"), std::string::npos) << text;
     EXPECT_NE(row_with(text, "gains").find("E 1.6  a 10  hhat 0"), std::string::npos);
     EXPECT_NE(row_with(text, "bound").find("E < 6.83 margin 5.23"), std::string::npos);
     EXPECT_NE(row_with(text, "latency").find("p50 91 µs p99.9 350 µs"),

@@ -369,10 +369,13 @@ void sections_rows(Frame& f, const Model& m, int y, int value_x, int end) {
 // The control loop's health: missed periods of the last minute, not a count that only grows.
 std::string rt_text(const Model& m, int width) {
     const long long recent = m.rt.overruns - m.rt.overruns_minute_ago;
-    return fit({recent == 0 ? std::string("ok,") : format("%lld missed in 1 min,", recent),
-                "p99 " + latency_text(m.rt.latency_p99_us),
-                "max " + latency_text(m.rt.latency_max_us)},
-               width);
+    std::string text = recent == 0 ? std::string("ok") : format("%lld missed in 1 min", recent);
+    for (const std::string& more : {"p99 " + latency_text(m.rt.latency_p99_us),
+                                    "max " + latency_text(m.rt.latency_max_us)}) {
+        if (columns(text + ", " + more) > width) break;
+        text += ", " + more;
+    }
+    return text;
 }
 
 constexpr int kRowsBelowDigits = 11;  // mode ... RT: what the left column holds at 80x24
