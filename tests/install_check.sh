@@ -35,7 +35,7 @@ all=$(grep -c '^[a-z_]* *=' "$tmp/root/usr/share/sprayd/sprayd.toml")
 # The completion offers the commands.
 cat >"$tmp/complete.sh" <<'SH'
 source /usr/share/bash-completion/bash_completion 2>/dev/null
-# Without the bash-completion package, its one helper the script uses, reduced to what it does.
+# Without the bash-completion package, its one function the script calls, reduced to what it does.
 type _init_completion >/dev/null 2>&1 || _init_completion() {
   words=("${COMP_WORDS[@]}"); cword=$COMP_CWORD; cur=${COMP_WORDS[COMP_CWORD]}
   prev=${COMP_WORDS[COMP_CWORD-1]}
