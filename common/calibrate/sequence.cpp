@@ -10,6 +10,7 @@ constexpr std::size_t kMaxMoves = 512;
 constexpr double kStopLowBar = 0.3;  // the pressure is gone: the valve is past the map's zero
 constexpr double kBarPerPa = 1e-5;
 constexpr double kSettleS = 1.0;  // after the boom opens, before the ripple hold
+constexpr double kFineMoveBar = 0.3;  // the largest move a fine breakaway probe may make
 int side(int dir) {
     return dir > 0 ? 0 : 1;
 }
@@ -445,7 +446,7 @@ Phase Sequence::after_map(std::size_t i) const {
 
 bool Sequence::plan_fine(std::size_t i, int dir) {
     // Between c0 (from the speed pulses) and the coarse bracket's top, each probe long enough
-    // that a valve that broke away would move the pressure by three thresholds.
+    // that a valve that broke away would show.
     const int probes = std::max(3, p_.probes - 3);
     double* bracket = dir > 0 ? rec_.c1_bracket_close : rec_.c1_bracket_open;
     const double c0 = c0_guess(dir);
@@ -468,9 +469,12 @@ bool Sequence::plan_fine(std::size_t i, int dir) {
     const Rate& r = rate_[side(dir)];
     const double det = r.n * r.suu - r.su * r.su;
     const double a = r.n >= 2 && det > 1e-3 * r.n * r.n ? (r.n * r.suy - r.su * r.sy) / det : 0.0;
+    // As long as a move that broke away stays under a few tenths of a bar even if c0 is 0.2 V
+    // lower than its guess: near c0 that is the longest probe, which shows the smallest drive.
     double t_s = 0.5;
-    if (a > 0.0 && u > c0 + 1e-3)
-        t_s = 3.0 * rec_.threshold_bar / (a * (u - c0) * std::sqrt(std::max(0.3, mean_bar(i))));
+    if (a > 0.0)
+        t_s = kFineMoveBar / (a * std::max(0.05, u - (c0 - 0.2)) *
+                              std::sqrt(std::max(0.3, mean_bar(i))));
     begin(dir * u, samples_for(std::clamp(t_s, p_.probe_s, 0.5)), samples_for(p_.probe_hold_s),
           MoveKind::probe);
     return true;
