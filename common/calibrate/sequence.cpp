@@ -208,34 +208,36 @@ void Sequence::begin(double u_v, std::size_t drive_n, std::size_t hold_n, MoveKi
 
 double Sequence::update(const control::ControlInput& in) {
     if (state_.load(std::memory_order_relaxed) != RunState::running) return 0.0;
-    // Missed periods (a longer dt) are filled with this reading and the voltage that was held,
-    // so that the record stays on the period's grid and every duration is in time.
+    // The plant holds this period's voltage over the next dt (PlantIo::write); after missed
+    // periods dt is longer. The record stays on the period's grid: this reading at the first
+    // index of the stretch (repeated over it), this voltage over all of it, so that every
+    // duration is in time.
     const auto k = static_cast<std::size_t>(
         std::clamp(std::round(in.dt_s / dt_s_), 1.0, 1000.0));
-    const std::size_t first = n_.load(std::memory_order_relaxed);
-    const std::size_t i = first + k - 1;
-    if (i + 1 >= capacity_) {
+    const std::size_t i = n_.load(std::memory_order_relaxed);
+    const std::size_t last = i + k - 1;
+    if (last + 1 >= capacity_) {
         finish(RunState::aborted, AbortReason::time_limit);
         return 0.0;
     }
-    for (std::size_t j = first; j <= i; ++j) {
+    for (std::size_t j = i; j <= last; ++j) {
         rec_.pressure_pa[j] = in.pressure_pa;
         cum_[j + 1] = cum_[j] + in.pressure_pa;
-        rec_.voltage_v[j] = last_u_;
         if (phase() == Phase::ripple && j >= ripple_start_) ripple_.push(in.pressure_pa);
     }
-    n_.store(i + 1, std::memory_order_relaxed);
+    n_.store(i + 1, std::memory_order_relaxed);  // the decisions are made at index i
     if (!check_limits(i)) return 0.0;
     if (open_ended_) open_ended(i);
     if (!open_ended_ && i >= until_) next_op(i);
     if (state_.load(std::memory_order_relaxed) != RunState::running) return 0.0;
     const double u = open_ended_ || i < drive_end_ ? op_u_ : 0.0;
-    rec_.voltage_v[i] = u;
-    // A move ends where its voltage first went to zero (later than planned after a missed
-    // period that held it).
-    if (u == 0.0 && last_u_ != 0.0 && !rec_.moves.empty() && rec_.moves.back().end > i)
-        rec_.moves.back().end = i;
+    for (std::size_t j = i; j <= last; ++j)
+        rec_.voltage_v[j] = u;
+    // A move ends where its voltage first went to zero (later than planned when a longer
+    // period held it).
+    if (u == 0.0 && last_u_ != 0.0 && !rec_.moves.empty()) rec_.moves.back().end = i;
     last_u_ = u;
+    n_.store(last + 1, std::memory_order_relaxed);
     update_percent(i);
     return u;
 }
