@@ -123,10 +123,10 @@ Sequence::Sequence(const CalibrateParams& p, double dt_s)
     : p_(p), dt_s_(dt_s), ripple_(1.0 / 60.0, 1.0 / 12.0, 1.0 / 23.0, dt_s) {
     capacity_ = static_cast<std::size_t>(std::ceil(p.max_s / dt_s)) + 2;
     rec_.dt_s = dt_s;
-    rec_.pressure_pa.assign(capacity_, 0.0);
-    rec_.voltage_v.assign(capacity_, 0.0);
+    rec_.pressure_pa = std::make_unique_for_overwrite<double[]>(capacity_);
+    rec_.voltage_v = std::make_unique_for_overwrite<double[]>(capacity_);
     rec_.moves.reserve(kMaxMoves);
-    cum_.assign(capacity_ + 1, 0.0);
+    cum_ = std::make_unique_for_overwrite<double[]>(capacity_ + 1);
 }
 
 double Sequence::elapsed_s() const {
@@ -149,6 +149,7 @@ void Sequence::reset(double) {
     if (!armed_) return;
     armed_ = false;
     rec_.samples = 0;
+    cum_[0] = 0.0;
     rec_.moves.clear();
     rec_.ripple_end = rec_.ripple_start = 0;
     ripple_start_ = capacity_;

@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -75,8 +76,10 @@ struct Move {
 /// sequence asked for after reading it.
 struct Record {
     double dt_s = 0.001;
-    std::vector<double> pressure_pa;
-    std::vector<double> voltage_v;
+    // Allocated once, not touched until written: an idle sequence costs no resident memory
+    // (under mlockall, as the real-time loop runs, it is resident from the start).
+    std::unique_ptr<double[]> pressure_pa;
+    std::unique_ptr<double[]> voltage_v;
     std::size_t samples = 0;
     std::vector<Move> moves;      // capacity reserved up front
     std::size_t ripple_start = 0;  // samples [ripple_start, ripple_end) are the ripple hold
@@ -141,7 +144,7 @@ class Sequence final : public control::Controller {
     CalibrateParams p_;
     double dt_s_;
     Record rec_;
-    std::vector<double> cum_;  // cum_[i] = sum of pressure_pa[0 .. i-1]
+    std::unique_ptr<double[]> cum_;  // cum_[i] = sum of pressure_pa[0 .. i-1]
     std::size_t capacity_ = 0;
     control::RipplePeriod ripple_;
 
