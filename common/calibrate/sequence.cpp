@@ -10,6 +10,7 @@ constexpr std::size_t kMaxMoves = 512;
 constexpr double kStopLowBar = 0.3;  // the pressure is gone: the valve is past the map's zero
 constexpr double kBarPerPa = 1e-5;
 constexpr double kSettleS = 1.0;  // after the boom opens, before the ripple hold
+constexpr double kFineMoveBar = 0.3;  // the largest move a fine breakaway probe may make
 int side(int dir) {
     return dir > 0 ? 0 : 1;
 }
@@ -122,10 +123,10 @@ Sequence::Sequence(const CalibrateParams& p, double dt_s)
     : p_(p), dt_s_(dt_s), ripple_(1.0 / 60.0, 1.0 / 12.0, 1.0 / 23.0, dt_s) {
     capacity_ = static_cast<std::size_t>(std::ceil(p.max_s / dt_s)) + 2;
     rec_.dt_s = dt_s;
-    rec_.pressure_pa.assign(capacity_, 0.0);
-    rec_.voltage_v.assign(capacity_, 0.0);
+    rec_.pressure_pa = std::make_unique_for_overwrite<double[]>(capacity_);
+    rec_.voltage_v = std::make_unique_for_overwrite<double[]>(capacity_);
     rec_.moves.reserve(kMaxMoves);
-    cum_.assign(capacity_ + 1, 0.0);
+    cum_ = std::make_unique_for_overwrite<double[]>(capacity_ + 1);
 }
 
 double Sequence::elapsed_s() const {
@@ -148,6 +149,7 @@ void Sequence::reset(double) {
     if (!armed_) return;
     armed_ = false;
     rec_.samples = 0;
+    cum_[0] = 0.0;
     rec_.moves.clear();
     rec_.ripple_end = rec_.ripple_start = 0;
     ripple_start_ = capacity_;
@@ -207,34 +209,36 @@ void Sequence::begin(double u_v, std::size_t drive_n, std::size_t hold_n, MoveKi
 
 double Sequence::update(const control::ControlInput& in) {
     if (state_.load(std::memory_order_relaxed) != RunState::running) return 0.0;
-    // Missed periods (a longer dt) are filled with this reading and the voltage that was held,
-    // so that the record stays on the period's grid and every duration is in time.
+    // The plant holds this period's voltage over the next dt (PlantIo::write); after missed
+    // periods dt is longer. The record stays on the period's grid: this reading at the first
+    // index of the stretch (repeated over it), this voltage over all of it, so that every
+    // duration is in time.
     const auto k = static_cast<std::size_t>(
         std::clamp(std::round(in.dt_s / dt_s_), 1.0, 1000.0));
-    const std::size_t first = n_.load(std::memory_order_relaxed);
-    const std::size_t i = first + k - 1;
-    if (i + 1 >= capacity_) {
+    const std::size_t i = n_.load(std::memory_order_relaxed);
+    const std::size_t last = i + k - 1;
+    if (last + 1 >= capacity_) {
         finish(RunState::aborted, AbortReason::time_limit);
         return 0.0;
     }
-    for (std::size_t j = first; j <= i; ++j) {
+    for (std::size_t j = i; j <= last; ++j) {
         rec_.pressure_pa[j] = in.pressure_pa;
         cum_[j + 1] = cum_[j] + in.pressure_pa;
-        rec_.voltage_v[j] = last_u_;
         if (phase() == Phase::ripple && j >= ripple_start_) ripple_.push(in.pressure_pa);
     }
-    n_.store(i + 1, std::memory_order_relaxed);
+    n_.store(i + 1, std::memory_order_relaxed);  // the decisions are made at index i
     if (!check_limits(i)) return 0.0;
     if (open_ended_) open_ended(i);
     if (!open_ended_ && i >= until_) next_op(i);
     if (state_.load(std::memory_order_relaxed) != RunState::running) return 0.0;
     const double u = open_ended_ || i < drive_end_ ? op_u_ : 0.0;
-    rec_.voltage_v[i] = u;
-    // A move ends where its voltage first went to zero (later than planned after a missed
-    // period that held it).
-    if (u == 0.0 && last_u_ != 0.0 && !rec_.moves.empty() && rec_.moves.back().end > i)
-        rec_.moves.back().end = i;
+    for (std::size_t j = i; j <= last; ++j)
+        rec_.voltage_v[j] = u;
+    // A move ends where its voltage first went to zero (later than planned when a longer
+    // period held it).
+    if (u == 0.0 && last_u_ != 0.0 && !rec_.moves.empty()) rec_.moves.back().end = i;
     last_u_ = u;
+    n_.store(last + 1, std::memory_order_relaxed);
     update_percent(i);
     return u;
 }
@@ -445,7 +449,7 @@ Phase Sequence::after_map(std::size_t i) const {
 
 bool Sequence::plan_fine(std::size_t i, int dir) {
     // Between c0 (from the speed pulses) and the coarse bracket's top, each probe long enough
-    // that a valve that broke away would move the pressure by three thresholds.
+    // that a valve that broke away would show.
     const int probes = std::max(3, p_.probes - 3);
     double* bracket = dir > 0 ? rec_.c1_bracket_close : rec_.c1_bracket_open;
     const double c0 = c0_guess(dir);
@@ -468,9 +472,12 @@ bool Sequence::plan_fine(std::size_t i, int dir) {
     const Rate& r = rate_[side(dir)];
     const double det = r.n * r.suu - r.su * r.su;
     const double a = r.n >= 2 && det > 1e-3 * r.n * r.n ? (r.n * r.suy - r.su * r.sy) / det : 0.0;
+    // As long as a move that broke away stays under a few tenths of a bar even if c0 is 0.2 V
+    // lower than its guess: near c0 that is the longest probe, which shows the smallest drive.
     double t_s = 0.5;
-    if (a > 0.0 && u > c0 + 1e-3)
-        t_s = 3.0 * rec_.threshold_bar / (a * (u - c0) * std::sqrt(std::max(0.3, mean_bar(i))));
+    if (a > 0.0)
+        t_s = kFineMoveBar / (a * std::max(0.05, u - (c0 - 0.2)) *
+                              std::sqrt(std::max(0.3, mean_bar(i))));
     begin(dir * u, samples_for(std::clamp(t_s, p_.probe_s, 0.5)), samples_for(p_.probe_hold_s),
           MoveKind::probe);
     return true;
