@@ -256,8 +256,8 @@ int open_can_waiting(const DaemonConfig& cfg) {
             if (!not_yet) throw;
             if (waited_s >= cfg.can_wait_s)
                 throw std::runtime_error(
-                    std::string(e.what()) + " (waited " + config::format_number(std::round(waited_s)) +
-                    " s for it, [can] interface_wait_s; check the adapter and `ip link show " +
+                    std::string(e.what()) + " (waited " +
+                    config::format_number(std::round(waited_s)) + " s for it, [can] interface_wait_s; check the adapter and `ip link show " +
                     cfg.can.interface + "`)");
             if (attempt == 1)
                 log::warning("CAN interface " + cfg.can.interface + " is not there yet (" +

@@ -21,7 +21,8 @@ std::optional<std::string> make_last_directory(const std::string& file, mode_t m
         throw std::runtime_error(
             "cannot make the directory for " + what + " " + file + ": " + above.string() +
             " does not exist. sprayd makes only the last directory of a path; check the path "
-            "for a typo, or make " + above.string() + " first");
+            "for a typo, or make " +
+            above.string() + " first");
     if (::mkdir(dir.c_str(), mode) != 0 && errno != EEXIST)
         throw std::runtime_error("cannot make the directory " + dir.string() + " for " + what +
                                  ": " + std::strerror(errno));

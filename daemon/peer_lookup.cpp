@@ -13,7 +13,8 @@ void PeerLookup::identify(int fd, Done done) {
     asio::post(background_, [&io = io_, fn = identify_, gid = control_gid_, fd,
                              done = std::move(done)]() mutable {
         Peer p = fn(fd, gid);
-        asio::post(io, [p = std::move(p), done = std::move(done)]() mutable { done(std::move(p)); });
+        asio::post(io,
+                   [p = std::move(p), done = std::move(done)]() mutable { done(std::move(p)); });
     });
 }
 

@@ -23,7 +23,8 @@ std::string read_text(const std::string& file) {
 void flatten(const toml::table& t, const std::string& prefix,
              std::map<std::string, std::string>& out) {
     for (const auto& [k, v] : t) {
-        const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+        const std::string key =
+            prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
         if (const auto* sub = v.as_table()) {
             flatten(*sub, key, out);
             continue;
@@ -49,7 +50,8 @@ struct LiveKey {
     double& (*field)(DaemonConfig&);
 };
 const LiveKey kLive[] = {
-    {"daemon.slow_client_timeout_s", [](DaemonConfig& c) -> double& { return c.slow_client_timeout_s; }},
+    {"daemon.slow_client_timeout_s",
+     [](DaemonConfig& c) -> double& { return c.slow_client_timeout_s; }},
     {"regulation.nudge_pct", [](DaemonConfig& c) -> double& { return c.regulation.nudge_pct; }},
     {"gains.h_max_s", [](DaemonConfig& c) -> double& { return c.gains.h_max_s; }},
     {"gains.delta_max_v", [](DaemonConfig& c) -> double& { return c.gains.delta_max_v; }},
@@ -62,8 +64,9 @@ ConfigReloader::ConfigReloader(std::string file, DaemonConfig& running)
 ReloadResult ConfigReloader::reload() {
     ReloadResult r;
     if (file_.empty()) {
-        r.problem = "sprayd started with the built-in defaults (no configuration file); "
-                    "restart it with --config FILE to use one";
+        r.problem =
+            "sprayd started with the built-in defaults (no configuration file); "
+            "restart it with --config FILE to use one";
         return r;
     }
     const std::string text = read_text(file_);
@@ -113,8 +116,10 @@ std::vector<std::string> ConfigReloader::describe(const ReloadResult& r, const s
         std::string keys;
         for (const auto& k : r.restart)
             keys += (keys.empty() ? "" : ", ") + k;
-        lines.push_back("reload: changed in " + file + " but applied only by a restart "
-                        "(systemctl restart sprayd): " + keys);
+        lines.push_back("reload: changed in " + file +
+                        " but applied only by a restart "
+                        "(systemctl restart sprayd): " +
+                        keys);
     }
     return lines;
 }

@@ -14,10 +14,10 @@
 namespace sprayd::daemon {
 
 struct ReloadResult {
-    bool valid = false;                 // the file was read and passed every check
-    std::string problem;                // why not
-    std::vector<std::string> applied;   // "gains.h_max_s = 0.3 (was 0.23)"
-    std::vector<std::string> restart;   // keys that changed and wait for a restart
+    bool valid = false;                // the file was read and passed every check
+    std::string problem;               // why not
+    std::vector<std::string> applied;  // "gains.h_max_s = 0.3 (was 0.23)"
+    std::vector<std::string> restart;  // keys that changed and wait for a restart
 };
 
 class ConfigReloader {

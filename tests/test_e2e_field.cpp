@@ -50,11 +50,11 @@ TEST(Field, TheSimulatorWithoutAScenarioStartsWithoutAFalseAlarm) {
 TEST(Field, ATypoInTheSocketPathIsRefusedNotMadeIntoDirectories) {
     const std::string dir = sprayd::test::make_temp_dir();
     std::string out, err;
-    EXPECT_EQ(sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--sim", "--no-rt", "--socket",
-                                         dir + "/rnu/sprayd/sprayd.sock", "--db",
-                                         dir + "/history.db"},
-                                        &out, &err, dir),
-              1);
+    EXPECT_EQ(
+        sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--sim", "--no-rt", "--socket",
+                                   dir + "/rnu/sprayd/sprayd.sock", "--db", dir + "/history.db"},
+                                  &out, &err, dir),
+        1);
     EXPECT_NE(err.find(dir + "/rnu does not exist"), std::string::npos) << err;
     EXPECT_NE(err.find("only the last directory"), std::string::npos) << err;
     EXPECT_FALSE(std::filesystem::exists(dir + "/rnu"));
@@ -65,18 +65,19 @@ TEST(Field, TheLastDirectoryOfTheSocketAndTheDatabaseIsMadeAndSaidSo) {
     const std::string dir = sprayd::test::make_temp_dir();
     std::string out, err;
     // Two seconds of running, then timeout's SIGTERM: the safe stop, exit 0.
-    EXPECT_EQ(sprayd::test::run_command({"timeout", "--preserve-status", "2", SPRAYD_BIN_DIR "/sprayd",
-                                         "--sim", "--no-rt", "--socket", dir + "/run/sprayd.sock", "--db",
-                                         dir + "/state/history.db"},
-                                        &out, &err, dir),
-              0)
+    EXPECT_EQ(
+        sprayd::test::run_command(
+            {"timeout", "--preserve-status", "2", SPRAYD_BIN_DIR "/sprayd", "--sim", "--no-rt",
+             "--socket", dir + "/run/sprayd.sock", "--db", dir + "/state/history.db"},
+            &out, &err, dir),
+        0)
         << err;
     EXPECT_NE(err.find("made the directory " + dir + "/run for the control socket"),
               std::string::npos)
         << err;
     EXPECT_NE(err.find("made the directory " + dir + "/state for the history"), std::string::npos)
         << err;
-    struct stat st{};
+    struct stat st {};
     ASSERT_EQ(::stat((dir + "/run").c_str(), &st), 0);
     EXPECT_EQ(st.st_mode & 07777, 0755u);
     EXPECT_TRUE(std::filesystem::exists(dir + "/state/history.db"));
@@ -108,8 +109,8 @@ TEST(Field, LogLevelLeavesOutTheLessImportantMessages) {
     EXPECT_EQ(quiet.log().find("mode manual by"), std::string::npos) << quiet.log();
     EXPECT_EQ(quiet.log().find("serving "), std::string::npos) << quiet.log();
     std::string out, err;
-    EXPECT_NE(sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--log-level", "loud"}, &out,
-                                        &err),
-              0);
+    EXPECT_NE(
+        sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--log-level", "loud"}, &out, &err),
+        0);
     EXPECT_NE((out + err).find("--log-level"), std::string::npos) << out << err;
 }

@@ -114,8 +114,9 @@ TEST(Signals, HangupAppliesWhatCanChangeLiveNamesTheRestAndKeepsAnInvalidFile) {
     // An invalid file: the running configuration stays, and the log says why.
     std::ofstream(file) << "[gains]\nh_max_s = -1\n";
     ASSERT_EQ(::kill(d.pid(), SIGHUP), 0);
-    ASSERT_TRUE(eventually(
-        [&] { return d.log().find("reload: the configuration was not changed") != std::string::npos; }))
+    ASSERT_TRUE(eventually([&] {
+        return d.log().find("reload: the configuration was not changed") != std::string::npos;
+    }))
         << d.log();
     EXPECT_NE(d.log().find("gains.h_max_s"), std::string::npos);
     st = c.request({{"class", "status"}});

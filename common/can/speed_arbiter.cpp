@@ -4,8 +4,7 @@
 
 namespace sprayd::can {
 
-SpeedArbiter::SpeedArbiter(std::span<const std::uint32_t> pgns, int source_address,
-                           double stale_s)
+SpeedArbiter::SpeedArbiter(std::span<const std::uint32_t> pgns, int source_address, double stale_s)
     : source_address_(source_address), stale_s_(stale_s) {
     n_pgns_ = std::min(pgns.size(), kMaxMessages);
     std::copy_n(pgns.begin(), n_pgns_, pgns_.begin());

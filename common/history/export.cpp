@@ -165,9 +165,9 @@ Cursor::Cursor(Db& db, const Query& q) : db_(db), q_(q) {
             columns_ = alarm_columns();
             from_table_ = "alarms";
             st_ = Stmt(db_,
-                       "SELECT raised_ms, code, cleared_ms, cleared_by, message, id FROM alarms WHERE "
-                       "raised_ms >= ?1 AND raised_ms < ?2 AND NOT (raised_ms = ?3 AND id <= ?4) "
-                       "ORDER BY raised_ms, id");
+                       "SELECT raised_ms, code, cleared_ms, cleared_by, message, id FROM alarms "
+                       "WHERE raised_ms >= ?1 AND raised_ms < ?2 AND NOT (raised_ms = ?3 AND id "
+                       "<= ?4) ORDER BY raised_ms, id");
             id_column_ = 5;
             break;
         case Table::jobs:

@@ -73,7 +73,8 @@ struct Rig final : d::SessionHost {
         intent.a = cfg.model.controllers.paper_smc.a;
         intent.hhat_s = cfg.model.controllers.paper_smc.hhat_s;
         intent.ud = cfg.model.controllers.paper_smc.u_d();
-        for (int k = 0; k < 2; ++k) open(k);
+        for (int k = 0; k < 2; ++k)
+            open(k);
     }
 
     static sprayd::sim::Scenario make_scenario(const d::DaemonConfig& c) {
@@ -200,8 +201,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     bytes.push_back('\n');
     std::size_t sent = 0;
     while (sent < bytes.size()) {
-        const ssize_t n = ::send(r.client_fd[k], bytes.data() + sent, bytes.size() - sent,
-                                 MSG_NOSIGNAL);
+        const ssize_t n =
+            ::send(r.client_fd[k], bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
         if (n < 0 && errno != EAGAIN) break;
         if (n > 0) sent += static_cast<std::size_t>(n);
         r.run();
