@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -105,11 +106,13 @@ int run_record(const RecordOptions& opt) {
     // The export: read back, strips, GeoJSON to a file.
     const std::string out = dir + "/job.geojson";
     const auto e0 = clock_type::now();
+    const std::clock_t cpu0 = std::clock();
     history::Db db = history::open_read_only(db_path);
     const record::JobData job = record::load_job(db, 1);
     const record::AsApplied map = record::as_applied(job);
     std::ofstream(out) << record::geojson(job, map).dump() << '\n';
     const double export_s = seconds_since(e0);
+    const double export_cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const auto geojson_bytes = fs::file_size(out);
     const auto db_bytes = fs::file_size(db_path);
     nlohmann::json j = {{"hours", opt.hours},
@@ -119,6 +122,7 @@ int run_record(const RecordOptions& opt) {
                         {"geometry_faults", cov.geometry_faults()},
                         {"db_bytes", db_bytes},
                         {"geojson_s", export_s},
+                        {"geojson_cpu_s", export_cpu_s},
                         {"geojson_bytes", geojson_bytes},
                         {"geojson_features", map.strips.size()}};
     if (opt.json) {
@@ -130,8 +134,8 @@ int run_record(const RecordOptions& opt) {
         std::printf("coverage: %.1f us per position (%.2f s for the job), %llu geometry faults\n",
                     coverage_s / static_cast<double>(n) * 1e6, coverage_s,
                     static_cast<unsigned long long>(cov.geometry_faults()));
-        std::printf("export geojson: %.2f s, %.1f MB, %zu features\n", export_s,
-                    static_cast<double>(geojson_bytes) / 1e6, map.strips.size());
+        std::printf("export geojson: %.2f s (%.2f s of CPU), %.1f MB, %zu features\n", export_s,
+                    export_cpu_s, static_cast<double>(geojson_bytes) / 1e6, map.strips.size());
     }
     if (own_dir) fs::remove_all(dir);
     return 0;

@@ -5,6 +5,7 @@ set_target_properties(test_coverage PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_
 gtest_discover_tests(test_coverage DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 add_executable(test_field_track test_field_track.cpp)
 target_link_libraries(test_field_track PRIVATE sprayd_record sprayd_common GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_field_track PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(test_field_track PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(test_field_track DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 add_executable(test_record_history test_record_history.cpp)

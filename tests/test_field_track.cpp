@@ -84,6 +84,15 @@ TEST(FieldTrack, FieldRunCoversTheRowsAndTurnsOfTheGeometry) {
     }
 }
 
+TEST(FieldTrack, ShippedScenarioHasATrackAndAFixLoss) {
+    const auto sc = sim::load_scenario(SPRAYD_SOURCE_DIR "/etc/scenarios/field-track.toml",
+                                       model::PlantParams{}, 6);
+    ASSERT_TRUE(sc.track.has_value());
+    EXPECT_EQ(sc.track->rows, 8);
+    EXPECT_TRUE(sc.fault_active(sim::FaultKind::gps_lost, 265.0));
+    EXPECT_FALSE(sc.fault_active(sim::FaultKind::gps_lost, 275.0));
+}
+
 TEST(FieldTrack, ReadFromTheScenario) {
     const auto sc = sim::parse_scenario(R"(
 [track]

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
@@ -98,6 +99,18 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     ASSERT_TRUE(st.contains("position")) << st.dump();
     EXPECT_EQ(st["position"]["fix"], "3d");
     EXPECT_NEAR(st["position"]["lat_deg"].get<double>(), 51.98, 1e-3);
+    {  // and as sprayctl status prints it
+        const std::string cmd = std::string(SPRAYD_BIN_DIR "/sprayctl --socket ") + d.socket() + " status";
+        FILE* p = ::popen(cmd.c_str(), "r");
+        ASSERT_NE(p, nullptr);
+        std::string text;
+        char buf[512];
+        while (std::fgets(buf, sizeof buf, p) != nullptr)
+            text += buf;
+        ::pclose(p);
+        EXPECT_NE(text.find("position    51.98"), std::string::npos) << text;
+        EXPECT_NE(text.find("3d fix, HDOP 0.8, 12 satellites"), std::string::npos) << text;
+    }
     const double track_m = rows * row_m + (rows - 1) * std::numbers::pi * 12.0;
     double end_s = 3.0;
     while (distance_by(end_s) < track_m + 3.0)

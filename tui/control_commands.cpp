@@ -6,6 +6,7 @@
 #include <string>
 
 #include "client.hpp"
+#include "record_status.hpp"
 #include "usage_error.hpp"
 
 namespace sprayd::tui {
@@ -66,6 +67,7 @@ void print_status(const json& st) {
         rt.value("period_us", 0), static_cast<unsigned long long>(rt.value("overruns", 0ull)),
         lat.value("p50", 0.0), lat.value("p99", 0.0), lat.value("p999", 0.0),
         lat.value("max", 0.0));
+    print_record_status(st);
 }
 
 // Sends one request; prints the daemon's refusal on stderr. Returns the exit code.

@@ -24,8 +24,11 @@ sprayd_fuzz(protocol)
 sprayd_fuzz(candump)
 sprayd_fuzz(j1939)
 sprayd_fuzz(scenario)
-# The daemon's own tables of sprayd.toml: daemon_config.cpp needs nothing else of the daemon.
-sprayd_fuzz(config ${PROJECT_SOURCE_DIR}/daemon/daemon_config.cpp)
+# The daemon's own tables of sprayd.toml: daemon_config.cpp (and record_config.cpp, its [boom]
+# widths and [position]) need nothing else of the daemon.
+sprayd_fuzz(config ${PROJECT_SOURCE_DIR}/daemon/daemon_config.cpp
+            ${PROJECT_SOURCE_DIR}/daemon/record_config.cpp)
+target_link_libraries(fuzz_config PRIVATE sprayd_record)
 target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
 target_include_directories(fuzz_config SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 # The request dispatcher (the daemon's table of requests) goes here as sprayd_fuzz(dispatch)
