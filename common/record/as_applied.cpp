@@ -1,13 +1,6 @@
 #include "record/as_applied.hpp"
 
-// Boost 1.74's rescaling policy leaves a member GCC cannot prove set once inlined here.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include <boost/geometry.hpp>
-#include <boost/geometry/geometries/multi_polygon.hpp>
-#include <boost/geometry/geometries/point_xy.hpp>
-#include <boost/geometry/geometries/polygon.hpp>
-#pragma GCC diagnostic pop
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -17,28 +10,36 @@
 
 namespace sprayd::record {
 
-namespace bg = boost::geometry;
-using Point = bg::model::d2::point_xy<double>;
-using Polygon = bg::model::polygon<Point>;
-using Multi = bg::model::multi_polygon<Polygon>;
-
 namespace {
 constexpr double kRateStep = 0.02;  // a new strip where the rate moves this much
 constexpr double kMinMove_m = 0.05;
 
 struct Open {
     AppliedStrip strip;
-    Multi ground;
+    // The strip's two edges as the boom went (a simple polygon: left forward, right back), or
+    // the pieces of a step that pivoted about a point inside the section.
+    std::vector<Xy> left, right;
+    std::vector<Ring> pieces;
     double first_rate = 0.0, rate_m2 = 0.0, target_m2 = 0.0, speed_m2 = 0.0;
 };
 
-Polygon polygon_of(const Ring& r) {
-    Polygon p;
-    for (const auto& c : r)  // on the coverage's 0.1 mm grid, each corner once
-        bg::append(p.outer(), Point(std::round(c.x_m * 1e4) / 1e4, std::round(c.y_m * 1e4) / 1e4));
-    bg::unique(p);
-    bg::correct(p);
-    return p;
+// Adds `c` to an edge, dropping the last corner when it lies within 1 mm of the line from the
+// one before it to `c` (a straight row needs its two ends only).
+void extend(std::vector<Xy>& edge, const Xy& c) {
+    if (edge.size() >= 2) {
+        const Xy& a = edge[edge.size() - 2];
+        const Xy& b = edge.back();
+        const double dx = c.x_m - a.x_m, dy = c.y_m - a.y_m;
+        const double len = std::hypot(dx, dy);
+        if (len > 1e-9 && std::abs((b.x_m - a.x_m) * dy - (b.y_m - a.y_m) * dx) / len < 1e-3 &&
+            (b.x_m - a.x_m) * dx + (b.y_m - a.y_m) * dy > 0.0)
+            edge.pop_back();
+    }
+    edge.push_back(c);
+}
+
+bool same(const Xy& a, const Xy& b) {
+    return std::abs(a.x_m - b.x_m) < 1e-9 && std::abs(a.y_m - b.y_m) < 1e-9;
 }
 
 void close(Open& o, std::vector<AppliedStrip>& out) {
@@ -46,12 +47,19 @@ void close(Open& o, std::vector<AppliedStrip>& out) {
     o.strip.applied_rate_lha = o.rate_m2 / o.strip.area_m2;
     o.strip.target_rate_lha = o.target_m2 / o.strip.area_m2;
     o.strip.speed_kmh = o.speed_m2 / o.strip.area_m2;
-    for (const auto& poly : o.ground) {
-        Ring r;
-        for (std::size_t i = 0; i + 1 < poly.outer().size(); ++i)  // the closing point dropped
-            r.push_back({poly.outer()[i].x(), poly.outer()[i].y()});
-        o.strip.rings.push_back(std::move(r));
-    }
+    Ring r;
+    auto add = [&](const Xy& c) {
+        if (r.empty() || !same(r.back(), c)) r.push_back(c);
+    };
+    for (const auto& c : o.left)
+        add(c);
+    for (auto it = o.right.rbegin(); it != o.right.rend(); ++it)
+        add(*it);
+    while (r.size() > 1 && same(r.front(), r.back()))
+        r.pop_back();
+    if (r.size() >= 3) o.strip.rings.push_back(std::move(r));
+    for (auto& piece : o.pieces)
+        o.strip.rings.push_back(std::move(piece));
     out.push_back(std::move(o.strip));
 }
 }  // namespace
@@ -110,18 +118,30 @@ AsApplied as_applied(const JobData& job, double max_strip_s) {
                     o->strip.start_ms = a.t_ms;
                     o->first_rate = a.actual_rate_lha;
                 }
-                for (const Ring& r : sweep_section(job.boom, *last, pose, s)) {
-                    const Polygon poly = polygon_of(r);
-                    const double m2 = bg::area(poly);
-                    Multi grown;
-                    bg::union_(o->ground, poly, grown);
-                    o->ground = std::move(grown);
+                const std::vector<Ring> rings = sweep_section(job.boom, *last, pose, s);
+                if (rings.size() == 1 && rings[0].size() == 4) {  // {a.left, b.left, b.right, a.right}
+                    if (o->left.empty()) {
+                        o->left.push_back(rings[0][0]);
+                        o->right.push_back(rings[0][3]);
+                    }
+                    extend(o->left, rings[0][1]);
+                    extend(o->right, rings[0][2]);
+                } else {
+                    for (const Ring& r : rings)
+                        o->pieces.push_back(r);
+                }
+                for (const Ring& r : rings) {
+                    const double m2 = ring_area_m2(r);
                     o->strip.area_m2 += m2;
                     o->rate_m2 += a.actual_rate_lha * m2;
                     o->target_m2 += a.target_rate_lha * m2;
                     o->speed_m2 += a.speed_kmh.value_or(0.0) * m2;
                 }
                 o->strip.end_ms = p.t_ms;
+                if (rings.size() != 1) {  // a pivot: its pieces stand alone
+                    close(*o, out.strips);
+                    o.reset();
+                }
             }
         }
         last = pose;
