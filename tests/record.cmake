@@ -20,3 +20,6 @@ target_compile_definitions(test_record_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_
 set_target_properties(test_record_e2e PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_record_e2e sprayd sprayctl)
 gtest_discover_tests(test_record_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+# The record benchmark, once and tiny, so that it cannot rot.
+add_test(NAME bench.record_once COMMAND $<TARGET_FILE:spraybench> record --hours 0.01 --json)
+set_tests_properties(bench.record_once PROPERTIES PASS_REGULAR_EXPRESSION "\"geometry_faults\":0.*\"positions\":180" TIMEOUT 120)
