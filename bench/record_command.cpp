@@ -4,8 +4,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -52,7 +52,8 @@ int run_record(const RecordOptions& opt) {
     record::FieldTrack track;
     track.row_length_m = 500.0;
     track.row_spacing_m = 24.0;
-    track.rows = static_cast<int>(std::ceil(static_cast<double>(n) / hz * speed_kmh / 3.6 / 500.0)) + 1;
+    track.rows =
+        static_cast<int>(std::ceil(static_cast<double>(n) / hz * speed_kmh / 3.6 / 500.0)) + 1;
     const record::LocalProjection proj(track.start);
     const record::BoomGeometry boom;
     std::mt19937 rng(opt.seed);
@@ -79,7 +80,8 @@ int run_record(const RecordOptions& opt) {
             const record::LatLon g = proj.to_geo(p.pose.at);
             rate = std::clamp(rate * (1.0 + wander(rng)), 180.0, 220.0);
             history::PositionRow r;
-            r.t_ms = t0_ms + static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1000.0 / hz));
+            r.t_ms = t0_ms +
+                     static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1000.0 / hz));
             r.fix = 3;
             r.lat_deg = g.lat_deg;
             r.lon_deg = g.lon_deg;

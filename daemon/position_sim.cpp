@@ -14,7 +14,8 @@ std::string SimPositionSource::describe() const {
 
 PositionFix SimPositionSource::at(const RtSample& s) {
     // The distance grows with the loop's speed, as the wheels would.
-    if (last_t_s_ >= 0.0 && s.t_s > last_t_s_) distance_m_ += s.speed_kmh / 3.6 * (s.t_s - last_t_s_);
+    if (last_t_s_ >= 0.0 && s.t_s > last_t_s_)
+        distance_m_ += s.speed_kmh / 3.6 * (s.t_s - last_t_s_);
     last_t_s_ = s.t_s;
     PositionFix f;
     if (scenario_.fault_active(sim::FaultKind::gps_lost, s.t_s)) return f;

@@ -87,8 +87,8 @@ void RecordBridge::advance(const PositionFix& f, std::uint32_t sections, double 
     double heading = f.track_deg.value_or(last_heading_deg_);
     if (!f.track_deg && have_last_ &&
         std::hypot(at.x_m - last_xy_.x_m, at.y_m - last_xy_.y_m) > kMinMove_m)
-        heading = std::atan2(at.x_m - last_xy_.x_m, at.y_m - last_xy_.y_m) * 180.0 /
-                  std::numbers::pi;
+        heading =
+            std::atan2(at.x_m - last_xy_.x_m, at.y_m - last_xy_.y_m) * 180.0 / std::numbers::pi;
     // The strip to this fix was sprayed with the sections and rate of the last one.
     const double swept_before = coverage_.swept_m2();
     coverage_.move_to({at, heading}, have_last_ ? last_sections_ : 0u);

@@ -10,8 +10,9 @@ void read_section_widths(const toml::table& doc, DaemonConfig& c,
     const toml::node* n = doc.at_path("boom.section_widths_m").node();
     if (n == nullptr) return;
     const std::string key = "boom.section_widths_m";
-    const std::string allowed = "a list of boom.sections widths in m, each from 0.05 to 50, "
-                                "left to right, e.g. [3, 3, 4, 4, 3, 3]";
+    const std::string allowed =
+        "a list of boom.sections widths in m, each from 0.05 to 50, "
+        "left to right, e.g. [3, 3, 4, 4, 3, 3]";
     const auto* a = n->as_array();
     if (a == nullptr) {
         problems.push_back({key, "must be " + allowed});

@@ -39,7 +39,8 @@ std::optional<json> products(const json& req, history::JobRecord& rec, const jso
     if (!list.is_array() || list.size() > kMaxProducts) return bad("is not a list of products");
     for (const auto& p : list) {
         if (!p.is_object() || !p.contains("name") || !p["name"].is_string() ||
-            p["name"].get<std::string>().empty() || characters(p["name"].get<std::string>()) > kMaxText)
+            p["name"].get<std::string>().empty() ||
+            characters(p["name"].get<std::string>()) > kMaxText)
             return bad("holds a product without a name of 1 to 100 characters");
         if (!p.contains("dose") || !p["dose"].is_number() || !(p["dose"].get<double>() > 0.0) ||
             !std::isfinite(p["dose"].get<double>()))

@@ -68,7 +68,7 @@ TEST(Coverage, StraightPassIsWidthTimesLength) {
 
 TEST(Coverage, ClosedSectionsSprayNothing) {
     Coverage c(BoomGeometry{});
-    pass(c, 0, 0, 100, 0b000111);  // the left half
+    pass(c, 0, 0, 100, 0b000111);   // the left half
     pass(c, 50, 0, 100, 0b100001);  // the two outer sections
     EXPECT_NEAR(c.sprayed_m2(), 1200.0 + 800.0, 1e-6);
     // The field reaches from the first pass's left edge (-12 m) to the second's right (62 m):

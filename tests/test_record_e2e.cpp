@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -33,11 +33,15 @@ constexpr double kBoom_m = 24.0;  // the shipped boom: 6 sections of 8 nozzles a
 std::string scenario(int rows, double row_m, const std::string& extra) {
     return "name = \"record\"\n"
            "[track]\nstart_lat_deg = 51.98\nstart_lon_deg = 5.66\nheading_deg = 30\n"
-           "row_length_m = " + std::to_string(row_m) + "\nrows = " + std::to_string(rows) +
+           "row_length_m = " +
+           std::to_string(row_m) + "\nrows = " + std::to_string(rows) +
            "\nrow_spacing_m = 24\n"
            "[[speed]]\nt_s = 0\nkmh = 0\n[[speed]]\nt_s = 2\nkmh = 0\n"
-           "[[speed]]\nt_s = 3\nkmh = " + std::to_string(kSpeed_kmh) + "\n"
-           "[[sections]]\nt_s = 0\non = [1, 2, 3, 4, 5, 6]\n" + extra;
+           "[[speed]]\nt_s = 3\nkmh = " +
+           std::to_string(kSpeed_kmh) +
+           "\n"
+           "[[sections]]\nt_s = 0\non = [1, 2, 3, 4, 5, 6]\n" +
+           extra;
 }
 
 struct ScenarioDir {
@@ -63,13 +67,14 @@ json status(Client& c) {
 // Starts a job with its record, regulates at 3 bar and waits until the loop time `end_s` and
 // the end of the track (where the simulated receiver reports speed 0).
 json spray_until(Client& c, double end_s) {
-    const json started = c.request({{"class", "job"},
-                                    {"action", "start"},
-                                    {"name", "north field"},
-                                    {"field", "Achterveld 3"},
-                                    {"crop", "winter wheat"},
-                                    {"water_lha", 200},
-                                    {"products", {{{"name", "Capalo"}, {"dose", 1.2}, {"unit", "l/ha"}}}}});
+    const json started =
+        c.request({{"class", "job"},
+                   {"action", "start"},
+                   {"name", "north field"},
+                   {"field", "Achterveld 3"},
+                   {"crop", "winter wheat"},
+                   {"water_lha", 200},
+                   {"products", {{{"name", "Capalo"}, {"dose", 1.2}, {"unit", "l/ha"}}}}});
     EXPECT_EQ(started.value("ok", false), true) << started.dump();
     c.request({{"class", "set_pressure"}, {"bar", 3.0}});
     c.request({{"class", "set_mode"}, {"mode", "pressure"}});
@@ -100,7 +105,8 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     EXPECT_EQ(st["position"]["fix"], "3d");
     EXPECT_NEAR(st["position"]["lat_deg"].get<double>(), 51.98, 1e-3);
     {  // and as sprayctl status prints it
-        const std::string cmd = std::string(SPRAYD_BIN_DIR "/sprayctl --socket ") + d.socket() + " status";
+        const std::string cmd =
+            std::string(SPRAYD_BIN_DIR "/sprayctl --socket ") + d.socket() + " status";
         FILE* p = ::popen(cmd.c_str(), "r");
         ASSERT_NE(p, nullptr);
         std::string text;
@@ -120,7 +126,8 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     const json& sum = stopped["stopped"];
     EXPECT_EQ(sum["area_from"], "coverage");
     // Rows one boom apart: no overlap; each turn of radius w/2 sweeps a half disc of radius w.
-    const double area_m2 = rows * row_m * kBoom_m + (rows - 1) * std::numbers::pi / 2 * kBoom_m * kBoom_m;
+    const double area_m2 =
+        rows * row_m * kBoom_m + (rows - 1) * std::numbers::pi / 2 * kBoom_m * kBoom_m;
     EXPECT_NEAR(sum["area_ha"].get<double>() * 1e4, area_m2, area_m2 * 0.01) << sum.dump();
     EXPECT_LT(sum["overlap_ha"].get<double>() * 1e4, area_m2 * 0.01);
     d.stop();
@@ -135,7 +142,8 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     // The volume is each stretch's area at the rate applied on it; with the same rate
     // everywhere it is the area times the mean rate of the positions on the rows.
     const double volume_l = job.real(5);
-    h::Stmt rate(db, "SELECT avg(actual_rate_lha), count(*), min(fix) FROM positions WHERE speed_kmh > 49");
+    h::Stmt rate(
+        db, "SELECT avg(actual_rate_lha), count(*), min(fix) FROM positions WHERE speed_kmh > 49");
     ASSERT_TRUE(rate.step());
     EXPECT_NEAR(volume_l, job.real(4) * rate.real(0), volume_l * 0.02);
     EXPECT_GT(volume_l, 0.0);
@@ -149,8 +157,9 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     // The as-applied map read back: its polygons measured from their lon/lat on a sphere (not
     // sprayd's projection), every section there, the rates those of the positions.
     const std::string out = run.dir + "/job.geojson";
-    const std::string cmd = std::string(SPRAYD_BIN_DIR "/sprayctl export --job 1 --format geojson --db ") +
-                            d.db() + " -o " + out;
+    const std::string cmd =
+        std::string(SPRAYD_BIN_DIR "/sprayctl export --job 1 --format geojson --db ") + d.db() +
+        " -o " + out;
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     std::ifstream in(out);
     const json map = json::parse(in);
@@ -166,9 +175,11 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
             EXPECT_NEAR(p["applied_rate_lha"].get<double>(), rate.real(0), rate.real(0) * 0.05);
         }
         map_l += p["applied_rate_lha"].get<double>() * p["area_m2"].get<double>() / 1e4;
-        EXPECT_TRUE(p.contains("target_rate_lha") && p.contains("speed_kmh") && p.contains("start"));
-        const json polys = f["geometry"]["type"] == "Polygon" ? json::array({f["geometry"]["coordinates"]})
-                                                              : f["geometry"]["coordinates"];
+        EXPECT_TRUE(p.contains("target_rate_lha") && p.contains("speed_kmh") &&
+                    p.contains("start"));
+        const json polys = f["geometry"]["type"] == "Polygon"
+                               ? json::array({f["geometry"]["coordinates"]})
+                               : f["geometry"]["coordinates"];
         for (const auto& poly : polys) {
             const auto& ring = poly[0];
             ASSERT_EQ(ring.front(), ring.back());  // closed
@@ -176,7 +187,8 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
             for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
                 const double x0 = ring[i][0].get<double>() * kRad * kR_m * std::cos(51.98 * kRad);
                 const double y0 = ring[i][1].get<double>() * kRad * kR_m;
-                const double x1 = ring[i + 1][0].get<double>() * kRad * kR_m * std::cos(51.98 * kRad);
+                const double x1 =
+                    ring[i + 1][0].get<double>() * kRad * kR_m * std::cos(51.98 * kRad);
                 const double y1 = ring[i + 1][1].get<double>() * kRad * kR_m;
                 twice += x0 * y1 - x1 * y0;
             }
@@ -192,8 +204,8 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
 TEST(RecordE2E, FixLostForTenSecondsIsAGapNotAGuess) {
     ScenarioDir run;
     const double row_m = 400.0;
-    const std::string sc =
-        run.write(scenario(1, row_m, "[[fault]]\nt_s = 10\nduration_s = 10\nkind = \"gps_lost\"\n"));
+    const std::string sc = run.write(
+        scenario(1, row_m, "[[fault]]\nt_s = 10\nduration_s = 10\nkind = \"gps_lost\"\n"));
     DaemonProcess d("", {"--scenario", sc});
     Client c(d.socket());
     double end_s = 3.0;
@@ -224,5 +236,6 @@ TEST(RecordE2E, FixLostForTenSecondsIsAGapNotAGuess) {
     ASSERT_TRUE(gap.step());
     EXPECT_NEAR(static_cast<double>(gap.int64(0)), 50.0, 2.0);  // 10 s at 5 Hz
     EXPECT_NEAR(static_cast<double>(gap.int64(2) - gap.int64(1)), 9800.0, 400.0);
-    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM positions WHERE fix = 0 AND lat_deg IS NOT NULL"), 0);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM positions WHERE fix = 0 AND lat_deg IS NOT NULL"),
+              0);
 }

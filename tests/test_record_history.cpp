@@ -36,8 +36,9 @@ TEST(RecordSchema, VersionOneFileKeepsEveryRow) {
         migrate(db, 1);  // a file as the version 1 sprayd wrote it
         db.exec("INSERT INTO samples VALUES (1000, 3.0, 3.0, 8.0, 70.0, 0.0, 2, 63, 200, 199)");
         db.exec("INSERT INTO events (t_ms, kind, actor) VALUES (1000, 'startup', 'startup')");
-        db.exec("INSERT INTO jobs (name, started_ms, stopped_ms, area_ha, volume_l) VALUES "
-                "('wheat north', 1000, 5000, 1.25, 250.0)");
+        db.exec(
+            "INSERT INTO jobs (name, started_ms, stopped_ms, area_ha, volume_l) VALUES "
+            "('wheat north', 1000, 5000, 1.25, 250.0)");
         db.exec("INSERT INTO state VALUES ('setpoint_bar', '3', 1000)");
         EXPECT_EQ(db.scalar_int("PRAGMA user_version"), 1);
     }
@@ -98,17 +99,21 @@ TEST(RecordWriter, JobRecordPositionsAndCoverageTotals) {
         w.stop();
     }
     Db db = open_read_only(path);
-    EXPECT_EQ(text(db, "SELECT field || '/' || crop || '/' || operator || '/' || water_lha FROM jobs"),
-              "Achterveld/barley/anna/200.0");
-    EXPECT_EQ(text(db, "SELECT area_ha || ' ' || overlap_ha || ' ' || gaps_ha || ' ' || volume_l "
-                       "|| ' ' || stopped_ms FROM jobs"),
+    EXPECT_EQ(
+        text(db, "SELECT field || '/' || crop || '/' || operator || '/' || water_lha FROM jobs"),
+        "Achterveld/barley/anna/200.0");
+    EXPECT_EQ(text(db,
+                   "SELECT area_ha || ' ' || overlap_ha || ' ' || gaps_ha || ' ' || volume_l "
+                   "|| ' ' || stopped_ms FROM jobs"),
               "0.5 0.01 0.002 99.5 11000");
-    EXPECT_EQ(text(db, "SELECT group_concat(name || ':' || dose || ':' || unit, ';') FROM "
-                       "job_products"),
+    EXPECT_EQ(text(db,
+                   "SELECT group_concat(name || ':' || dose || ':' || unit, ';') FROM "
+                   "job_products"),
               "Roundup:3.0:l/ha;Ammonium sulphate:2.5:kg/ha");
     EXPECT_EQ(db.scalar_int("SELECT count(*) FROM positions WHERE job_id = 1"), 2);
-    EXPECT_EQ(text(db, "SELECT lat_deg || ' ' || satellites || ' ' || actual_rate_lha FROM "
-                       "positions WHERE fix = 3"),
+    EXPECT_EQ(text(db,
+                   "SELECT lat_deg || ' ' || satellites || ' ' || actual_rate_lha FROM "
+                   "positions WHERE fix = 3"),
               "52.1 11 198.4");
     EXPECT_EQ(text(db, "SELECT coalesce(lat_deg, 'none') FROM positions WHERE fix = 0"), "none");
 }

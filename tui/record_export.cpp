@@ -13,7 +13,8 @@
 namespace sprayd::tui {
 
 void add_job_export_option(CLI::App* export_cmd, CLI::Option* table, JobExportOptions& opt) {
-    export_cmd->add_option("--job", opt.job, "A job's as-applied map (with --format geojson and --db)")
+    export_cmd
+        ->add_option("--job", opt.job, "A job's as-applied map (with --format geojson and --db)")
         ->excludes(table);
 }
 
@@ -40,7 +41,8 @@ int run_job_export(const JobExportOptions& opt, const std::string& format, const
                 return 1;
             }
         }
-        std::fprintf(stderr, "sprayctl export: job %lld, %zu strips from %zu positions%s%s in %.2f s\n",
+        std::fprintf(stderr,
+                     "sprayctl export: job %lld, %zu strips from %zu positions%s%s in %.2f s\n",
                      static_cast<long long>(job.id), map.strips.size(), job.positions.size(),
                      output.empty() ? "" : " to ", output.c_str(),
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

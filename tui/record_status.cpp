@@ -17,8 +17,10 @@ void print_record_status(const json& st) {
             std::printf("position    %.7f %.7f  %s fix", p.value("lat_deg", 0.0),
                         p.value("lon_deg", 0.0), fix.c_str());
             if (p.contains("hdop")) std::printf(", HDOP %.1f", p["hdop"].get<double>());
-            if (p.contains("satellites")) std::printf(", %d satellites", p["satellites"].get<int>());
-            if (p.contains("track_deg")) std::printf(", track %.0f deg", p["track_deg"].get<double>());
+            if (p.contains("satellites"))
+                std::printf(", %d satellites", p["satellites"].get<int>());
+            if (p.contains("track_deg"))
+                std::printf(", track %.0f deg", p["track_deg"].get<double>());
             std::printf("\n");
         }
     }
@@ -26,7 +28,8 @@ void print_record_status(const json& st) {
         const json& j = st["job"];
         std::printf("job         \"%s\" since %s: %.4f ha", j.value("name", "").c_str(),
                     j.value("started", "").c_str(), j.value("area_ha", 0.0));
-        if (j.contains("overlap_ha")) std::printf(" (overlap %.4f ha)", j["overlap_ha"].get<double>());
+        if (j.contains("overlap_ha"))
+            std::printf(" (overlap %.4f ha)", j["overlap_ha"].get<double>());
         std::printf(", %.2f L (%s)\n", j.value("volume_l", 0.0), j.value("area_from", "").c_str());
     }
 }

@@ -97,8 +97,8 @@ AsApplied as_applied(const JobData& job, double max_strip_s) {
         if (p.track_deg) {
             heading = *p.track_deg;
         } else if (last && std::hypot(at.x_m - last->at.x_m, at.y_m - last->at.y_m) > kMinMove_m) {
-            heading = std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 /
-                      std::numbers::pi;
+            heading =
+                std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 / std::numbers::pi;
         }
         const Pose pose{at, heading};
         if (last) {
@@ -106,8 +106,10 @@ AsApplied as_applied(const JobData& job, double max_strip_s) {
             for (int s = 0; s < n; ++s) {
                 auto& o = open[static_cast<std::size_t>(s)];
                 const bool on = (a.sections >> s & 1u) != 0;
-                if (o && (!on || static_cast<double>(p.t_ms - o->strip.start_ms) > max_strip_s * 1000.0 ||
-                          std::abs(a.actual_rate_lha - o->first_rate) > kRateStep * std::max(1.0, o->first_rate))) {
+                if (o && (!on ||
+                          static_cast<double>(p.t_ms - o->strip.start_ms) > max_strip_s * 1000.0 ||
+                          std::abs(a.actual_rate_lha - o->first_rate) >
+                              kRateStep * std::max(1.0, o->first_rate))) {
                     close(*o, out.strips);
                     o.reset();
                 }
@@ -119,7 +121,8 @@ AsApplied as_applied(const JobData& job, double max_strip_s) {
                     o->first_rate = a.actual_rate_lha;
                 }
                 const std::vector<Ring> rings = sweep_section(job.boom, *last, pose, s);
-                if (rings.size() == 1 && rings[0].size() == 4) {  // {a.left, b.left, b.right, a.right}
+                if (rings.size() == 1 &&
+                    rings[0].size() == 4) {  // {a.left, b.left, b.right, a.right}
                     if (o->left.empty()) {
                         o->left.push_back(rings[0][0]);
                         o->right.push_back(rings[0][3]);
@@ -173,9 +176,8 @@ nlohmann::json geojson(const JobData& job, const AsApplied& map) {
             }
             polys.push_back(json::array({ring}));
         }
-        json geometry = polys.size() == 1
-                            ? json{{"type", "Polygon"}, {"coordinates", polys[0]}}
-                            : json{{"type", "MultiPolygon"}, {"coordinates", polys}};
+        json geometry = polys.size() == 1 ? json{{"type", "Polygon"}, {"coordinates", polys[0]}}
+                                          : json{{"type", "MultiPolygon"}, {"coordinates", polys}};
         features.push_back({{"type", "Feature"},
                             {"geometry", std::move(geometry)},
                             {"properties",
@@ -187,8 +189,11 @@ nlohmann::json geojson(const JobData& job, const AsApplied& map) {
                               {"end", history::iso_ms(s.end_ms)},
                               {"area_m2", round_to(s.area_m2, 0.01)}}}});
     }
-    json rec = {{"id", job.id}, {"name", job.record.name}, {"started", history::iso_ms(job.started_ms)},
-                {"area_ha", job.area_ha}, {"volume_l", job.volume_l}};
+    json rec = {{"id", job.id},
+                {"name", job.record.name},
+                {"started", history::iso_ms(job.started_ms)},
+                {"area_ha", job.area_ha},
+                {"volume_l", job.volume_l}};
     if (job.stopped_ms) rec["stopped"] = history::iso_ms(*job.stopped_ms);
     if (job.record.field) rec["field"] = *job.record.field;
     if (job.record.crop) rec["crop"] = *job.record.crop;
@@ -198,7 +203,8 @@ nlohmann::json geojson(const JobData& job, const AsApplied& map) {
     for (const auto& p : job.record.products)
         products.push_back({{"name", p.name}, {"dose", p.dose}, {"unit", p.unit}});
     rec["products"] = std::move(products);
-    return {{"type", "FeatureCollection"}, {"job", std::move(rec)}, {"features", std::move(features)}};
+    return {
+        {"type", "FeatureCollection"}, {"job", std::move(rec)}, {"features", std::move(features)}};
 }
 
 }  // namespace sprayd::record

@@ -10,8 +10,8 @@
 namespace sprayd::record {
 
 struct FieldTrack {
-    LatLon start{52.0, 5.0};    // where the first row begins
-    double heading_deg = 0.0;   // of the first row, clockwise from north
+    LatLon start{52.0, 5.0};   // where the first row begins
+    double heading_deg = 0.0;  // of the first row, clockwise from north
     double row_length_m = 200.0;
     int rows = 6;
     double row_spacing_m = 24.0;  // between neighbouring rows: the boom's width for no overlap
@@ -25,10 +25,10 @@ struct FieldTrack {
 };
 
 struct TrackPoint {
-    Pose pose;             // in the plane whose origin is `start`
-    bool in_turn = false;  // on a headland turn
-    int row = 0;           // the row (from 0) being driven or just left
-    bool finished = false; // past the end of the last row: it stays there
+    Pose pose;              // in the plane whose origin is `start`
+    bool in_turn = false;   // on a headland turn
+    int row = 0;            // the row (from 0) being driven or just left
+    bool finished = false;  // past the end of the last row: it stays there
 };
 
 /// Where the antenna is after `distance_m` along the track.

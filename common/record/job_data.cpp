@@ -31,9 +31,10 @@ BoomGeometry boom_from(const std::optional<std::string>& text) {
 
 JobData load_job(history::Db& db, std::int64_t id) {
     JobData out;
-    history::Stmt job(db,
-                      "SELECT name, started_ms, stopped_ms, area_ha, volume_l, field, crop, "
-                      "operator, water_lha, note, overlap_ha, gaps_ha, boom FROM jobs WHERE id = ?1");
+    history::Stmt job(
+        db,
+        "SELECT name, started_ms, stopped_ms, area_ha, volume_l, field, crop, "
+        "operator, water_lha, note, overlap_ha, gaps_ha, boom FROM jobs WHERE id = ?1");
     job.bind(1, id);
     if (!job.step())
         throw std::runtime_error("there is no job " + std::to_string(id) +
@@ -55,7 +56,8 @@ JobData load_job(history::Db& db, std::int64_t id) {
     out.boom = boom_from(out.record.boom);
     job.reset();
 
-    history::Stmt prod(db, "SELECT name, dose, unit FROM job_products WHERE job_id = ?1 ORDER BY rowid");
+    history::Stmt prod(
+        db, "SELECT name, dose, unit FROM job_products WHERE job_id = ?1 ORDER BY rowid");
     prod.bind(1, id);
     while (prod.step())
         out.record.products.push_back(
