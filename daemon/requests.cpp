@@ -411,6 +411,8 @@ json on_ack(RequestContext& c, Session& s, const json&, const json& id) {
                      now_t(c));
     log::info("alarms acknowledged by " + s.peer().user + ": " + cleared.dump());
     return ok({{"cleared", cleared}, {"still_active", active}}, id);
+}
+
 json on_calibrate(RequestContext& c, Session& s, const json& req, const json& id) {
     json latest = c.telemetry.status_json(c.clients());
     return c.calibration.handle(s.peer().user, req, id, now_t(c), latest);

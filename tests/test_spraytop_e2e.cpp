@@ -7,6 +7,9 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
 #include <memory>
 #include <thread>
 
@@ -118,6 +121,21 @@ class Screen {
     std::string dir_, link_, last_out_;
 };
 
+// The shipped configuration with gpsd first and no gpsd to be found (port 9 on loopback has no
+// listener): the speed falls back at once and the alarm says so, which these tests look for.
+std::string config_without_gps() {
+    std::ifstream in(SPRAYD_SOURCE_DIR "/etc/sprayd.toml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto replace = [&text](const std::string& from, const std::string& to) {
+        const auto at = text.find(from);
+        if (at == std::string::npos) throw std::runtime_error("etc/sprayd.toml has no " + from);
+        text.replace(at, from.size(), to);
+    };
+    replace("order = [\"sim\", \"fixed\"]", "order = [\"gpsd\", \"fixed\"]");
+    replace("port = 2947", "port = 9");
+    return text;
+}
+
 json status(const DaemonProcess& d) {
     sprayd::tui::Client c(d.socket());
     return c.request({{"class", "status"}});
@@ -137,9 +155,9 @@ bool eventually(const DaemonProcess& d, Check check) {
 
 TEST(E2E, OperatorSetsPressureRateSectionAndIsRefusedAnUnstableGain) {
     if (!have_tmux()) GTEST_SKIP() << "tmux is not installed";
-    DaemonProcess d;
+    DaemonProcess d(config_without_gps());
     Screen s(d.socket(), 80, 24);
-    // Without a scenario the simulated sprayer has no speed: an alarm says so at once.
+    // gpsd is preferred and not there: an alarm says so at once.
     ASSERT_TRUE(s.shows({"sprayd 0.1.0", " OFF ", "ALARM speed_fallback: The preferred speed",
                          "Space acknowledges", "? Help", "q Quit"}));
     EXPECT_EQ(Screen::widest_line(s.capture()), 80);
@@ -213,7 +231,7 @@ TEST(E2E, OperatorSetsPressureRateSectionAndIsRefusedAnUnstableGain) {
 
 TEST(E2E, FitsEightyByTwentyFourAndTwoHundredBySixtyAndSaysWhenTooSmall) {
     if (!have_tmux()) GTEST_SKIP() << "tmux is not installed";
-    DaemonProcess d;
+    DaemonProcess d(config_without_gps());
     Screen s(d.socket(), 200, 60);
     ASSERT_TRUE(
         s.shows({"simulated sprayer", "ALARM speed_fallback", "sprayed", "latency", "v Span"}));
@@ -230,7 +248,7 @@ TEST(E2E, FitsEightyByTwentyFourAndTwoHundredBySixtyAndSaysWhenTooSmall) {
 
 TEST(E2E, DaemonKilledShowsDisconnectedAndRestartedReconnects) {
     if (!have_tmux()) GTEST_SKIP() << "tmux is not installed";
-    auto d = std::make_unique<DaemonProcess>();
+    auto d = std::make_unique<DaemonProcess>(config_without_gps());
     Screen s(d->socket(), 80, 24);
     ASSERT_TRUE(s.shows({"sprayd 0.1.0", "connected to sprayd"}));
     d->stop(SIGKILL);
@@ -239,7 +257,7 @@ TEST(E2E, DaemonKilledShowsDisconnectedAndRestartedReconnects) {
     s.keys({"p"});
     ASSERT_TRUE(s.shows({"mode pressure not sent: not connected to sprayd"}));
 
-    d = std::make_unique<DaemonProcess>();
+    d = std::make_unique<DaemonProcess>(config_without_gps());
     s.point_at(d->socket());
     ASSERT_TRUE(s.shows({"reconnected to sprayd", "sprayd 0.1.0", "speed_fallback"}));
     ASSERT_TRUE(s.hides("DISCONNECTED"));

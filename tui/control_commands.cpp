@@ -10,6 +10,7 @@
 #include "client.hpp"
 #include "local_time.hpp"
 #include "number.hpp"
+#include "record_status.hpp"
 #include "usage_error.hpp"
 #include "wording.hpp"
 
@@ -80,6 +81,7 @@ void print_status(const json& st) {
         rt.value("period_us", 0), static_cast<unsigned long long>(rt.value("overruns", 0ull)),
         lat.value("p50", 0.0), lat.value("p99", 0.0), lat.value("p999", 0.0),
         lat.value("max", 0.0));
+    print_record_status(st);
 }
 
 // Connects until the banner comes, every 50 ms, for at most `timeout_s`.
