@@ -52,9 +52,13 @@ Result step(control::Controller& c, double from_bar, double to_bar, int nozzles 
 TEST(SpraydController, SettlesBothStepsFastWithoutSteadyStateError) {
     for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{1.0, 5.0}}) {
         control::SpraydController c{control::SpraydParams{}};
-        // A 1 -> 5 bar step is fast once the controller has met the valve (the first move up
-        // on an unknown valve is cautious: FirstMoveUpToNearTheLimitIsCautious).
-        if (b == 5.0) step(c, 2.0, 3.0);
+        // A 1 -> 5 bar step is fast once the controller has met the valve and the boom at
+        // 5 bar (a move up on an unknown valve, or past the highest pressure seen at rest, is
+        // cautious: FirstMoveUpToNearTheLimitIsCautious).
+        if (b == 5.0) {
+            step(c, 2.0, 3.0);
+            step(c, 1.0, 5.0);
+        }
         const Result r = step(c, a, b);
         // The boom cannot answer before the mount's delay (0.15 / 0.23 s) plus the hydraulics.
         EXPECT_LT(r.settle_s, 0.8) << a << " -> " << b;
@@ -66,14 +70,16 @@ TEST(SpraydController, SettlesBothStepsFastWithoutSteadyStateError) {
 
 TEST(SpraydController, FirstMoveUpToNearTheLimitIsCautious) {
     // 1 -> 5 bar on a valve it has not met: a valve three times faster than the model would pass
-    // the overpressure limit on a blind move, so the first move goes part of the way, measures
-    // the valve, and the second one lands. Learnt, the same step is then as fast as any.
+    // the overpressure limit on a blind move, so the first move goes part of the way and
+    // measures the valve; the next one, past any pressure seen yet, is aimed as if the valve
+    // were 1.5x faster than learnt, and the third lands. Learnt, and 5 bar seen, the same step
+    // is then as fast as any.
     control::SpraydController c{control::SpraydParams{}};
     const Result first = step(c, 1.0, 5.0);
     EXPECT_GT(first.settle_s, 0.8);
-    EXPECT_LT(first.settle_s, 1.8);
+    EXPECT_LT(first.settle_s, 2.5);
     EXPECT_NEAR(first.error_pct, 0.0, 0.6);
-    EXPECT_EQ(c.side(0).moves, 2);
+    EXPECT_EQ(c.side(0).moves, 3);
     const Result again = step(c, 1.0, 5.0);
     EXPECT_LT(again.settle_s, 0.8);
     EXPECT_NEAR(again.error_pct, 0.0, 0.6);

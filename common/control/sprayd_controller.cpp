@@ -31,6 +31,7 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("idle_guard_s", p.idle_guard_s, 0.1, 60.0, "s");
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
+    t.number("beyond_seen_ratio", p.beyond_seen_ratio, 1.0, 10.0);
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
     if (p.restart_pct < p.tolerance_pct)
         t.problem("restart_pct", "is " + config::format_number(p.restart_pct) +
@@ -238,6 +239,9 @@ double SpraydController::update(const ControlInput& in) {
     const double restart = p_.restart_pct * deg_per_pct * band_scale_;
     // The bias has learnt the boom once the innovation has stayed small for a while.
     quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt : 0.0;
+    // The highest the boom has been at rest (a ripple mean, read through the live map).
+    if (quiet_s_ >= quiet_needed_s_)
+        seen_max_pa_ = std::max(seen_max_pa_, std::pow(model::sqrt_pressure_of_angle(map, x_meas), 2));
     if (quiet_s_ >= quiet_needed_s_) {
         trusted_ = true;
         learn_move();
@@ -288,12 +292,18 @@ double SpraydController::update(const ControlInput& in) {
             }
             moving_ = true;
             aim_ = x_d_;
-            if (s == 0 && side_[0].moves == 0) {
-                // First move up on a valve not yet measured: aimed so that a valve
-                // first_move_ratio times faster than predicted stops under the limit.
+            // First move up on a valve not yet measured: aimed so that a valve caution_ratio_
+            // (first_move_ratio, more after an overpressure) times faster than predicted stops
+            // under the limit. A measured valve moving up past the highest pressure it has shown
+            // at rest: the learnt speed and bias hold where they were learnt, but the map (20)
+            // of nozzles that are not the design's is steeper further up; aimed likewise as if
+            // the valve were beyond_seen_ratio times faster than learnt.
+            const bool unmeasured = side_[0].moves == 0;
+            if (s == 0 && (unmeasured || in.setpoint_pa > 1.05 * seen_max_pa_)) {
+                const double ratio = unmeasured ? caution_ratio_ : p_.beyond_seen_ratio;
                 const double x_lim = model::angle_of_pressure(map, p_.first_move_limit_bar * 1e5);
-                const double room = (x_lim - x_now) / caution_ratio_;
-                if (x_now + caution_ratio_ * (x_d_ - x_now) > x_lim)
+                const double room = (x_lim - x_now) / ratio;
+                if (x_now + ratio * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
             }
             if (!move_pending_)

@@ -62,6 +62,7 @@ struct SpraydParams {
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
+    double beyond_seen_ratio = 1.5;     // a move up past the highest pressure seen, likewise
     double u_max_v = 14.0;
 };
 
@@ -150,6 +151,7 @@ class SpraydController final : public Controller {
     double move_meas_from_ = 0.0;          // the boom's angle where the move began
     bool move_followed_ = false;           // the target moved during the move (a ramp)
     double move_peak_pa_ = 0.0;            // the highest boom pressure during the move
+    double seen_max_pa_ = 0.0;             // the highest boom pressure seen since start-up
     double x_floor_ = 0.0;                 // the angle of kStallFloorPa on the live map
     // The stall watch of the current drive.
     double stall_meas_from_ = 0.0;
