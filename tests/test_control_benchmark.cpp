@@ -281,3 +281,34 @@ TEST(PopulationBenchmark, TheOracleIsItsOwnYardstickWhateverTheThreads) {
     // The oracle regulates the field: most of the area within +-10 %.
     EXPECT_GT(*figure(oracle, "area_within_10_pct"), 60.0);
 }
+
+TEST(PopulationBenchmark, WarmRunsDifferOnlyForAControllerThatLearns) {
+    // sprayd keeps what it learnt of the valve through reset(): after the warm-up its runs are
+    // faster than from a fresh controller. pid restores its whole state in reset(), so asked
+    // for warm it gives its cold figures exactly: the benchmark reuses the cold runs of the
+    // baselines and the oracle as their warm ones.
+    sim::BenchmarkOptions o;
+    o.quick = true;
+    o.plants = 2;
+    sim::PopulationDetail d;
+    const auto res = sim::run_population({"sprayd", "pid", "pid-warm"}, o, &d);
+    ASSERT_EQ(res.size(), 4u);
+    EXPECT_EQ(res[0].controller, "sprayd");
+    EXPECT_EQ(res[1].controller, "sprayd-warm");
+    EXPECT_EQ(res[2].controller, "pid");
+    EXPECT_EQ(res[3].controller, "pid-warm");
+    for (const auto& runs : d.runs) {
+        const auto& pid = runs[2];
+        const auto& pid_warm = runs[3];
+        EXPECT_EQ(pid.settle_s, pid_warm.settle_s);
+        EXPECT_EQ(pid.step_error_pct, pid_warm.step_error_pct);
+        EXPECT_EQ(pid.ramp_error_pct, pid_warm.ramp_error_pct);
+        EXPECT_EQ(pid.area_within_5_pct, pid_warm.area_within_5_pct);
+        EXPECT_NE(runs[0].settle_s, runs[1].settle_s);
+    }
+    const auto cold = figure(res[0], "settle_ratio_median");
+    const auto warm = figure(res[1], "settle_ratio_median");
+    ASSERT_TRUE(cold && warm);
+    EXPECT_LT(*warm, *cold);
+    EXPECT_EQ(figure(res[1], "stuck_runs"), 0.0);
+}

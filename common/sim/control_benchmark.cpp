@@ -778,10 +778,15 @@ std::vector<BenchmarkResult> run_population(const std::vector<std::string>& cont
     // A controller that learns across runs also runs warm (its name with "-warm"), right after
     // its cold runs; the others learn nothing that survives reset(), so warm they run as cold.
     std::vector<std::string> shown;
+    // A warm name asked for explicitly runs warm whatever the controller (to check that a
+    // controller that learns nothing across runs gives the same figures warm and cold).
+    auto show = [&shown](const std::string& c) {
+        if (std::find(shown.begin(), shown.end(), c) == shown.end()) shown.push_back(c);
+    };
     for (const auto& c : controllers) {
-        if (c == "oracle" || is_warm_name(c)) continue;
-        shown.push_back(c);
-        if (learns_across_runs(c)) shown.push_back(warm_name(c));
+        if (c == "oracle") continue;
+        show(c);
+        if (!is_warm_name(c) && learns_across_runs(c)) show(warm_name(c));
     }
     d.controllers = shown;
     d.controllers.emplace_back("oracle");
