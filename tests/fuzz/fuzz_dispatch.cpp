@@ -23,6 +23,8 @@
 #include <vector>
 
 #include "asio.hpp"
+#include "calibrate/sequence.hpp"
+#include "calibration.hpp"
 #include "control/registry.hpp"
 #include "daemon_config.hpp"
 #include "export_service.hpp"
@@ -56,6 +58,8 @@ struct Rig final : d::SessionHost {
     d::HistoryBridge history;
     d::Telemetry telemetry;
     d::ExportService exports;
+    sprayd::calibrate::Sequence sequence;
+    d::Calibration calibration;
     d::RequestContext ctx;
     std::shared_ptr<d::Session> session[2];
     int client_fd[2] = {-1, -1};
@@ -68,7 +72,11 @@ struct Rig final : d::SessionHost {
           history(cfg, nullptr, clock),
           telemetry(cfg, rt, clock, history, intent, names),
           exports(io, cfg, false),
-          ctx{cfg, rt, intent, telemetry, history, exports, clock, [] { return std::size_t{2}; }} {
+          sequence(cfg.calibrate, cfg.period_s),
+          calibration(cfg, rt, history, intent),
+          ctx{cfg,     rt,    intent, telemetry, history,
+              exports, clock, [] { return std::size_t{2}; }, calibration} {
+        rt.set_calibration(&sequence);
         intent.E = cfg.model.controllers.paper_smc.E;
         intent.a = cfg.model.controllers.paper_smc.a;
         intent.hhat_s = cfg.model.controllers.paper_smc.hhat_s;
