@@ -1,5 +1,6 @@
 // sprayd: the boom-pressure controller daemon. Runs in the foreground (systemd style), owns the
 // 1 kHz control loop, the plant I/O and the control socket.
+#include <pthread.h>
 #include <systemd/sd-daemon.h>
 
 #include <CLI/CLI.hpp>
@@ -342,6 +343,19 @@ RtOptions rt_options(const DaemonConfig& cfg, const Options& o) {
 }
 
 /// From the configuration to the io thread's end; returns the exit status.
+// The loop locks every page sprayd maps (mlockall): a thread's whole stack is then resident,
+// and glibc's default stack is RLIMIT_STACK (8 MiB) per thread. No thread of sprayd recurses
+// deeply (SQLite, the coverage union and JSON stay well under 1 MiB), so 2 MiB is ample and
+// keeps the daemon near 20 MiB rather than 50. AddressSanitizer's frames need the default.
+void small_thread_stacks() {
+#ifndef __SANITIZE_ADDRESS__
+    pthread_attr_t a;
+    if (pthread_attr_init(&a) != 0) return;
+    if (pthread_attr_setstacksize(&a, std::size_t{2} << 20) == 0) pthread_setattr_default_np(&a);
+    pthread_attr_destroy(&a);
+#endif
+}
+
 int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     const SpeedOptions so = speed_options(o);
     DaemonConfig cfg = load_config(o);
@@ -424,6 +438,7 @@ int main(int argc, char** argv) {
     ::signal(SIGPIPE, SIG_IGN);
     // A history file that reaches RLIMIT_FSIZE must fail its write (EFBIG), not kill control.
     ::signal(SIGXFSZ, SIG_IGN);
+    small_thread_stacks();
     asio::io_context ioc;
     // Signals next: from here on none of them ends sprayd without the safe stop (the set holds
     // a signal that arrives before its handler is attached).
