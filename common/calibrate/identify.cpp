@@ -194,7 +194,7 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
     th0(4) = 0.9 * c1c;
     th0(5) = 0.9 * c1o;
     if (reference) th0(6) = design.km_deg_per_vs;
-    step << 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-5;
+    step.head(6) << 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-5;  // the seventh, with the reference, below
     if (reference) step(6) = 1e-5;
     const NlsResult fit = gauss_newton(residuals, th0, step.head(np), [&](Eigen::VectorXd& th) {
         th(3) = std::max(th(3), 1e-3);
