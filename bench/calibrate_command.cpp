@@ -121,6 +121,7 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
         bool all = run.state == calibrate::RunState::done;
         if (run.state == calibrate::RunState::done) {
             ++done;
+            row["duration_s"] = run.result.duration_s;
             const calibrate::Result truth = calibrate::truth_of(p, run.result.lag_at_bar);
             for (std::size_t k = 0; k < std::size(kFields); ++k) {
                 const Field& f = kFields[k];

@@ -19,6 +19,7 @@ add_library(sprayd_common STATIC
   calibrate/params.cpp
   calibrate/sequence.cpp
   calibrate/identify.cpp
+  calibrate/map_fit.cpp
   calibrate/sim_run.cpp
   calibrate/result_io.cpp
   control/supervisor.cpp

@@ -71,15 +71,24 @@ NlsResult gauss_newton(const Residuals& f, Eigen::VectorXd theta, const Eigen::V
     J = jacobian(f, theta, step, n);
     const Eigen::MatrixXd JtJ = J.transpose() * J;
     const double sigma2 = ssr / static_cast<double>(n - p);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(JtJ);
-    const double largest = es.eigenvalues().maxCoeff();
     out.theta = theta;
     out.rms = std::sqrt(ssr / static_cast<double>(n));
-    if (!(largest > 0.0) || es.eigenvalues().minCoeff() <= 1e-12 * largest) {
+    // Whether the data tells the unknowns apart is a property of their correlations, not of
+    // their units: judge J^T J scaled to unit diagonal.
+    const Eigen::VectorXd d = JtJ.diagonal().cwiseSqrt();
+    if (!(d.minCoeff() > 0.0) || !d.allFinite()) {
+        out.problem = "the data does not tell the unknowns apart (an unknown the data does not "
+                      "depend on)";
+        return out;
+    }
+    const Eigen::MatrixXd C = d.cwiseInverse().asDiagonal() * JtJ * d.cwiseInverse().asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    if (!(es.eigenvalues().minCoeff() > 1e-10 * es.eigenvalues().maxCoeff())) {
         out.problem = "the data does not tell the unknowns apart (a singular fit)";
         return out;
     }
-    out.covariance = sigma2 * JtJ.inverse();
+    out.covariance = sigma2 * (d.cwiseInverse().asDiagonal() * C.inverse() *
+                               d.cwiseInverse().asDiagonal());
     out.ok = true;
     return out;
 }
@@ -174,10 +183,16 @@ RippleFit fit_ripple(std::span<const double> x, double dt_s, double min_hz, doub
     return out;
 }
 
+double accumulator_lag_factor(double p_bar) {
+    constexpr double kKappa = 1.4;  // the gas's polytropic exponent (8)
+    const double p = std::max(0.01, p_bar);
+    return p * std::pow(1.0 / (1.0 + p), 1.0 / kKappa) / (1.0 + p);
+}
+
 namespace {
 
 // The model on the sample grid: the valve's angle (a ramp of `slope` for `T` from t0, seen `h`
-// later) through the accumulator's first-order lag `tau` and the hose's second-order section
+// later) through the accumulator's first-order lag `tau` (at the level before the pulse) and the hose's second-order section
 // (`hose_hz`, `zeta`, unit gain), RK4 at a quarter of the sample period.
 void simulate(std::vector<double>& out, double dt, double level, double slope, double t0,
               double T, double h, double tau, double hose_hz, double zeta) {
@@ -186,8 +201,13 @@ void simulate(std::vector<double>& out, double dt, double level, double slope, d
     double z = 0.0, y = 0.0, v = 0.0;  // lagged angle, hose output and its rate
     const int sub = 4;
     const double hs = dt / sub;
+    // The accumulator's time constant follows the pressure (docs/MODEL.md): tau at the level
+    // before the pulse, scaled by 2 s s_ss C(s^2) of where the lag is and where it goes.
+    const double tau_ref = accumulator_lag_factor(level * level);
     auto f = [&](double t, double z_, double y_, double v_, double& dz, double& dy, double& dv) {
-        dz = (input(t) - z_) / tau;
+        const double s_now = std::max(0.1, level + z_), s_ss = std::max(0.1, level + input(t));
+        const double c_now = accumulator_lag_factor(s_now * s_now) / (s_now * s_now);
+        dz = (input(t) - z_) / (tau * s_now * s_ss * c_now / tau_ref);
         dy = v_;
         dv = w * w * (z_ - y_) - 2.0 * zeta * w * v_;
     };

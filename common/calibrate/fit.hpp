@@ -61,7 +61,7 @@ struct PulseResponse {
     Estimate level_before;  // sqrt(bar)
     Estimate level_after;   // sqrt(bar): where the hold settles
     Estimate delay_s;
-    Estimate lag_s;  // the accumulator's
+    Estimate lag_s;  // the accumulator's, at level_before
     double hose_hz = 0.0, hose_damping = 0.0;
     double rms = 0.0;
 };
@@ -69,6 +69,10 @@ struct PulseResponse {
 /// trailing mean of `window` samples; the pulse runs from `t_start_s` for `pulse_s`.
 PulseResponse fit_pulse_response(std::span<const double> s, double dt_s, std::size_t window,
                                  double t_start_s, double pulse_s);
+
+/// How the accumulator's time constant changes with the pressure, relative: 2 p C(p) against the
+/// outflow's conductance (8)-(10), C of a gas charge at 0 bar gauge, in arbitrary units.
+double accumulator_lag_factor(double p_bar);
 
 /// The model of fit_pulse_response before filtering, `n` samples (for tests and plots).
 std::vector<double> pulse_model(std::size_t n, double dt_s, double level_before,

@@ -3,7 +3,9 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
+#include "calibrate/map_fit.hpp"
 #include "control/stability.hpp"
 
 namespace sprayd::calibrate {
@@ -12,13 +14,19 @@ namespace {
 
 constexpr double kSqrtPaPerSqrtBar = 316.22776601683796;  // sqrt(1e5)
 constexpr double kPaperA = 10.0;                          // the attraction rate of section VIII
+// The map fit's residuals are in units of each point's own sd: far above 1 per degree of
+// freedom, the model (16), (20) does not explain the points (a wrong minimum, a valve that
+// slipped) and its numbers are not presented as measured.
+constexpr double kMapChi2Max = 400.0;
 
-struct Observation {
-    double s = 0.0;   // sqrt(bar), steady
-    double sd = 0.0;
-    int segment = 0;  // 0: before the angle reference, 1: after it
-    std::size_t moves_upto = 0;  // positions sum the moves [segment start, moves_upto)
-};
+std::string format_chi2(double chi2) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "the steady points do not fit (16) and (20): residuals %.0f times their noise; "
+                  "run it again with the boom open and the pressure steady",
+                  std::sqrt(chi2));
+    return b;
+}
 
 struct MoveFit {
     bool used = false;
@@ -62,34 +70,20 @@ Estimate level_after(const std::vector<double>& s, std::size_t from, std::size_t
     return {m, std::sqrt(var / eff) + 1e-4, {}};
 }
 
-}  // namespace
+// The phase ripple: the pump's line in the first hold.
+Estimate ripple_of(const Record& rec, const std::vector<double>& p_bar) {
+    if (rec.ripple_end <= rec.ripple_start)
+        return Estimate::refuse("the record has no hold to see the ripple in");
+    return fit_ripple({p_bar.data() + rec.ripple_start, rec.ripple_end - rec.ripple_start},
+                      rec.dt_s, 10.0, 60.0)
+        .hz;
+}
 
-Result identify(const Record& rec, const model::ReducedParams& design) {
-    Result out;
-    const std::size_t n = rec.samples;
-    const double dt = rec.dt_s;
-    out.duration_s = static_cast<double>(n) * dt;
-    std::vector<double> p_bar(n);
-    for (std::size_t i = 0; i < n; ++i)
-        p_bar[i] = rec.pressure_pa[i] * 1e-5;
-
-    // Ripple, from the first hold.
-    if (rec.ripple_end > rec.ripple_start) {
-        const RippleFit rf = fit_ripple(
-            {p_bar.data() + rec.ripple_start, rec.ripple_end - rec.ripple_start}, dt, 10.0, 60.0);
-        out.ripple_hz = rf.hz;
-    } else {
-        out.ripple_hz = Estimate::refuse("the record has no hold to see the ripple in");
-    }
-
-    const std::size_t W = std::max<std::size_t>(1, rec.window);
-    const std::vector<double> f = moving_mean(p_bar, W);
-    std::vector<double> s(n);
-    for (std::size_t i = 0; i < n; ++i)
-        s[i] = std::sqrt(std::max(0.0, f[i]));
-
-    // Each move's response: the steady levels, the delay, the lag.
+// Each pulse's and probe's response (fit.hpp): the levels before and after, the delay, the lag.
+std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s,
+                                   std::size_t W) {
     const auto& moves = rec.moves;
+    const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
     for (std::size_t k = 0; k < moves.size(); ++k) {
         const Move& m = moves[k];
@@ -97,171 +91,186 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
         const std::size_t next = k + 1 < moves.size() ? moves[k + 1].start : n;
         if (m.start < 2 * W + 60 || next <= m.end) continue;
         const std::size_t from = m.start - W - 60;
-        fits[k].r = fit_pulse_response({s.data() + from, next - from}, dt, W,
-                                       static_cast<double>(m.start - from) * dt,
-                                       static_cast<double>(m.end - m.start) * dt);
+        fits[k].r = fit_pulse_response({s.data() + from, next - from}, rec.dt_s, W,
+                                       static_cast<double>(m.start - from) * rec.dt_s,
+                                       static_cast<double>(m.end - m.start) * rec.dt_s);
         fits[k].used = fits[k].r.level_after.ok();
     }
+    return fits;
+}
 
-    // Delays per direction: only moves that follow a move the same way (after a reversal the
-    // mount's slack is taken up first, docs/MODEL.md).
+// The delays per direction, from pulses that follow a move the same way (after a reversal the
+// mount's slack is taken up first, docs/MODEL.md), and the lag from every pulse.
+void delays_and_lag(const Record& rec, const std::vector<MoveFit>& fits, Result& out) {
     std::vector<Estimate> delays[2], lags;
-    double lag_p = 0.0;
+    std::vector<double> lag_p;  // the pressure each lag is at, bar
     int prev_dir = 0;
-    for (std::size_t k = 0; k < moves.size(); ++k) {
-        const Move& m = moves[k];
+    for (std::size_t k = 0; k < rec.moves.size(); ++k) {
+        const Move& m = rec.moves[k];
         if (!m.moved) continue;
         const int d = dir_of(m);
         if (fits[k].used && m.kind == MoveKind::pulse) {
             if (d == prev_dir) delays[d > 0 ? 0 : 1].push_back(fits[k].r.delay_s);
             lags.push_back(fits[k].r.lag_s);
-            const double a = fits[k].r.level_before.value, b = fits[k].r.level_after.value;
-            lag_p += 0.5 * (a * a + b * b);
+            const double a = fits[k].r.level_before.value;
+            lag_p.push_back(a * a);
         }
         prev_dir = d;
     }
     out.delay_close_s = weighted_mean(delays[0], "no closing pulse followed another one");
     out.delay_open_s = weighted_mean(delays[1], "no opening pulse followed another one");
+    // Each pulse's lag at its own pressure, brought to their mean pressure (fit.hpp).
+    double at = 0.0;
+    for (const double p : lag_p)
+        at += p / static_cast<double>(lag_p.size());
+    for (std::size_t j = 0; j < lags.size(); ++j) {
+        const double scale = accumulator_lag_factor(at) / accumulator_lag_factor(lag_p[j]);
+        lags[j].value *= scale;
+        lags[j].sd *= scale;
+    }
     out.lag_s = weighted_mean(lags, "no pulse response could be fitted");
-    out.lag_at_bar = lags.empty() ? 0.0 : lag_p / static_cast<double>(lags.size());
+    out.lag_at_bar = at;
+}
 
-    // The steady points, each at the position the moves before it reached.
-    std::vector<Observation> obs;
-    std::size_t stop_index = moves.size();
+struct Steady {
+    std::vector<SteadyPoint> points;
+    std::size_t stop_index = 0;
+    bool reference = false;
+};
+
+// The steady points, each at the angle the moves before it reached; the angle reference's
+// points after the open end stop, if it ran to its end.
+Steady steady_points(const Record& rec, const std::vector<MoveFit>& fits,
+                     const std::vector<double>& s, std::size_t W) {
+    const auto& moves = rec.moves;
+    Steady out;
+    out.stop_index = moves.size();
     for (std::size_t k = 0; k < moves.size(); ++k)
-        if (moves[k].kind == MoveKind::stop) stop_index = k;
-    const bool reference = rec.open_stop_done && stop_index + 1 < moves.size() &&
-                           moves[stop_index + 1].kind == MoveKind::approach;
+        if (moves[k].kind == MoveKind::stop) out.stop_index = k;
+    const std::size_t stop = out.stop_index;
+    out.reference = rec.open_stop_done && stop + 1 < moves.size() &&
+                    moves[stop + 1].kind == MoveKind::approach;
     bool first = true;
     for (std::size_t k = 0; k < moves.size(); ++k) {
         const Move& m = moves[k];
-        const int seg = k > stop_index ? 1 : 0;
-        if (k == stop_index) continue;
+        const int seg = k > stop ? 1 : 0;
+        if (k == stop) continue;
         if (m.kind == MoveKind::approach) {
-            if (!reference) break;
-            const std::size_t next = k + 1 < moves.size() ? moves[k + 1].start : n;
+            if (!out.reference) break;
+            const std::size_t next = k + 1 < moves.size() ? moves[k + 1].start : rec.samples;
             const Estimate e = level_after(s, m.end, next, W);
-            if (e.ok()) obs.push_back({e.value, e.sd, 1, k + 1});
+            if (e.ok()) out.points.push_back({e.value, e.sd, 1, k + 1});
             continue;
         }
-        if (seg == 1 && !reference) break;
+        if (seg == 1 && !out.reference) break;
         if (!fits[k].used) continue;
         if (first && seg == 0) {
-            obs.push_back({fits[k].r.level_before.value, fits[k].r.level_before.sd, 0, k});
+            out.points.push_back({fits[k].r.level_before.value, fits[k].r.level_before.sd, 0, k});
             first = false;
         }
-        obs.push_back({fits[k].r.level_after.value, fits[k].r.level_after.sd, seg, k + 1});
+        out.points.push_back({fits[k].r.level_after.value, fits[k].r.level_after.sd, seg, k + 1});
     }
+    return out;
+}
 
-    const double a_d = design.alpha / kSqrtPaPerSqrtBar;
-    const double x_zero = -design.beta / design.alpha;  // where the return opens: the geometry
-    const double c1c = 0.5 * (rec.c1_bracket_close[0] + rec.c1_bracket_close[1]);
-    const double c1o = 0.5 * (rec.c1_bracket_open[0] + rec.c1_bracket_open[1]);
-    // theta: x0, a, gamma, K_open, c0_close, c0_open [, K_close]
-    const int np = reference ? 7 : 6;
-    auto position = [&](const Eigen::VectorXd& th, const Observation& o) {
-        const double kc = reference ? th(6) : design.km_deg_per_vs;
-        double x = o.segment == 0 ? th(0) : 0.0;  // segment 1 starts at the end stop (0 deg)
-        const std::size_t begin = o.segment == 0 ? 0 : stop_index + 1;
-        for (std::size_t k = begin; k < o.moves_upto; ++k) {
-            const Move& m = moves[k];
-            if (m.kind == MoveKind::stop) continue;
-            if (!m.moved && m.kind != MoveKind::approach) continue;
-            const int d = dir_of(m);
-            const double km = d > 0 ? kc : th(3);
-            const double c0 = d > 0 ? th(4) : th(5);
-            const double drive = std::max(0.0, std::abs(m.voltage_v) - c0);
-            x += d * km * drive * static_cast<double>(m.end - m.start) * dt;  // (16)
-        }
-        return x;
-    };
-    auto residuals = [&](const Eigen::VectorXd& th, Eigen::VectorXd& r) {
-        r.resize(static_cast<Eigen::Index>(obs.size()));
-        for (std::size_t j = 0; j < obs.size(); ++j) {
-            const double x = position(th, obs[j]);
-            const double den = x + th(2);
-            const double model = den > 0.5 ? th(1) * (x - x_zero) / den : 1e3;  // (20)
-            r(static_cast<Eigen::Index>(j)) = (model - obs[j].s) / std::max(obs[j].sd, 2e-3);
-        }
-    };
-    Eigen::VectorXd th0(np), step(np);
-    const double s0 = obs.empty() ? 1.4 : obs.front().s;
-    const double b_d = design.beta / kSqrtPaPerSqrtBar;
-    th0(0) = (b_d - design.gamma_deg * s0) / (s0 - a_d);
-    th0(1) = a_d;
-    th0(2) = design.gamma_deg;
-    th0(3) = design.km_deg_per_vs;
-    th0(4) = 0.9 * c1c;
-    th0(5) = 0.9 * c1o;
-    if (reference) th0(6) = design.km_deg_per_vs;
-    step.head(6) << 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-5;  // the seventh, with the reference, below
-    if (reference) step(6) = 1e-5;
-    const NlsResult fit = gauss_newton(residuals, th0, step.head(np), [&](Eigen::VectorXd& th) {
-        th(3) = std::max(th(3), 1e-3);
-        th(4) = std::clamp(th(4), 0.0, c1c + 0.5);
-        th(5) = std::clamp(th(5), 0.0, c1o + 0.5);
-        if (reference) th(6) = std::max(th(6), 1e-3);
-    }, 200);
+// K_m, c0, alpha, beta, gamma from the map fit, or the reason it could not tell them.
+void map_estimates(const MapFit& map, const model::ReducedParams& design, Result& out) {
+    const NlsResult& fit = map.fit;
     auto est = [&](int j) -> Estimate {
         return {fit.theta(j), std::sqrt(std::max(0.0, fit.covariance(j, j))), {}};
     };
-    out.angle_reference = reference;
-    if (!fit.ok) {
-        const std::string why = "the steady points could not be fitted: " + fit.problem;
+    out.angle_reference = map.reference;
+    std::string why;
+    if (!fit.ok)
+        why = "the steady points could not be fitted: " + fit.problem;
+    else if (map.chi2_per_dof > kMapChi2Max)
+        why = format_chi2(map.chi2_per_dof);
+    if (!why.empty()) {
         out.km_open = out.km_close = out.c0_open = out.c0_close = out.alpha = out.beta =
             out.gamma = Estimate::refuse(why);
-    } else {
-        out.km_open = est(3);
-        out.km_close = reference ? est(6)
-                                 : Estimate{design.km_deg_per_vs, 0.0, {}};
-        out.c0_close = est(4);
-        out.c0_open = est(5);
-        const Estimate a = est(1);
-        out.alpha = {a.value * kSqrtPaPerSqrtBar, a.sd * kSqrtPaPerSqrtBar, {}};
-        out.beta = {-a.value * x_zero * kSqrtPaPerSqrtBar, a.sd * x_zero * kSqrtPaPerSqrtBar, {}};
-        out.gamma = est(2);
-        if (!reference)
-            out.notes.push_back(
-                "no angle reference: K_m, beta and gamma are relative to [design]'s K_m "
-                "(the controllers behave the same; the numbers are not the valve's own)");
+        return;
     }
+    out.km_open = est(3);
+    out.km_close = map.reference ? est(6) : Estimate{design.km_deg_per_vs, 0.0, {}};
+    out.c0_close = est(4);
+    out.c0_open = est(5);
+    const Estimate a = est(1);
+    const double x_zero = map.x_zero_deg;
+    out.alpha = {a.value * kSqrtPaPerSqrtBar, a.sd * kSqrtPaPerSqrtBar, {}};
+    out.beta = {-a.value * x_zero * kSqrtPaPerSqrtBar, a.sd * std::abs(x_zero) * kSqrtPaPerSqrtBar,
+                {}};
+    out.gamma = est(2);
+    if (!map.reference)
+        out.notes.push_back(
+            "no angle reference: K_m, beta and gamma are relative to [design]'s K_m "
+            "(the controllers behave the same; the numbers are not the valve's own)");
+}
 
-    // Breakaway: the bisection's bracket, widened down to c0 where a move just above the
-    // lower end would have been too small to see.
-    auto breakaway = [&](const double* br, const Estimate& c0, const Estimate& km,
-                         int dir) -> Estimate {
-        if (br[1] <= 0.0) return Estimate::refuse("the breakaway probes did not run");
-        double lo = br[0];
-        if (c0.ok() && km.ok() && fit.ok) {
-            // The pressure the probe at `lo` would have moved, had the valve broken away there.
-            for (auto it = moves.rbegin(); it != moves.rend(); ++it) {
-                const Move& m = *it;
-                if (m.kind != MoveKind::probe || dir_of(m) != dir || std::abs(m.voltage_v) != lo)
-                    continue;
-                const double sp = s[m.start], a = fit.theta(1), g = fit.theta(2);
-                const double x = (a * x_zero + sp * g) / (a - sp);  // (20) inverted
-                const double slope_bar_per_deg = 2.0 * sp * a * (g + x_zero) / ((x + g) * (x + g));
-                const double seen = std::abs(slope_bar_per_deg) * km.value *
-                                    std::max(0.0, lo - c0.value) *
-                                    static_cast<double>(m.end - m.start) * dt;
-                if (seen < rec.threshold_bar) lo = std::max(std::min(lo, c0.value), 0.0);
-                break;
-            }
+// Breakaway: the bisection's bracket, widened down to c0 where a move just above the lower end
+// would have been too small to see.
+Estimate breakaway(const Record& rec, const std::vector<double>& s, const MapFit& map,
+                   const double* br, const Estimate& c0, const Estimate& km, int dir) {
+    if (br[1] <= 0.0) return Estimate::refuse("the breakaway probes did not run");
+    double lo = br[0];
+    if (c0.ok() && km.ok() && map.fit.ok) {
+        const double x_zero = map.x_zero_deg;
+        // The pressure the probe at `lo` would have moved, had the valve broken away there.
+        for (auto it = rec.moves.rbegin(); it != rec.moves.rend(); ++it) {
+            const Move& m = *it;
+            if (m.kind != MoveKind::probe || dir_of(m) != dir || std::abs(m.voltage_v) != lo)
+                continue;
+            const double sp = s[m.start], a = map.fit.theta(1), g = map.fit.theta(2);
+            const double x = (a * x_zero + sp * g) / (a - sp);  // (20) inverted
+            const double slope_bar_per_deg = 2.0 * sp * a * (g + x_zero) / ((x + g) * (x + g));
+            const double seen = std::abs(slope_bar_per_deg) * km.value *
+                                std::max(0.0, lo - c0.value) *
+                                static_cast<double>(m.end - m.start) * rec.dt_s;
+            if (seen < rec.threshold_bar) lo = std::max(std::min(lo, c0.value), 0.0);
+            break;
         }
-        const double hi = br[1];
-        return {0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
-    };
-    out.c1_close = breakaway(rec.c1_bracket_close, out.c0_close, out.km_close, 1);
-    out.c1_open = breakaway(rec.c1_bracket_open, out.c0_open, out.km_open, -1);
-
-    // Theorem 2 for the larger delay, and the tuned paper-smc gains (E h_max = 1/e).
-    if (out.delay_open_s.ok() || out.delay_close_s.ok()) {
-        double h = 0.0;
-        for (const Estimate* e : {&out.delay_open_s, &out.delay_close_s})
-            if (e->ok()) h = std::max(h, e->value + 2.0 * e->sd);
-        out.e_max = control::e_max_theorem2(h);
-        out.suggested = {control::fastest_decay_gain(h), kPaperA, h};
     }
+    const double hi = br[1];
+    return {0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
+}
+
+// Theorem 2 for the larger delay, and the tuned paper-smc gains (E h_max = 1/e).
+void suggest(Result& out) {
+    if (!out.delay_open_s.ok() && !out.delay_close_s.ok()) return;
+    double h = 0.0;
+    for (const Estimate* e : {&out.delay_open_s, &out.delay_close_s})
+        if (e->ok()) h = std::max(h, e->value + 2.0 * e->sd);
+    out.e_max = control::e_max_theorem2(h);
+    out.suggested = {control::fastest_decay_gain(h), kPaperA, h};
+}
+
+}  // namespace
+
+Result identify(const Record& rec, const model::ReducedParams& design) {
+    Result out;
+    const std::size_t n = rec.samples;
+    out.duration_s = static_cast<double>(n) * rec.dt_s;
+    std::vector<double> p_bar(n);
+    for (std::size_t i = 0; i < n; ++i)
+        p_bar[i] = rec.pressure_pa[i] * 1e-5;
+    out.ripple_hz = ripple_of(rec, p_bar);
+
+    const std::size_t W = std::max<std::size_t>(1, rec.window);
+    const std::vector<double> f = moving_mean(p_bar, W);
+    std::vector<double> s(n);
+    for (std::size_t i = 0; i < n; ++i)
+        s[i] = std::sqrt(std::max(0.0, f[i]));
+
+    const std::vector<MoveFit> fits = fit_responses(rec, s, W);
+    delays_and_lag(rec, fits, out);
+    const Steady steady = steady_points(rec, fits, s, W);
+    const double c1c = 0.5 * (rec.c1_bracket_close[0] + rec.c1_bracket_close[1]);
+    const double c1o = 0.5 * (rec.c1_bracket_open[0] + rec.c1_bracket_open[1]);
+    const MapFit map =
+        fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
+    map_estimates(map, design, out);
+    out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);
+    out.c1_open = breakaway(rec, s, map, rec.c1_bracket_open, out.c0_open, out.km_open, -1);
+    suggest(out);
     return out;
 }
 

@@ -11,6 +11,8 @@ constexpr double kStopLowBar = 0.3;  // the pressure is gone: the valve is past 
 constexpr double kBarPerPa = 1e-5;
 constexpr double kSettleS = 1.0;  // after the boom opens, before the ripple hold
 constexpr double kFineMoveBar = 0.3;  // the largest move a fine breakaway probe may make
+constexpr double kSettleLookS = 0.3;  // a probe starts once the pressure moved less than ...
+constexpr int kSettleMaxWaits = 10;   // ... a quarter of the threshold over this, or 3 s passed
 int side(int dir) {
     return dir > 0 ? 0 : 1;
 }
@@ -164,6 +166,7 @@ void Sequence::reset(double) {
     fine_done_[0] = fine_done_[1] = false;
     until_ = drive_end_ = 0;
     open_ended_ = evaluate_ = false;
+    settle_waits_ = 0;
     enter(Phase::ripple, 0);
     state_.store(RunState::running, std::memory_order_release);
 }
@@ -327,8 +330,25 @@ void Sequence::enter(Phase ph, std::size_t i) {
     going_ = 1;
 }
 
+bool Sequence::settle_first(std::size_t i) {
+    // A probe is judged by the change over its hold: the tail of the move before it (the
+    // accumulator's lag, up to a few tenths of a second) must be over first, or a probe that did
+    // not move reads as one that did and the bisection runs below c1.
+    const Phase ph = phase();
+    const bool probing = ph == Phase::breakaway_close || ph == Phase::breakaway_open ||
+                         ph == Phase::breakaway_fine_close || ph == Phase::breakaway_fine_open;
+    const std::size_t look = samples_for(kSettleLookS);
+    if (!probing || i < look + rec_.window || settle_waits_ >= kSettleMaxWaits) return false;
+    if (std::abs(mean_bar(i) - mean_bar(i - look)) < 0.25 * rec_.threshold_bar) return false;
+    ++settle_waits_;
+    begin(0.0, 0, look, MoveKind::pulse);
+    return true;
+}
+
 void Sequence::next_op(std::size_t i) {
     evaluate_last(i);
+    if (state_.load(std::memory_order_relaxed) == RunState::running && settle_first(i)) return;
+    settle_waits_ = 0;
     while (state_.load(std::memory_order_relaxed) == RunState::running) {
         if (plan(i)) return;
         Phase next = Phase::done;

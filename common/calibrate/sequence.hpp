@@ -119,6 +119,7 @@ class Sequence final : public control::Controller {
     // The current operation: drive `u` until `drive_end`, then 0 V until `until`.
     void begin(double u_v, std::size_t drive_n, std::size_t hold_n, MoveKind kind);
     void next_op(std::size_t i);
+    bool settle_first(std::size_t i);
     bool plan(std::size_t i);
     void enter(Phase ph, std::size_t i);
     bool plan_breakaway(std::size_t i, int dir);
@@ -154,6 +155,7 @@ class Sequence final : public control::Controller {
     std::atomic<AbortReason> reason_{AbortReason::none};
     std::atomic<std::size_t> n_{0};
     bool armed_ = false;
+    int settle_waits_ = 0;        // holds added before the next probe, until the pressure is still
     double last_u_ = 0.0;         // the voltage held since the last update
     std::size_t ripple_start_ = 0;
 

@@ -1,0 +1,37 @@
+// The map fit of the commissioning sequence (docs/CALIBRATE.md): every steady point of the record
+// at the angle the moves before it reached (16), through (20), one Gauss-Newton fit of K_m and c0
+// per direction and alpha, beta, gamma, started from a few K_m so that a valve far from [design]
+// does not end in another minimum, refused when it does not explain the points.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "calibrate/fit.hpp"
+#include "calibrate/sequence.hpp"
+#include "model/plant_params.hpp"
+
+namespace sprayd::calibrate {
+
+/// One steady level of sqrt(pressure) and the moves that put the valve there.
+struct SteadyPoint {
+    double s = 0.0;  // sqrt(bar), steady
+    double sd = 0.0;
+    int segment = 0;             // 0: before the angle reference, 1: after it
+    std::size_t moves_upto = 0;  // the angle sums the moves [segment start, moves_upto)
+};
+
+struct MapFit {
+    bool reference = false;  // the angle reference ran: K_m closing is fitted, not [design]'s
+    NlsResult fit;           // theta: x0, a, gamma, K_open, c0_close, c0_open [, K_close]
+    double x_zero_deg = 0.0;  // where the return opens (-beta/alpha of [design])
+    double chi2_per_dof = 0.0;
+};
+
+/// The fit of `points` (SteadyPoint::moves_upto indexes rec.moves). `c1_close_v`, `c1_open_v`
+/// bound c0 from above.
+MapFit fit_map(const Record& rec, const std::vector<SteadyPoint>& points, bool reference,
+               std::size_t stop_index, const model::ReducedParams& design, double c1_close_v,
+               double c1_open_v);
+
+}  // namespace sprayd::calibrate
