@@ -90,6 +90,7 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
     cp.open_stop = o.open_stop;
     const auto plants = sim::population_plants(o.first + o.plants, o.seed);
     std::vector<std::vector<double>> errors(std::size(kFields));
+    std::vector<std::vector<double>> z(std::size(kFields));  // |error| / sd
     int done = 0, within_all = 0;
     Steps ident_total, table_total;
     if (!o.json) {
@@ -136,6 +137,7 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
                     const double err = f.absolute_ms ? (e.value - t.value) * 1000.0
                                                      : 100.0 * (e.value - t.value) / t.value;
                     errors[k].push_back(err);
+                    if (e.sd > 0.0) z[k].push_back(std::abs(e.value - t.value) / e.sd);
                     all = all && std::abs(err) <= (f.absolute_ms ? 10.0 : 5.0);
                     std::snprintf(b, sizeof b, " %+.1f%s |", err, f.absolute_ms ? " ms" : " %");
                     row[f.key] = {{"value", e.value}, {"sd", e.sd}, {"truth", t.value}, {"error", err}};
@@ -171,7 +173,9 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
         std::fflush(stdout);
     }
     json summary = {{"plants", o.plants}, {"done", done}, {"all_within_goal", within_all}};
-    if (!o.json) std::printf("\n| estimate | goal | within | max abs error | mean abs error |\n|---|---|---|---|---|\n");
+    if (!o.json)
+        std::printf("\n| estimate | goal | within | max abs error | mean abs error | error within 2 sd "
+                    "| within 3 sd |\n|---|---|---|---|---|---|---|\n");
     for (std::size_t k = 0; k < std::size(kFields); ++k) {
         const auto& v = errors[k];
         const double goal = kFields[k].absolute_ms ? 10.0 : 5.0;
@@ -183,11 +187,15 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
             sum += std::abs(e);
         }
         const double mean = v.empty() ? 0.0 : sum / static_cast<double>(v.size());
-        summary[kFields[k].key] = {{"within", within}, {"of", v.size()}, {"max_abs", mx}, {"mean_abs", mean}};
+        const auto z2 = std::count_if(z[k].begin(), z[k].end(), [](double x) { return x <= 2.0; });
+        const auto z3 = std::count_if(z[k].begin(), z[k].end(), [](double x) { return x <= 3.0; });
+        summary[kFields[k].key] = {{"within", within}, {"of", v.size()}, {"max_abs", mx},
+                                   {"mean_abs", mean}, {"within_2sd", z2}, {"within_3sd", z3}};
         if (!o.json)
-            std::printf("| %s | %s | %d/%zu | %.2f%s | %.2f%s |\n", kFields[k].key,
+            std::printf("| %s | %s | %d/%zu | %.2f%s | %.2f%s | %ld/%zu | %ld/%zu |\n", kFields[k].key,
                         kFields[k].absolute_ms ? "10 ms" : "5 %", within, v.size(), mx,
-                        kFields[k].absolute_ms ? " ms" : " %", mean, kFields[k].absolute_ms ? " ms" : " %");
+                        kFields[k].absolute_ms ? " ms" : " %", mean, kFields[k].absolute_ms ? " ms" : " %",
+                        static_cast<long>(z2), z[k].size(), static_cast<long>(z3), z[k].size());
     }
     if (o.control) {
         summary["steps"] = {{"identified_settled", ident_total.settled}, {"table2_settled", table_total.settled},

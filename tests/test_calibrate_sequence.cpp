@@ -7,6 +7,7 @@
 
 #include "calibrate/sim_run.hpp"
 #include "model/evaluation_model.hpp"
+#include "sim/control_benchmark.hpp"
 
 using namespace sprayd;
 using calibrate::Estimate;
@@ -53,6 +54,35 @@ TEST(CalibrateSequence, MeasuresTheTableIIPlant) {
     // Theorem 2 for the larger delay (0.23 s and its uncertainty): E < pi / (2 h) = 6.8.
     EXPECT_NEAR(run.result.e_max, 6.8, 0.1);
     EXPECT_NEAR(run.result.suggested.hhat_s, 0.23, 0.01);
+}
+
+// The error an estimate makes, in its own sds: two or three of them are a fair margin.
+static void expect_honest(const Estimate& e, const Estimate& truth, const char* what) {
+    ASSERT_TRUE(e.ok()) << what << ": " << e.refused;
+    EXPECT_LE(std::abs(e.value - truth.value), 3.0 * e.sd)
+        << what << " = " << e.value << " +- " << e.sd << ", truth " << truth.value;
+}
+
+TEST(CalibrateSequence, AFastStickyValveIsMeasuredWithHonestSds) {
+    // The population's plant 17 of seed 1: K_m x1.38, the dead zone x1.16, a breakaway twice the
+    // running friction. Its short pulses lose travel to the motor's lags: counted as K_m (u - c0)
+    // T alone, K_m and c0 came out 5 % high with sds of a tenth of that.
+    const auto plants = sim::population_plants(18, 1);
+    const model::PlantParams plant = sim::population_params(plants[17], model::PlantParams{});
+    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
+    expect_all(run.result, t);
+    const auto& r = run.result;
+    expect_honest(r.km_close, t.km_close, "km_close");
+    expect_honest(r.km_open, t.km_open, "km_open");
+    expect_honest(r.c0_close, t.c0_close, "c0_close");
+    expect_honest(r.c0_open, t.c0_open, "c0_open");
+    expect_honest(r.c1_close, t.c1_close, "c1_close");
+    expect_honest(r.c1_open, t.c1_open, "c1_open");
+    expect_honest(r.delay_close_s, t.delay_close_s, "delay_close_s");
+    expect_honest(r.delay_open_s, t.delay_open_s, "delay_open_s");
+    expect_honest(r.alpha, t.alpha, "alpha");
 }
 
 TEST(CalibrateSequence, MeasuresAPerturbedValveAndMount) {

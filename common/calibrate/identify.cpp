@@ -19,6 +19,12 @@ constexpr double kPaperA = 10.0;                          // the attraction rate
 // slipped) and its numbers are not presented as measured.
 constexpr double kMapChi2Max = 400.0;
 
+// The reduced model's own error, added to the fits' sds (add_model_allowance).
+constexpr double kAllowanceValve = 0.003;    // K_m and c0, relative
+constexpr double kAllowanceDelayS = 0.0015;  // the delays
+constexpr double kAllowanceMap = 0.015;      // alpha, beta, gamma, relative
+constexpr double kAllowanceLag = 0.06;       // the accumulator's lag, relative
+
 std::string format_chi2(double chi2) {
     char b[200];
     std::snprintf(b, sizeof b,
@@ -233,6 +239,23 @@ Estimate breakaway(const Record& rec, const std::vector<double>& s, const MapFit
     return {0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
 }
 
+// The fits' sds cover the noise of the record, not the reduced model's own error against the
+// circuit (16)-(20): that is added to each, as measured on the population's plants
+// (docs/BENCHMARKS.md, Calibration), so that two sds are a fair margin.
+void add_model_allowance(Result& out) {
+    auto widen = [](Estimate& e, double relative, double absolute) {
+        if (!e.ok()) return;
+        e.sd = std::hypot(e.sd, relative * std::abs(e.value), absolute);
+    };
+    for (Estimate* e : {&out.km_open, &out.km_close, &out.c0_open, &out.c0_close})
+        widen(*e, kAllowanceValve, 0.0);
+    for (Estimate* e : {&out.delay_open_s, &out.delay_close_s})
+        widen(*e, 0.0, kAllowanceDelayS);
+    for (Estimate* e : {&out.alpha, &out.beta, &out.gamma})
+        widen(*e, kAllowanceMap, 0.0);
+    widen(out.lag_s, kAllowanceLag, 0.0);
+}
+
 // Theorem 2 for the larger delay, and the tuned paper-smc gains (E h_max = 1/e).
 void suggest(Result& out) {
     if (!out.delay_open_s.ok() && !out.delay_close_s.ok()) return;
@@ -270,6 +293,7 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
     map_estimates(map, design, out);
     out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);
     out.c1_open = breakaway(rec, s, map, rec.c1_bracket_open, out.c0_open, out.km_open, -1);
+    add_model_allowance(out);
     suggest(out);
     return out;
 }

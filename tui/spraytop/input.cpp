@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "calibrate_keys.hpp"
 #include "number.hpp"
 #include "wording.hpp"
 
@@ -277,6 +278,7 @@ std::string describe(const json& r, const Units& u) {
     }
     if (cls == "set_controller") return "controller " + str(r, "name");
     if (cls == "job") return str(r, "action") == "stop" ? "job stop" : "job start";
+    if (cls == "calibrate") return "calibrate " + str(r, "action");
     return cls;
 }
 
@@ -289,6 +291,7 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
         return {};
     }
     if (ui.gains.open) return gains_key(ui, model, key, now);
+    if (ui.calibrate.open) return calibrate_key(ui, model, key, now);
     if (ui.entry != Entry::none) return entry_key(ui, key, now);
 
     switch (key) {
@@ -375,6 +378,9 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
             return {};
         case 'j':
             return job_key(ui, model, now);
+        case kCalibrateKey:
+            open_calibrate(ui);
+            return {};
         case key::escape:
             ui.message.clear();  // nothing to cancel here: Esc only clears the message line
             return {};
@@ -416,6 +422,7 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
     const double now_s = now.monotonic_s;
     const std::string cls = str(request, "class");
     const std::string what = describe(request, ui.units);
+    if (cls == "calibrate") return calibrate_reply(ui, model, request, reply, now);
     if (str(reply, "class") == "error") {
         const std::string code = str(reply, "code");
         // In the words sprayctl shows: "pressure 9 bar is outside ...", not the JSON field.
@@ -499,6 +506,10 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
 
 void handle_not_sent(Ui& ui, const json& request, const std::string& why, double now_s) {
     if (str(request, "class") == "set_gains") ui.gains.waiting = false;
+    if (str(request, "class") == "calibrate") {
+        ui.calibrate.waiting = false;
+        ui.calibrate.problem = "calibrate " + str(request, "action") + " not sent: " + why;
+    }
     say(ui, Tone::error, describe(request, ui.units) + " not sent: " + why, now_s);
 }
 

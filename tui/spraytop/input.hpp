@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate_ui.hpp"
 #include "model.hpp"
 #include "units.hpp"
 
@@ -55,6 +56,7 @@ struct Ui {
     Entry entry = Entry::none;
     std::string entry_text;
     GainsEditor gains;
+    CalibrateUi calibrate;  // the calibration screen (calibrate_keys.hpp)
     std::string message;
     Tone tone = Tone::info;
     double message_s = -1e9;  // when the message was set (steady clock)

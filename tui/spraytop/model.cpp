@@ -262,6 +262,7 @@ void apply_limits(Limits& l, const json& status) {
 }
 
 void apply_status(Model& model, const json& s, const Now& now) {
+    if (const auto c = s.find("calibration"); c != s.end()) model.calibration = *c;
     change_mode(model, text(s, "mode", model.mode), now);
     model.regulating = boolean(s, "regulating", model.regulating);
     model.pressure_bar = number(s, "pressure_bar", model.pressure_bar);

@@ -89,7 +89,8 @@ struct Model {
     // The banner.
     std::string release, plant, user;
     bool writable = true;
-    bool refused_as_read_only = false;  // a write came back not_authorized
+    bool refused_as_read_only = false;
+    nlohmann::json calibration;  // status.calibration as sprayd sends it (calibrate_keys.hpp)  // a write came back not_authorized
 
     // The newest status and samples.
     bool have_status = false;

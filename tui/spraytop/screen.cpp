@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "calibrate_screen.hpp"
 #include "plot.hpp"
 
 namespace sprayd::spraytop {
@@ -308,6 +309,8 @@ void key_bar(Frame& f, const Model& m, const Ui& ui) {
                 {"Bksp", "Delete"},
                 {"Enter", "Send"},
                 {"Esc", "Close"}};
+    } else if (ui.calibrate.open) {
+        keys = calibrate_key_bar(m, ui);
     } else if (ui.entry != Entry::none) {
         keys = {{"0-9.", "Type"}, {"Bksp", "Delete"}, {"Enter", "Send"}, {"Esc", "Cancel"}};
     } else {
@@ -320,6 +323,7 @@ void key_bar(Frame& f, const Model& m, const Ui& ui) {
         keys.push_back({"j", m.job ? "Stop job" : "Job"});
         keys.push_back({"g", "Gains"});
         keys.push_back({"q", "Quit"});
+        keys.push_back({"C", "Calibrate"});
         if (!m.alarms.empty()) keys.push_back({"Space", "Ack"});
         keys.push_back({"v", "Span"});
         keys.push_back({"u", "Units"});
@@ -723,6 +727,7 @@ void help_screen(Frame& f, int top, int bottom_row) {
         {"↑ ↓", "manual mode: jog the valve closed (more pressure) or open"},
         {"1-9  a  n", "open or close that section; a: all open, n: all closed"},
         {"g", "gains editor with the stability bound; asks before forcing"},
+        {"C", "calibrate the valve: start (asks first), watch, keep or discard"},
         {"v Tab  u", "plot span 10 s, 60 s, 10 min; units metric, us, imperial"},
         {"j", "start a job (area and volume); j twice stops the running one"},
         {"Space", "acknowledge the alarms; they stay listed until they clear"},
@@ -804,6 +809,7 @@ Frame render(const Model& m, const Ui& ui, int width, int height) {
     plot_box(f, m, ui, left, body_top, width - left, top_rows);
     events_box(f, m, ui, body_top + top_rows, events);
     if (ui.gains.open) gains_editor(f, m, ui, left, body_top, width - left, top_rows);
+    if (ui.calibrate.open) calibrate_screen(f, m, ui, 0, body_top, width, height - 1 - body_top);
     if (ui.help) help_screen(f, 1, height - 1);
     return f;
 }
