@@ -59,8 +59,8 @@ TEST(CalibrateScreen, EscAbortsARunningOneAndOtherKeysDoNothing) {
     const Now now{};
     handle_key(ui, m, kCalibrateKey, now);
     const std::string screen = render(m, ui, 80, 24).text();
-    for (const char* want : {"phase speed", " 38 %", "measuring: pulses at two voltages",
-                             "Esc Abort calibration"})
+    for (const char* want :
+         {"phase speed", " 38 %", "measuring: pulses at two voltages", "Esc Abort calibration"})
         EXPECT_NE(screen.find(want), std::string::npos) << want << "\n" << screen;
     EXPECT_TRUE(handle_key(ui, m, 'q', now).empty());
     EXPECT_FALSE(ui.quit) << "q must not leave a running calibration unwatched";
@@ -98,12 +98,15 @@ TEST(CalibrateScreen, AResultBesideTheDesignWithItsSdAndRefusalsIsKeptWithY) {
     const auto sent = handle_key(ui, m, 'y', now);
     ASSERT_EQ(sent.size(), 1u);
     EXPECT_EQ(sent[0], (json{{"class", "calibrate"}, {"action", "confirm"}}));
-    handle_reply(ui, m, sent[0],
-                 {{"class", "calibrate"}, {"ok", true}, {"stored", "/var/lib/sprayd/calibration.toml"},
-                  {"takes_effect", "at the next start of sprayd"},
-                  {"calibration", {{"when", "2026-12-17T12:00:00Z"}, {"by", "root"},
-                                   {"values", pending_result()}}}},
-                 now);
+    handle_reply(
+        ui, m, sent[0],
+        {{"class", "calibrate"},
+         {"ok", true},
+         {"stored", "/var/lib/sprayd/calibration.toml"},
+         {"takes_effect", "at the next start of sprayd"},
+         {"calibration",
+          {{"when", "2026-12-17T12:00:00Z"}, {"by", "root"}, {"values", pending_result()}}}},
+        now);
     EXPECT_FALSE(calibrate_pending(m));
     const std::string after = render(m, ui, 80, 24).text();
     EXPECT_NE(after.find("kept in /var/lib/sprayd/calibration.toml"), std::string::npos) << after;
@@ -124,7 +127,8 @@ TEST(CalibrateScreen, DiscardAndTheDaemonsRefusalAreShownOnTheScreen) {
     const auto start = handle_key(ui, m, 'y', now);
     ASSERT_EQ(start.size(), 1u);
     handle_reply(ui, m, start[0],
-                 {{"class", "error"}, {"code", "wrong_mode"},
+                 {{"class", "error"},
+                  {"code", "wrong_mode"},
                   {"message", "the pressure 0.4 bar is outside [calibrate]'s 1 to 5 bar"}},
                  now);
     const std::string text = render(m, ui, 80, 24).text();

@@ -42,7 +42,8 @@ class Tmux {
   public:
     Tmux(const std::string& socket, int width, int height) : dir_(sprayd::test::make_temp_dir()) {
         const std::string command = "env LANG=C.UTF-8 LC_ALL=C.UTF-8 TZ=UTC " SPRAYD_BIN_DIR
-                                    "/spraytop --socket " + socket + " 2>" + dir_ + "/top.err";
+                                    "/spraytop --socket " +
+                                    socket + " 2>" + dir_ + "/top.err";
         if (run({"new-session", "-d", "-s", "top", "-x", std::to_string(width), "-y",
                  std::to_string(height), command}) != 0)
             throw std::runtime_error("tmux new-session failed");
@@ -128,10 +129,10 @@ TEST(CalibrateSpraytopE2E, StartedFromTheScreenShowsProgressResultsAndKeepsThem)
     t.key("y");
     ASSERT_TRUE(t.shows({"kept in ", "calibration.toml", "stored ", "by "}));
     std::string out, err;
-    ASSERT_EQ(run_command({SPRAYD_BIN_DIR "/sprayctl", "--socket", d.socket(), "calibrate",
-                           "--show"},
-                          &out, &err, d.dir()),
-              0)
+    ASSERT_EQ(
+        run_command({SPRAYD_BIN_DIR "/sprayctl", "--socket", d.socket(), "calibrate", "--show"},
+                    &out, &err, d.dir()),
+        0)
         << err;
     EXPECT_NE(out.find("km_close"), std::string::npos) << out;
     EXPECT_NE(out.find(shown), std::string::npos) << out;

@@ -86,8 +86,7 @@ Estimate ripple_of(const Record& rec, const std::vector<double>& p_bar) {
 }
 
 // Each pulse's and probe's response (fit.hpp): the levels before and after, the delay, the lag.
-std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s,
-                                   std::size_t W) {
+std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s, std::size_t W) {
     const auto& moves = rec.moves;
     const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
@@ -154,8 +153,8 @@ Steady steady_points(const Record& rec, const std::vector<MoveFit>& fits,
     for (std::size_t k = 0; k < moves.size(); ++k)
         if (moves[k].kind == MoveKind::stop) out.stop_index = k;
     const std::size_t stop = out.stop_index;
-    out.reference = rec.open_stop_done && stop + 1 < moves.size() &&
-                    moves[stop + 1].kind == MoveKind::approach;
+    out.reference =
+        rec.open_stop_done && stop + 1 < moves.size() && moves[stop + 1].kind == MoveKind::approach;
     bool first = true;
     for (std::size_t k = 0; k < moves.size(); ++k) {
         const Move& m = moves[k];
@@ -192,8 +191,8 @@ void map_estimates(const MapFit& map, const model::ReducedParams& design, Result
     else if (map.chi2_per_dof > kMapChi2Max)
         why = format_chi2(map.chi2_per_dof);
     if (!why.empty()) {
-        out.km_open = out.km_close = out.c0_open = out.c0_close = out.alpha = out.beta =
-            out.gamma = Estimate::refuse(why);
+        out.km_open = out.km_close = out.c0_open = out.c0_close = out.alpha = out.beta = out.gamma =
+            Estimate::refuse(why);
         return;
     }
     out.km_open = est(3);
@@ -203,8 +202,8 @@ void map_estimates(const MapFit& map, const model::ReducedParams& design, Result
     const Estimate a = est(1);
     const double x_zero = map.x_zero_deg;
     out.alpha = {a.value * kSqrtPaPerSqrtBar, a.sd * kSqrtPaPerSqrtBar, {}};
-    out.beta = {-a.value * x_zero * kSqrtPaPerSqrtBar, a.sd * std::abs(x_zero) * kSqrtPaPerSqrtBar,
-                {}};
+    out.beta = {
+        -a.value * x_zero * kSqrtPaPerSqrtBar, a.sd * std::abs(x_zero) * kSqrtPaPerSqrtBar, {}};
     out.gamma = est(2);
     if (!map.reference)
         out.notes.push_back(

@@ -10,7 +10,7 @@ namespace sprayd::calibrate {
 namespace {
 
 constexpr double kSqrtPaPerSqrtBar = 316.22776601683796;  // sqrt(1e5)
-constexpr double kStartScales[] = {1.0, 0.5, 2.0};       // K_m starts: the population's range
+constexpr double kStartScales[] = {1.0, 0.5, 2.0};        // K_m starts: the population's range
 
 int dir_of(const Move& m) {
     return m.voltage_v > 0 ? 1 : -1;
@@ -24,7 +24,8 @@ struct MotorLag {
         const model::MotorParams m;
         const double R = m.resistance_ohm, Bl = m.torque_constant_nm_per_a;
         electrical_s = m.inductance_h / R;
-        const double km_deg = Bl / (R * m.viscous_nm_s_per_rad + Bl * Bl) * 180.0 / std::numbers::pi;
+        const double km_deg =
+            Bl / (R * m.viscous_nm_s_per_rad + Bl * Bl) * 180.0 / std::numbers::pi;
         per_km = m.inertia_kg_m2 / (m.viscous_nm_s_per_rad + Bl * Bl / R) / km_deg;
     }
 };
@@ -91,8 +92,9 @@ MapFit fit_map(const Record& rec, const std::vector<SteadyPoint>& points, bool r
     MapFit out;
     out.reference = reference;
     out.x_zero_deg = -design.beta / design.alpha;  // where the return opens: the geometry
-    const Problem problem{rec,          points,        reference, stop_index,
-                          design.km_deg_per_vs, out.x_zero_deg, c1_close_v, c1_open_v};
+    const Problem problem{
+        rec,        points,   reference, stop_index, design.km_deg_per_vs, out.x_zero_deg,
+        c1_close_v, c1_open_v};
     const int np = reference ? 7 : 6;
     const double a_d = design.alpha / kSqrtPaPerSqrtBar;
     const double b_d = design.beta / kSqrtPaPerSqrtBar;

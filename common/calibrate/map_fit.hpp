@@ -22,8 +22,8 @@ struct SteadyPoint {
 };
 
 struct MapFit {
-    bool reference = false;  // the angle reference ran: K_m closing is fitted, not [design]'s
-    NlsResult fit;           // theta: x0, a, gamma, K_open, c0_close, c0_open [, K_close]
+    bool reference = false;   // the angle reference ran: K_m closing is fitted, not [design]'s
+    NlsResult fit;            // theta: x0, a, gamma, K_open, c0_close, c0_open [, K_close]
     double x_zero_deg = 0.0;  // where the return opens (-beta/alpha of [design])
     double chi2_per_dof = 0.0;
 };

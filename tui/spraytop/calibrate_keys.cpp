@@ -119,8 +119,8 @@ void calibrate_reply(Ui& ui, Model& model, const json& req, const json& reply, c
     } else if (action == "confirm") {
         cal.erase("pending");
         if (reply.contains("calibration")) cal["stored"] = reply["calibration"];
-        c.note = "kept in " + str(reply, "stored") + "; it takes effect " +
-                 str(reply, "takes_effect");
+        c.note =
+            "kept in " + str(reply, "stored") + "; it takes effect " + str(reply, "takes_effect");
     } else if (action == "discard") {
         cal.erase("pending");
         c.note = "discarded: [design] and the stored calibration are unchanged";

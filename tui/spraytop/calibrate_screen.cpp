@@ -20,12 +20,18 @@ struct Row {
     const char* design_key;
 };
 constexpr Row kRows[] = {
-    {"km_close", "deg/(V s)", "km_deg_per_vs"}, {"km_open", "deg/(V s)", "km_deg_per_vs"},
-    {"c0_close", "V", "c0_v"},                  {"c1_close", "V", "c1_v"},
-    {"c0_open", "V", "c0_v"},                   {"c1_open", "V", "c1_v"},
-    {"delay_close_s", "s", "delay_closing_s"},  {"delay_open_s", "s", "delay_opening_s"},
-    {"lag_s", "s", nullptr},                    {"alpha", "sqrt(Pa)", "alpha"},
-    {"beta", "sqrt(Pa) deg", "beta"},           {"gamma", "deg", "gamma_deg"},
+    {"km_close", "deg/(V s)", "km_deg_per_vs"},
+    {"km_open", "deg/(V s)", "km_deg_per_vs"},
+    {"c0_close", "V", "c0_v"},
+    {"c1_close", "V", "c1_v"},
+    {"c0_open", "V", "c0_v"},
+    {"c1_open", "V", "c1_v"},
+    {"delay_close_s", "s", "delay_closing_s"},
+    {"delay_open_s", "s", "delay_opening_s"},
+    {"lag_s", "s", nullptr},
+    {"alpha", "sqrt(Pa)", "alpha"},
+    {"beta", "sqrt(Pa) deg", "beta"},
+    {"gamma", "deg", "gamma_deg"},
     {"ripple_hz", "Hz", nullptr},
 };
 
@@ -73,8 +79,8 @@ void progress(Area& a, const json& cal, const Model& m, const Units& u) {
 void results(Area& a, const json& r, const json& design, const std::string& title) {
     a.line(title, Role::title);
     if (a.row <= a.last)
-        a.f.put(a.left, a.row++, format("%-14s %11s %10s %11s  %s", "", "measured", "sd",
-                                        "design", "unit"),
+        a.f.put(a.left, a.row++,
+                format("%-14s %11s %10s %11s  %s", "", "measured", "sd", "design", "unit"),
                 Role::label, a.right);
     const json refused = r.value("refused", json::object());
     for (const Row& row : kRows) {
@@ -84,8 +90,7 @@ void results(Area& a, const json& r, const json& design, const std::string& titl
                                   : "";
         const int x = a.f.put(a.left, a.row, format("%-14s", row.key), Role::label, a.right);
         if (r.contains(row.key) && r[row.key].is_number()) {
-            a.f.put(x + 1,
-                    a.row,
+            a.f.put(x + 1, a.row,
                     format("%11.5g %10.3g %11s  %s", num(r, row.key),
                            num(r, (std::string(row.key) + "_sd").c_str()), d.c_str(), row.unit),
                     Role::value, a.right);
@@ -110,10 +115,11 @@ void idle(Area& a, const json& cal, const CalibrateUi& c) {
     if (const std::string o = str(cal, "outcome"); !o.empty())
         a.line("last run: " + o, Role::normal);
     if (c.confirm_start) {
-        a.line("Start a calibration? The boom must be open and the pressure steady within "
-               "[calibrate]'s limits: the valve will move, the pressure will change, for up "
-               "to 2 minutes.",
-               Role::alarm);
+        a.line(
+            "Start a calibration? The boom must be open and the pressure steady within "
+            "[calibrate]'s limits: the valve will move, the pressure will change, for up "
+            "to 2 minutes.",
+            Role::alarm);
         a.line("y: start    n or Esc: back", Role::alarm);
         return;
     }
@@ -128,9 +134,10 @@ void idle(Area& a, const json& cal, const CalibrateUi& c) {
                        num(cal["pending"], "duration_s")));
         return;
     }
-    a.line("Enter starts a calibration: sprayd measures the valve and the circuit with the "
-           "boom open (docs/CALIBRATE.md).",
-           Role::normal);
+    a.line(
+        "Enter starts a calibration: sprayd measures the valve and the circuit with the "
+        "boom open (docs/CALIBRATE.md).",
+        Role::normal);
     if (cal.contains("stored") && cal["stored"].is_object()) {
         const json& s = cal["stored"];
         results(a, s.value("values", json::object()), design,
