@@ -108,10 +108,13 @@ void HistoryBridge::set_soft_alarm(std::size_t i, bool on, const std::string& me
     a.active = on;
     if (on) a.since_s = t_s;
     const std::int64_t t = clock_.ms(t_s);
+    const log::Fields fields{{"SPRAYD_EVENT", "alarm"},
+                             {"SPRAYD_ALARM", a.code},
+                             {"SPRAYD_ALARM_STATE", on ? "raised" : "cleared"}};
     if (on)
-        log::warning(std::string("alarm ") + a.code + ": " + message);
+        log::warning(std::string("alarm ") + a.code + ": " + message, fields);
     else
-        log::notice(std::string("alarm ") + a.code + " cleared");
+        log::notice(std::string("alarm ") + a.code + " cleared", fields);
     to_watchers_.push_back({{"class", "alarm"},
                             {"code", a.code},
                             {"state", on ? "raised" : "cleared"},
@@ -198,7 +201,8 @@ json HistoryBridge::job_start(const history::JobRecord& rec, const std::string& 
     if (record_ != nullptr) record_->job_started();
     if (hist_ != nullptr) hist_->job_start(rec, job_->started_ms);
     record("job", actor, before, name, "started", latest.t_s);
-    log::info("job \"" + name + "\" started by " + actor);
+    log::info("job \"" + name + "\" started by " + actor,
+              {{"SPRAYD_EVENT", "job_start"}, {"SPRAYD_JOB", name}, {"SPRAYD_ACTOR", actor}});
     return *job_json(latest);
 }
 
@@ -211,7 +215,8 @@ std::optional<json> HistoryBridge::job_stop(const std::string& actor, const RtSa
            "stopped: " + config::format_number(sum["area_ha"].get<double>()) + " ha, " +
                config::format_number(sum["volume_l"].get<double>()) + " L",
            latest.t_s);
-    log::info("job \"" + job_->name + "\" stopped by " + actor);
+    log::info("job \"" + job_->name + "\" stopped by " + actor,
+              {{"SPRAYD_EVENT", "job_stop"}, {"SPRAYD_JOB", job_->name}, {"SPRAYD_ACTOR", actor}});
     job_.reset();
     return sum;
 }

@@ -87,7 +87,12 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
                    "How fast to replay: a factor of the log's timing (0.1 to 1000), or \"max\": "
                    "every speed frame in a control period of its own, as fast as the loop takes "
                    "them")
-        ->default_str("1");
+        ->default_str("1")
+        ->check([](const std::string& v) {
+            return parse_replay_rate(v) ? std::string()
+                                        : "\"" + v + "\" is neither a factor from 0.1 to 1000 "
+                                                      "nor \"max\"";
+        });
     app.add_option("--check-config", o.check_file,
                    "Check a configuration file, print a summary and exit")
         ->check(CLI::ExistingFile);
@@ -99,7 +104,8 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // CLI11's own codes (105...) are not sprayd's: a usage error is 2 (sprayd(8)).
+        return app.exit(e) == 0 ? 0 : 2;
     }
     return std::nullopt;
 }
@@ -281,7 +287,7 @@ std::unique_ptr<PlantIo> open_plant_io(const DaemonConfig& cfg) {
             sc.plant = cfg.model.plant;
             if (!cfg.scenario.empty())
                 sc = sim::load_scenario(cfg.scenario, cfg.model.plant, cfg.boom.sections);
-            log::info("plant: simulated sprayer" +
+            log::info("plant: SIMULATOR, the simulated sprayer" +
                       (cfg.scenario.empty() ? std::string() : ", scenario " + cfg.scenario));
             return std::make_unique<SimPlantIo>(sc, cfg.boom.sections, cfg.boom.nozzles_per_section,
                                                 cfg.initial_setpoint_bar);
@@ -342,6 +348,24 @@ RtOptions rt_options(const DaemonConfig& cfg, const Options& o) {
     return ro;
 }
 
+/// "SIMULATOR, " on the simulated sprayer: wherever a person reads the daemon's state
+/// (`systemctl status`, the journal) nobody takes it for a sprayer under control.
+std::string simulator_prefix(const DaemonConfig& cfg) {
+    return cfg.backend == "sim" ? "SIMULATOR, " : "";
+}
+
+void log_started(const DaemonConfig& cfg, const std::string& controller) {
+    const std::string plant = cfg.backend == "sim"
+                                  ? "SIMULATOR (the simulated sprayer, no valve is driven)"
+                                  : "CAN on " + cfg.can.interface;
+    log::info("sprayd " + std::string(release()) + " serving " + cfg.socket + "; plant " + plant +
+                  "; controller " + controller + "; mode off",
+              {{"SPRAYD_EVENT", "startup"},
+               {"SPRAYD_BACKEND", cfg.backend},
+               {"SPRAYD_MODE", "off"},
+               {"SPRAYD_CONTROLLER", controller}});
+}
+
 /// From the configuration to the io thread's end; returns the exit status.
 // The loop locks every page sprayd maps (mlockall): a thread's whole stack is then resident,
 // and glibc's default stack is RLIMIT_STACK (8 MiB) per thread. No thread of sprayd recurses
@@ -400,16 +424,19 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     rt.start();
     for (auto& s : speeds)
         if (s) s->start();
-    log::info("serving " + cfg.socket + "; controller " + ctl.names[ctl.active] + "; mode off");
-    SystemdNotifier notifier(ioc, rt, cfg.status_period_s, [&] { return server.systemd_status(); });
+    log_started(cfg, ctl.names[ctl.active]);
+    SystemdNotifier notifier(ioc, rt, cfg.status_period_s,
+                             [&] { return simulator_prefix(cfg) + server.systemd_status(); });
     notifier.start();
     sd_notify(0, "READY=1");  // serving, the loop running, every handler in place
     ConfigReloader reloader(o.config_file, cfg);
     life.on_reload([&] {
         sd_notify(0, "RELOADING=1");
         const ReloadResult r = reloader.reload();
+        const log::Fields fields{{"SPRAYD_EVENT", "reload"},
+                                 {"SPRAYD_RELOAD", r.valid ? "applied" : "kept"}};
         for (const auto& line : ConfigReloader::describe(r, o.config_file))
-            (r.valid ? log::notice : log::error)(line);
+            r.valid ? log::notice(line, fields) : log::error(line, fields);
         server.record_reload(r);
         sd_notify(0, "READY=1");
     });
@@ -424,7 +451,7 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
         if (s) s->stop();
     server.record_shutdown();
     if (hist) hist->stop();  // the last rows committed
-    log::info("stopped: valve holding, sections closed");
+    log::info("stopped: valve holding, sections closed", {{"SPRAYD_EVENT", "stop"}});
     return status;
 }
 

@@ -44,7 +44,10 @@ json apply_setpoint(RequestContext& c, Session& s, double bar,
     c.history.remember("setpoint_bar", config::format_number(bar), now_t(c));
     c.intent.setpoint_bar = bar;
     log::info((note ? *note + ": " : std::string()) + "pressure set-point " +
-              config::format_number(bar) + " bar by " + s.peer().user);
+                  config::format_number(bar) + " bar by " + s.peer().user,
+              {{"SPRAYD_EVENT", "setpoint"},
+               {"SPRAYD_SETPOINT_BAR", config::format_number(bar)},
+               {"SPRAYD_ACTOR", s.peer().user}});
     return ok({{"setpoint_bar", bar}}, id);
 }
 
@@ -56,7 +59,10 @@ json apply_rate(RequestContext& c, Session& s, double lha,
     c.history.remember("rate_lha", config::format_number(lha), now_t(c));
     c.intent.rate_lha = lha;
     log::info((note ? *note + ": " : std::string()) + "target rate " +
-              config::format_number(lha) + " L/ha by " + s.peer().user);
+                  config::format_number(lha) + " L/ha by " + s.peer().user,
+              {{"SPRAYD_EVENT", "rate"},
+               {"SPRAYD_RATE_LHA", config::format_number(lha)},
+               {"SPRAYD_ACTOR", s.peer().user}});
     return ok({{"target_rate_lha", lha}}, id);
 }
 
@@ -133,7 +139,8 @@ json on_set_mode(RequestContext& c, Session& s, const json& req, const json& id)
     c.history.record("mode", s.peer().user, std::string(control::mode_name(c.intent.mode)), m,
                      std::nullopt, now_t(c));
     c.intent.mode = *mode;  // a following request sees the mode it asked for
-    log::info("mode " + m + " by " + s.peer().user);
+    log::info("mode " + m + " by " + s.peer().user,
+              {{"SPRAYD_EVENT", "mode"}, {"SPRAYD_MODE", m}, {"SPRAYD_ACTOR", s.peer().user}});
     return ok({{"mode", m}}, id);
 }
 
@@ -409,7 +416,10 @@ json on_ack(RequestContext& c, Session& s, const json&, const json& id) {
                      active.empty() ? std::nullopt
                                     : std::optional<std::string>("still active: " + active.dump()),
                      now_t(c));
-    log::info("alarms acknowledged by " + s.peer().user + ": " + cleared.dump());
+    log::info("alarms acknowledged by " + s.peer().user + ": " + cleared.dump(),
+              {{"SPRAYD_EVENT", "ack"},
+               {"SPRAYD_ALARMS_CLEARED", cleared.dump()},
+               {"SPRAYD_ACTOR", s.peer().user}});
     return ok({{"cleared", cleared}, {"still_active", active}}, id);
 }
 

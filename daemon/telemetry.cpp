@@ -73,10 +73,13 @@ void Telemetry::take_event(const RtEvent& e) {
     if (raised) alarm_since_s_[idx] = e.t_s;
     const std::string code(control::alarm_code(e.alarm));
     const std::string message(control::alarm_message(e.alarm));
+    const log::Fields fields{{"SPRAYD_EVENT", "alarm"},
+                             {"SPRAYD_ALARM", code},
+                             {"SPRAYD_ALARM_STATE", raised ? "raised" : "cleared"}};
     if (raised)
-        log::warning("alarm " + code + ": " + message);
+        log::warning("alarm " + code + ": " + message, fields);
     else
-        log::notice("alarm " + code + " cleared");
+        log::notice("alarm " + code + " cleared", fields);
     history_.loop_alarm(code, raised, message, e.t_s);
     events_.push_back({{"class", "alarm"},
                        {"code", code},

@@ -148,7 +148,7 @@ target_link_libraries(test_field_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_field_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_field_e2e sprayd sprayctl)
 # Every program answers --version, and a usage error exits 2 (not CLI11's own 105-109).
-foreach(prog sprayctl spraytop spraybench)
+foreach(prog sprayd sprayctl spraytop spraybench)
   add_test(NAME cli.${prog}_version COMMAND $<TARGET_FILE:${prog}> --version)
   set_tests_properties(cli.${prog}_version PROPERTIES PASS_REGULAR_EXPRESSION "^${prog} 0\\.1\\.0")
 endforeach()
@@ -158,5 +158,9 @@ add_test(NAME cli.usage_exits_2 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_usa
 add_test(NAME readme.first_session
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_first_session.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(readme.first_session PROPERTIES TIMEOUT 150 RUN_SERIAL TRUE)
+# On a journal of its own (a private mount namespace): native entries with sprayd's fields.
+add_test(NAME journal.native_fields
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_journal_e2e.sh ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(journal.native_fields PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
 include(${CMAKE_CURRENT_SOURCE_DIR}/calibrate.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/record.cmake)

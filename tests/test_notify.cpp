@@ -9,6 +9,7 @@
 #include <chrono>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "daemon_process.hpp"
@@ -76,7 +77,8 @@ TEST(Notify, ReadyStatusAndWatchdogWithheldDuringAStall) {
     std::vector<double> wd;
     for (const auto& n : notes) {
         if (n.text == "READY=1") ready = true;
-        if (n.text.rfind("STATUS=mode off", 0) == 0) status = true;
+        // The simulated sprayer says so in `systemctl status` too.
+        if (n.text.rfind("STATUS=SIMULATOR, mode off", 0) == 0) status = true;
         if (n.text == "WATCHDOG=1") wd.push_back(n.t);
     }
     EXPECT_TRUE(ready);
@@ -100,4 +102,40 @@ TEST(Notify, ReadyStatusAndWatchdogWithheldDuringAStall) {
     EXPECT_LT(longest_at, 2.2);
     EXPECT_GT(wd.back(), longest_at + longest);  // and it comes back
     EXPECT_NE(d.log().find("control loop stalled"), std::string::npos);
+}
+
+TEST(Notify, TheWaitForTheCanAdapterIsInTheUnitsStatus) {
+    // No CAN on this machine: the interface never comes, the wait is bounded and said.
+    NotifySocket ns;
+    const std::string dir = ns.dir;
+    std::ofstream(dir + "/can.toml")
+        << "[plant_io]\nbackend = \"can\"\n[can]\ninterface = \"can7\"\ninterface_wait_s = 1.0\n";
+    ::setenv("NOTIFY_SOCKET", ns.path.c_str(), 1);
+    const auto t0 = steady_clock::now();
+    int rc = -1;
+    std::string err;
+    std::thread run([&] {
+        rc = sprayd::test::run_command({SPRAYD_BIN_DIR "/sprayd", "--no-rt", "--config",
+                                        dir + "/can.toml", "--socket", dir + "/s.sock", "--db",
+                                        dir + "/h.db"},
+                                       nullptr, &err, dir);
+    });
+    const auto notes = ns.collect(2.5, t0);
+    run.join();
+    ::unsetenv("NOTIFY_SOCKET");
+    const double gave_up_s = duration<double>(steady_clock::now() - t0).count();
+    EXPECT_EQ(rc, 1) << err;
+    std::vector<std::string> waiting;
+    bool ready = false;
+    for (const auto& n : notes) {
+        if (n.text.rfind("STATUS=waiting for CAN interface can7 (", 0) == 0)
+            waiting.push_back(n.text);
+        if (n.text == "READY=1") ready = true;
+    }
+    EXPECT_FALSE(ready);
+    ASSERT_GE(waiting.size(), 2u);  // every 250 ms of the second
+    EXPECT_EQ(waiting.front(), "STATUS=waiting for CAN interface can7 (0 s of 1 s)");
+    EXPECT_EQ(waiting.back(), "STATUS=waiting for CAN interface can7 (1 s of 1 s)");
+    EXPECT_GT(gave_up_s, 0.9);
+    EXPECT_NE(err.find("waited 1 s for it"), std::string::npos) << err;
 }
