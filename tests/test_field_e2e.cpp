@@ -194,3 +194,18 @@ TEST(FieldE2E, WaitReturnsOnceTheDaemonAnswers) {
     EXPECT_EQ(none, 2);
     EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
 }
+
+TEST(FieldE2E, TheSimulatedSprayerSaysSoInStatusInSprayctlAndInTheLog) {
+    DaemonProcess d;
+    Client c(d.socket());
+    EXPECT_EQ(c.request({{"class", "status"}})["plant"], "sim");
+    const CliRun st = sprayctl(d, {"status"});
+    ASSERT_EQ(st.rc, 0) << st.err;
+    EXPECT_EQ(st.out.rfind("plant       SIMULATOR: the simulated sprayer, no valve is driven\n", 0),
+              0u)
+        << st.out;
+    // The start-up line a technician reads in the journal.
+    EXPECT_NE(d.log().find("serving " + d.socket() + "; plant SIMULATOR (the simulated sprayer"),
+              std::string::npos)
+        << d.log();
+}

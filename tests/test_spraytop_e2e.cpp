@@ -244,6 +244,8 @@ TEST(E2E, FitsEightyByTwentyFourAndTwoHundredBySixtyAndSaysWhenTooSmall) {
     const std::string screen = s.capture();
     EXPECT_EQ(Screen::widest_line(screen), 80);
     EXPECT_EQ(screen.find("simulated sprayer"), std::string::npos);  // that is for wide ones
+    EXPECT_NE(screen.substr(0, screen.find('\n')).find(" SIMULATOR "), std::string::npos)
+        << screen;  // in the top bar
 }
 
 TEST(E2E, DaemonKilledShowsDisconnectedAndRestartedReconnects) {

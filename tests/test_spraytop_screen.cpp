@@ -627,3 +627,16 @@ TEST(Frame, WrapsAtSpacesAndFallsBackToAscii) {
 }
 
 }  // namespace
+
+TEST_F(Screen, TheSimulatedSprayerIsMarkedInTheTopBarAtEveryWidth) {
+    for (const int w : {80, 120, 200}) {
+        const std::string text = screen(w, 24);
+        EXPECT_NE(text.substr(0, text.find('\n')).find(" SIMULATOR "), std::string::npos)
+            << w << " columns:\n"
+            << text;
+    }
+    json banner = json::parse(kBanner);
+    banner["plant"] = "can";
+    on_connected(model, banner, at(31));
+    EXPECT_EQ(screen().find("SIMULATOR"), std::string::npos);
+}

@@ -46,6 +46,8 @@ void print_status(const json& st) {
         std::snprintf(b, sizeof b, "%.*f", prec, st.value(k, 0.0));
         return std::string(b);
     };
+    if (st.value("plant", "") == "sim")
+        std::printf("plant       SIMULATOR: the simulated sprayer, no valve is driven\n");
     std::printf("mode        %s%s\n", st.value("mode", "?").c_str(),
                 st.value("regulating", false) ? " (regulating)" : "");
     std::printf("pressure    %s bar   set-point %s bar\n", num("pressure_bar", 2).c_str(),

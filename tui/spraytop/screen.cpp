@@ -188,10 +188,15 @@ void header(Frame& f, const Model& m, const Ui& ui) {
               Role::mode_badge);
     if (m.connected() && m.read_only()) x = f.put(x + 1, 0, " READ-ONLY ", Role::read_only);
     if (m.link == Link::disconnected) x = f.put(x + 1, 0, " DISCONNECTED ", Role::alarm);
+    // Nobody in the cab may take the simulated sprayer for the real one.
+    if (m.connected() && m.plant == "sim") x = f.put(x + 1, 0, " SIMULATOR ", Role::warn);
     std::vector<std::string> right;
     if (m.connected()) {
         right.push_back("sprayd " + m.release);
-        right.push_back(m.plant == "sim" ? (w >= 100 ? "simulated sprayer" : "sim") : m.plant);
+        if (m.plant != "sim")
+            right.push_back(m.plant);
+        else if (w >= 100)
+            right.push_back("simulated sprayer");
         if (!m.user.empty()) right.push_back(m.user);
     }
     if (w >= 100) right.push_back(unit_system_name(ui.units.system()));
