@@ -307,6 +307,12 @@ void read_all(const toml::table& doc, DaemonConfig& c, std::vector<config::Probl
 
 }  // namespace
 
+config::ModelSettings daemon_model_defaults() {
+    config::ModelSettings m;
+    m.controllers.paper_smc.E = control::tuned_paper_smc_params().E;
+    return m;
+}
+
 GainBound gain_bound(const DaemonConfig& c) {
     const double h = c.gains.h_max_s;
     GainBound b{control::e_max_theorem2(h), "Theorem 2, E < pi/(2 h_max) with gains.h_max_s = " +

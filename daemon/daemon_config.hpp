@@ -34,8 +34,13 @@ struct GainLimits {
     double delta_max_v = 0.0;  // dead-zone uncertainty for Theorem 4 (0: Theorem 2 only)
 };
 
+/// The daemon's model defaults: the paper's section VIII values, but paper-smc's E, whose 7 is
+/// beyond Theorem 2's bound for the 0.23 s delay: 1.6 (E h_max = 1/e), as the defaults file
+/// (/usr/share/sprayd/sprayd.toml) says. A site that only names the controller gets a stable one.
+config::ModelSettings daemon_model_defaults();
+
 struct DaemonConfig {
-    config::ModelSettings model;
+    config::ModelSettings model = daemon_model_defaults();
     std::string socket = "/run/sprayd/sprayd.sock";
     std::string database = "/var/lib/sprayd/history.db";
     struct History {

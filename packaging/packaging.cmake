@@ -3,8 +3,16 @@
 # benchmarks, which pull Google Benchmark), and their -dbgsym packages of debug symbols.
 # Included from the top CMakeLists.txt; `cpack -G DEB` in the build directory makes them.
 
-set(SPRAYD_MAINTAINER "sprayd developers <dev@sprayd.invalid>"
-    CACHE STRING "The Maintainer of the .deb packages (whoever distributes them)")
+# The Maintainer field names whoever distributes the packages: a dealer or a farm's IT sets
+# their own with -DSPRAYD_MAINTAINER="Name <address>" (README.md, "Installing on a tractor unit").
+set(SPRAYD_MAINTAINER "sprayd Maintainers <maintainers@sprayd.org>"
+    CACHE STRING "The Maintainer of the .deb packages, \"Name <address>\" (whoever distributes them)")
+if(NOT SPRAYD_MAINTAINER MATCHES "^[^<>@]*[^<>@ ] <[^<>@ ]+@[^<>@ ]+\\.[^<>@ ]+>$")
+  message(FATAL_ERROR "SPRAYD_MAINTAINER is \"${SPRAYD_MAINTAINER}\"; it must be a name and an "
+          "address, \"Name <someone@example.com>\" (Debian policy 5.6.2): give "
+          "-DSPRAYD_MAINTAINER=\"Your Name <you@your.domain>\"")
+endif()
+message(STATUS "The packages' Maintainer: ${SPRAYD_MAINTAINER} (-DSPRAYD_MAINTAINER=... to change)")
 set(_pkg ${CMAKE_BINARY_DIR}/packaging)
 file(MAKE_DIRECTORY ${_pkg}/man ${_pkg}/doc)
 

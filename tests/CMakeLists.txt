@@ -141,12 +141,17 @@ sprayd_daemon_test(test_daemon_config)
 target_compile_definitions(test_daemon_config PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_daemon_config sprayd)
 sprayd_daemon_test(test_log)
+sprayd_daemon_test(test_field_defaults)
 sprayd_daemon_test(test_auth)
 # The first day's rough edges: the clients and the daemon as an operator and a script meet them.
 sprayd_daemon_test(test_field_e2e SERIAL)
 target_link_libraries(test_field_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_field_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_field_e2e sprayd sprayctl)
+sprayd_daemon_test(test_field_alarms_e2e SERIAL)
+target_link_libraries(test_field_alarms_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_field_alarms_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_field_alarms_e2e sprayd)
 # Every program answers --version, and a usage error exits 2 (not CLI11's own 105-109).
 foreach(prog sprayd sprayctl spraytop spraybench)
   add_test(NAME cli.${prog}_version COMMAND $<TARGET_FILE:${prog}> --version)
@@ -162,5 +167,9 @@ set_tests_properties(readme.first_session PROPERTIES TIMEOUT 150 RUN_SERIAL TRUE
 add_test(NAME journal.native_fields
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_journal_e2e.sh ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(journal.native_fields PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
+# The .deb's maintainer scripts run under sh with stubs: the calls Debian policy asks for.
+add_test(NAME install.maintainer_scripts
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_field_maintscripts.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(install.maintainer_scripts PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
 include(${CMAKE_CURRENT_SOURCE_DIR}/calibrate.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/record.cmake)

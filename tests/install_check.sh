@@ -58,6 +58,11 @@ for f in ./usr/lib/systemd/system/sprayd.service ./usr/lib/sysusers.d/sprayd.con
 done
 grep -F spraybench "$tmp/contents" | grep -v dbgsym && fail "spraybench is in the sprayd package"
 dpkg-deb -f "$deb" Depends | grep -w systemd >/dev/null || fail "sprayd does not depend on systemd"
+maintainer=$(sed -n 's/^SPRAYD_MAINTAINER:STRING=//p' "$build/CMakeCache.txt")
+for p in "$deb" "$bench"; do
+  [ "$(dpkg-deb -f "$p" Maintainer)" = "$maintainer" ] \
+    || fail "$(basename "$p"): Maintainer is \"$(dpkg-deb -f "$p" Maintainer)\", not -DSPRAYD_MAINTAINER's \"$maintainer\""
+done
 dpkg-deb -f "$deb" Depends | grep -w libbenchmark && fail "sprayd pulls Google Benchmark"
 dpkg-deb -I "$deb" conffiles | grep -x '/etc/sprayd/sprayd.toml' >/dev/null
 dpkg-deb -I "$deb" postinst | grep systemd-sysusers >/dev/null

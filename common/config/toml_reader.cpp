@@ -1,5 +1,7 @@
 #include "config/toml_reader.hpp"
 
+#include "config/read_recorder.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +13,35 @@ std::string format_number(double v) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.6g", v);
     return buf;
+}
+
+namespace {
+thread_local std::vector<KeyRead>* t_reads = nullptr;
+thread_local ReadRecorder* t_recorder = nullptr;
+
+std::string exact(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
+}
+std::string exact(const std::string& s) {
+    return "\"" + s + "\"";
+}
+std::string exact(const std::vector<std::string>& v) {
+    std::string out = "[";
+    for (const auto& s : v)
+        out += (out.size() > 1 ? ", " : "") + exact(s);
+    return out + "]";
+}
+}  // namespace
+
+ReadRecorder::ReadRecorder() : outer_(t_recorder) {
+    t_recorder = this;
+    t_reads = &reads_;
+}
+ReadRecorder::~ReadRecorder() {
+    t_recorder = outer_;
+    t_reads = outer_ != nullptr ? &outer_->reads_ : nullptr;
 }
 
 TableReader::TableReader(const toml::table* table, std::string path, std::vector<Problem>& problems)
@@ -49,6 +80,7 @@ void TableReader::number(std::string_view key, double& out, double min, double m
         problem(key, "is " + format_number(v) + "; must be " + range);
         return;
     }
+    if (t_reads) t_reads->push_back({full(key), exact(out), exact(v)});
     out = v;
 }
 
@@ -65,6 +97,8 @@ void TableReader::integer(std::string_view key, int& out, int min, int max) {
         problem(key, "is " + std::to_string(*i) + "; must be " + range);
         return;
     }
+    if (t_reads)
+        t_reads->push_back({full(key), exact(static_cast<double>(out)), exact(static_cast<double>(*i))});
     out = static_cast<int>(*i);
 }
 
@@ -76,6 +110,7 @@ void TableReader::boolean(std::string_view key, bool& out) {
         problem(key, "must be true or false");
         return;
     }
+    if (t_reads) t_reads->push_back({full(key), out ? "true" : "false", *b ? "true" : "false"});
     out = *b;
 }
 
@@ -87,6 +122,7 @@ void TableReader::text(std::string_view key, std::string& out) {
         problem(key, "must be a string");
         return;
     }
+    if (t_reads) t_reads->push_back({full(key), exact(out), exact(*s)});
     out = *s;
 }
 
@@ -106,6 +142,7 @@ void TableReader::choice(std::string_view key, std::string& out,
         problem(key, "is \"" + *s + "\"; must be one of " + list);
         return;
     }
+    if (t_reads) t_reads->push_back({full(key), exact(out), exact(*s)});
     out = *s;
 }
 
@@ -134,6 +171,7 @@ void TableReader::strings(std::string_view key, std::vector<std::string>& out,
         }
         v.push_back(*str);
     }
+    if (t_reads) t_reads->push_back({full(key), exact(out), exact(v)});
     out = std::move(v);
 }
 
