@@ -16,6 +16,7 @@
 #include "record/as_applied.hpp"
 #include "record/coverage.hpp"
 #include "record/field_track.hpp"
+#include "record/isoxml.hpp"
 #include "record/job_data.hpp"
 
 namespace sprayd::bench {
@@ -116,6 +117,18 @@ int run_record(const RecordOptions& opt) {
     const double export_s = seconds_since(e0);
     const double export_cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const auto geojson_bytes = fs::file_size(out);
+    // The ISOXML export as sprayctl makes it: read back, strips, task data zipped.
+    const std::string zip = dir + "/job.zip";
+    const auto x0 = clock_type::now();
+    const std::clock_t xcpu0 = std::clock();
+    {
+        history::Db xdb = history::open_read_only(db_path);
+        const record::JobData xjob = record::load_job(xdb, 1);
+        record::write_isoxml(xjob, record::as_applied(xjob), zip);
+    }
+    const double isoxml_s = seconds_since(x0);
+    const double isoxml_cpu_s = static_cast<double>(std::clock() - xcpu0) / CLOCKS_PER_SEC;
+    const auto isoxml_bytes = fs::file_size(zip);
     const auto db_bytes = fs::file_size(db_path);
     nlohmann::json j = {{"hours", opt.hours},
                         {"positions", job.positions.size()},
@@ -126,7 +139,10 @@ int run_record(const RecordOptions& opt) {
                         {"geojson_s", export_s},
                         {"geojson_cpu_s", export_cpu_s},
                         {"geojson_bytes", geojson_bytes},
-                        {"geojson_features", map.strips.size()}};
+                        {"geojson_features", map.strips.size()},
+                        {"isoxml_s", isoxml_s},
+                        {"isoxml_cpu_s", isoxml_cpu_s},
+                        {"isoxml_bytes", isoxml_bytes}};
     if (opt.json) {
         std::printf("%s\n", j.dump().c_str());
     } else {
@@ -138,6 +154,8 @@ int run_record(const RecordOptions& opt) {
                     static_cast<unsigned long long>(cov.geometry_faults()));
         std::printf("export geojson: %.2f s (%.2f s of CPU), %.1f MB, %zu features\n", export_s,
                     export_cpu_s, static_cast<double>(geojson_bytes) / 1e6, map.strips.size());
+        std::printf("export isoxml: %.2f s (%.2f s of CPU), %.1f MB zipped\n", isoxml_s,
+                    isoxml_cpu_s, static_cast<double>(isoxml_bytes) / 1e6);
     }
     if (own_dir) fs::remove_all(dir);
     return 0;

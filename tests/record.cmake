@@ -23,3 +23,8 @@ gtest_discover_tests(test_record_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180
 # The record benchmark, once and tiny, so that it cannot rot.
 add_test(NAME bench.record_once COMMAND $<TARGET_FILE:spraybench> record --hours 0.01 --json)
 set_tests_properties(bench.record_once PROPERTIES PASS_REGULAR_EXPRESSION "\"geometry_faults\":0.*\"positions\":180" TIMEOUT 120)
+# ISOXML task data: the time log's bytes, the task data of a small job, the zip.
+add_executable(test_isoxml test_isoxml.cpp)
+target_link_libraries(test_isoxml PRIVATE sprayd_record PkgConfig::LIBZIP GTest::gtest GTest::gtest_main sprayd_warnings)
+set_target_properties(test_isoxml PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+gtest_discover_tests(test_isoxml DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

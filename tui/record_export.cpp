@@ -7,6 +7,7 @@
 
 #include "history/schema.hpp"
 #include "record/as_applied.hpp"
+#include "record/isoxml.hpp"
 #include "record/job_data.hpp"
 #include "usage_error.hpp"
 
@@ -14,15 +15,20 @@ namespace sprayd::tui {
 
 void add_job_export_option(CLI::App* export_cmd, CLI::Option* table, JobExportOptions& opt) {
     export_cmd
-        ->add_option("--job", opt.job, "A job's as-applied map (with --format geojson and --db)")
+        ->add_option(
+            "--job", opt.job,
+            "A job's record from the history file (--db): --format geojson, its as-applied "
+            "map; --format isoxml, ISO 11783-10 task data zipped (needs -o FILE.zip)")
         ->excludes(table);
 }
 
 int run_job_export(const JobExportOptions& opt, const std::string& format, const std::string& db,
                    const std::string& output) {
-    if (format != "geojson")
+    if (format != "geojson" && format != "isoxml")
         throw Usage("--format: \"" + format +
-                    "\" is not a job format; a job's map is written as geojson (--format geojson)");
+                    "\" is not a job format; a job is written as geojson or isoxml");
+    if (format == "isoxml" && output.empty())
+        throw Usage("--format isoxml writes a zip file: give it with -o FILE.zip");
     if (db.empty())
         throw Usage("--job needs --db FILE: a job's map is read straight from the history file");
     const auto t0 = std::chrono::steady_clock::now();
@@ -30,8 +36,9 @@ int run_job_export(const JobExportOptions& opt, const std::string& format, const
         history::Db d = history::open_read_only(db);
         const record::JobData job = record::load_job(d, *opt.job);
         const record::AsApplied map = record::as_applied(job);
-        const std::string text = record::geojson(job, map).dump();
-        if (output.empty()) {
+        if (format == "isoxml") {
+            record::write_isoxml(job, map, output);
+        } else if (const std::string text = record::geojson(job, map).dump(); output.empty()) {
             std::cout << text << '\n';
         } else {
             std::ofstream out(output, std::ios::binary);

@@ -1,0 +1,154 @@
+// The time log of the ISOXML export: TLG00001.XML declares the slots, TLG00001.BIN holds a
+// record per stored position (docs/RECORD.md).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <optional>
+
+#include "record/coverage.hpp"
+#include "record/isoxml_parts.hpp"
+
+namespace sprayd::record::isoxml {
+
+namespace {
+constexpr double kMinMove_m = 0.05;  // as the as-applied map: a heading from smaller moves is noise
+
+// The header's values, in the order of their index in each record.
+struct Slot {
+    std::uint16_t ddi;
+    const std::string& det;
+};
+const Slot kSlots[] = {
+    {kSetpointVolumePerArea, kDetBoom}, {kActualVolumePerArea, kDetBoom},
+    {kActualWorkState, kDetBoom},       {kCondensedWorkState1_16, kDetBoom},
+    {kActualSpeed, kDetDevice},         {kTotalVolume, kDetDevice},
+    {kTotalArea, kDetDevice},
+};
+
+struct Running {
+    double area_m2 = 0.0, volume_l = 0.0;
+};
+
+// The ground the open sections swept up to each position and the volume on it (each step at
+// the rate of the position it starts from), as the as-applied map measures its strips; nothing
+// across a gap in the fix.
+std::vector<Running> running_totals(const JobData& job, const LocalProjection& plane) {
+    std::vector<Running> out(job.positions.size());
+    std::optional<Pose> last;
+    double heading = 0.0;
+    Running sum;
+    for (std::size_t i = 0; i < job.positions.size(); ++i) {
+        const auto& p = job.positions[i];
+        if (p.fix < 2 || !p.lat_deg || !p.lon_deg) {
+            last.reset();
+            out[i] = sum;
+            continue;
+        }
+        const Xy at = plane.to_local({*p.lat_deg, *p.lon_deg});
+        if (p.track_deg) {
+            heading = *p.track_deg;
+        } else if (last && std::hypot(at.x_m - last->at.x_m, at.y_m - last->at.y_m) > kMinMove_m) {
+            heading =
+                std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 / std::numbers::pi;
+        }
+        const Pose pose{at, heading};
+        if (last) {
+            const auto& a = job.positions[i - 1];
+            for (int s = 0; s < job.boom.sections(); ++s) {
+                if ((a.sections >> s & 1u) == 0) continue;
+                for (const Ring& r : sweep_section(job.boom, *last, pose, s)) {
+                    const double m2 = ring_area_m2(r);
+                    sum.area_m2 += m2;
+                    sum.volume_l += a.actual_rate_lha * m2 / 1e4;
+                }
+            }
+        }
+        last = pose;
+        out[i] = sum;
+    }
+    return out;
+}
+
+PositionSlots slots_of(const JobData& job) {
+    PositionSlots s;
+    for (const auto& p : job.positions) {
+        s.up = s.up || p.alt_m.has_value();
+        s.hdop = s.hdop || p.hdop.has_value();
+        s.satellites = s.satellites || p.satellites.has_value();
+    }
+    return s;
+}
+
+Element header(const PositionSlots& s) {
+    Element tim("TIM");
+    tim.set("A", "").set("D", "4");  // Start in the records; type 4, effective
+    Element ptn("PTN");
+    ptn.set("A", "").set("B", "");  // an empty attribute: the value is in each record
+    if (s.up) ptn.set("C", "");
+    if (s.status) ptn.set("D", "");
+    if (s.hdop) ptn.set("F", "");
+    if (s.satellites) ptn.set("G", "");
+    tim.add(std::move(ptn));
+    for (const auto& slot : kSlots)
+        tim.add(Element("DLV").set("A", ddi_hex(slot.ddi)).set("B", "").set("C", slot.det));
+    return tim;
+}
+
+std::int32_t condensed_work_state(std::uint32_t sections, int n) {
+    std::uint32_t v = 0;
+    for (int s = 0; s < 16; ++s) {
+        const std::uint32_t state = s < n ? (sections >> s & 1u) : 3u;  // 3: not installed
+        v |= state << (2 * s);
+    }
+    return static_cast<std::int32_t>(v);
+}
+
+TlgPosition position_of(const history::PositionRow& p) {
+    TlgPosition out;  // without a fix: 0 and 0 with status 0, nothing made up
+    if (p.fix < 2 || !p.lat_deg || !p.lon_deg) return out;
+    out.north_1e7deg = to_int32(*p.lat_deg * 1e7);
+    out.east_1e7deg = to_int32(*p.lon_deg * 1e7);
+    out.up_mm = to_int32(p.alt_m.value_or(0.0) * 1000.0);
+    out.status = 1;  // GNSS fix
+    out.hdop_0_1 = static_cast<std::uint16_t>(
+        std::clamp(std::lround(p.hdop.value_or(0.0) * 10.0), 0L, 65535L));
+    out.satellites = static_cast<std::uint8_t>(std::clamp(p.satellites.value_or(0), 0, 255));
+    return out;
+}
+}  // namespace
+
+std::int32_t to_int32(double v) {
+    constexpr double lo = std::numeric_limits<std::int32_t>::min();
+    constexpr double hi = std::numeric_limits<std::int32_t>::max();
+    return static_cast<std::int32_t>(std::llround(std::clamp(v, lo, hi)));
+}
+
+TimeLog time_log(const JobData& job, const AsApplied& map) {
+    TimeLog out;
+    const PositionSlots slots = slots_of(job);
+    out.header = header(slots);
+    const std::vector<Running> totals = running_totals(job, map.projection);
+    out.bin.reserve(job.positions.size() * 64);
+    TlgRecord r;
+    for (std::size_t i = 0; i < job.positions.size(); ++i) {
+        const auto& p = job.positions[i];
+        r.time = local_stamp(p.t_ms);
+        r.position = position_of(p);
+        r.values.clear();
+        r.values.emplace_back(0, to_int32(p.target_rate_lha * kRaw_per_lha));
+        r.values.emplace_back(1, to_int32(p.actual_rate_lha * kRaw_per_lha));
+        const std::uint32_t mask =
+            job.boom.sections() >= 32 ? ~0u : (1u << job.boom.sections()) - 1u;
+        r.values.emplace_back(2, (p.sections & mask) != 0 ? 1 : 0);
+        r.values.emplace_back(3, condensed_work_state(p.sections, job.boom.sections()));
+        if (p.speed_kmh) r.values.emplace_back(4, to_int32(*p.speed_kmh / 3.6 * 1000.0));
+        r.values.emplace_back(5, to_int32(totals[i].volume_l));
+        r.values.emplace_back(6, to_int32(totals[i].area_m2));
+        append_record(out.bin, slots, r);
+    }
+    out.records = job.positions.size();
+    return out;
+}
+
+}  // namespace sprayd::record::isoxml
