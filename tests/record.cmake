@@ -28,3 +28,15 @@ add_executable(test_isoxml test_isoxml.cpp)
 target_link_libraries(test_isoxml PRIVATE sprayd_record PkgConfig::LIBZIP GTest::gtest GTest::gtest_main sprayd_warnings)
 set_target_properties(test_isoxml PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(test_isoxml DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+# A field run's ISOXML read back by the isoxml package under node (scripts/setup installs both
+# there); skipped with a message when they are absent. The real daemon: alone.
+set(SPRAYD_ISOXML_READER_DIR /usr/local/lib/sprayd/isoxml-reader/node_modules CACHE PATH
+    "node_modules holding the isoxml package the ISOXML test reads with")
+add_executable(test_isoxml_e2e test_isoxml_e2e.cpp)
+target_link_libraries(test_isoxml_e2e PRIVATE sprayd_history sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_isoxml_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                   SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+                                                   SPRAYD_ISOXML_READER_DIR="${SPRAYD_ISOXML_READER_DIR}")
+set_target_properties(test_isoxml_e2e PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_isoxml_e2e sprayd sprayctl)
+gtest_discover_tests(test_isoxml_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
