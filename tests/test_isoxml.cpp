@@ -144,6 +144,7 @@ TEST(IsoxmlTaskData, AJobWithAGapInTheFix) {
         row(1796000000000, 0),        row(1796000000200, 2),        row(1796000000400, 4),
         row(1796000000600, 0, false), row(1796000000800, 0, false), row(1796000001000, 0, false),
         row(1796000001200, 10),       row(1796000001400, 12),       row(1796000001600, 14)};
+    job.positions.back().sections = 0x01;  // the last one's sections sweep nothing
     const r::AsApplied map = r::as_applied(job);
     const r::TaskData files = r::isoxml_taskdata(job, map);
     ASSERT_EQ(files.records, job.positions.size());
@@ -176,6 +177,7 @@ TEST(IsoxmlTaskData, AJobWithAGapInTheFix) {
     EXPECT_EQ(static_cast<unsigned char>(b[g + v]), 6);
     const std::size_t after = 6 * with_fix + 3 * gap - with_fix + v;  // the last record
     EXPECT_NEAR(i32(b, after + 32), 192, 1);  // 96 + two more steps, none across the gap
+    EXPECT_EQ(u32(b, after + 17), 0xFFFFF001u);  // section 1 (the lowest bits) alone
 
     const std::string& t = files.taskdata_xml;
     EXPECT_NE(t.find("B=\"north &amp; &lt;south&gt;\""), std::string::npos) << t;
