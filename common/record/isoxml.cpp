@@ -25,6 +25,9 @@ void add(zip_t* z, const std::filesystem::path& out, const std::string& name,
         zip_source_free(src);
         fail(out, zip_strerror(z));
     }
+    // Deflate at level 6: libzip's default (9) took three times as long for 1 % less (a 10-hour
+    // job).
+    zip_set_file_compression(z, static_cast<zip_uint64_t>(index), ZIP_CM_DEFLATE, 6);
     // rw-r--r-- when unpacked (libzip's default is rw-rw-rw-).
     zip_file_set_external_attributes(z, static_cast<zip_uint64_t>(index), 0, ZIP_OPSYS_UNIX,
                                      0100644u << 16);
