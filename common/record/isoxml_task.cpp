@@ -42,7 +42,7 @@ std::string structure_label(const BoomGeometry& g) {
 }
 
 struct ObjectIds {
-    int next = 100;  // DPD, DPT and DVP object ids, after the elements' (1 to 99)
+    int next = 100;  // DPD, DPT and DVP object ids, after the elements' (1, 2, 3 and 4 on)
     int take() { return next++; }
 };
 
@@ -96,7 +96,7 @@ Element device(const JobData& job) {
     Element dvc("DVC");
     dvc.set("A", "DVC1").set("B", "sprayd sprayer").set("C", std::string(release()));
     dvc.set("D", kClientName).set("F", structure_label(job.boom)).set("G", kLocalization);
-    ObjectIds ids;
+    ObjectIds ids{std::max(100, 4 + job.boom.sections())};
     const Presentation rate{ids.take(), 1.0 / kRaw_per_lha, 1, "l/ha"};
     const Presentation speed{ids.take(), 0.0036, 1, "km/h"};
     const Presentation litres{ids.take(), 1.0, 0, "l"};
