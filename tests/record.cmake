@@ -39,4 +39,5 @@ target_compile_definitions(test_isoxml_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_
                                                    SPRAYD_ISOXML_READER_DIR="${SPRAYD_ISOXML_READER_DIR}")
 set_target_properties(test_isoxml_e2e PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_isoxml_e2e sprayd sprayctl)
-gtest_discover_tests(test_isoxml_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+gtest_discover_tests(test_isoxml_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
