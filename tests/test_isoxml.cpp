@@ -176,7 +176,7 @@ TEST(IsoxmlTaskData, AJobWithAGapInTheFix) {
     EXPECT_EQ(static_cast<unsigned char>(b[g + 18]), 0);  // no GPS fix
     EXPECT_EQ(static_cast<unsigned char>(b[g + v]), 6);
     const std::size_t after = 6 * with_fix + 3 * gap - with_fix + v;  // the last record
-    EXPECT_NEAR(i32(b, after + 32), 192, 1);  // 96 + two more steps, none across the gap
+    EXPECT_NEAR(i32(b, after + 32), 192, 1);     // 96 + two more steps, none across the gap
     EXPECT_EQ(u32(b, after + 17), 0xFFFFF001u);  // section 1 (the lowest bits) alone
 
     const std::string& t = files.taskdata_xml;
@@ -194,6 +194,18 @@ TEST(IsoxmlTaskData, AJobWithAGapInTheFix) {
     EXPECT_NE(files.tlg_xml.find("<PTN A=\"\" B=\"\" C=\"\" D=\"\" F=\"\" G=\"\"/>"),
               std::string::npos)
         << files.tlg_xml;
+}
+
+TEST(IsoxmlTaskData, AltitudeOnlyWhereEveryFixHasOne) {
+    r::JobData job;
+    job.record.name = "2d";
+    job.positions = {row(1796000000000, 0), row(1796000000200, 2), row(1796000000400, 0, false)};
+    job.positions[1].alt_m.reset();  // a 2D fix
+    const r::TaskData files = r::isoxml_taskdata(job, r::as_applied(job));
+    EXPECT_NE(files.tlg_xml.find("<PTN A=\"\" B=\"\" D=\"\" F=\"\" G=\"\"/>"), std::string::npos)
+        << files.tlg_xml;
+    EXPECT_EQ(files.tlg_bin.size(),
+              2 * (6 + 8 + 1 + 2 + 1 + 1 + 7 * 5) + (6 + 8 + 1 + 2 + 1 + 1 + 6 * 5));
 }
 
 TEST(IsoxmlZip, HoldsTheTaskDataFolder) {

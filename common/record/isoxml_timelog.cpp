@@ -70,13 +70,19 @@ std::vector<Running> running_totals(const JobData& job, const LocalProjection& p
     return out;
 }
 
+// A slot where every position with a fix has the value: a record cannot say "unknown" but for
+// the whole position (status 0), and a 2D fix's altitude written as 0 would be made up.
 PositionSlots slots_of(const JobData& job) {
-    PositionSlots s;
+    PositionSlots s{true, true, true, true};
+    bool any = false;
     for (const auto& p : job.positions) {
-        s.up = s.up || p.alt_m.has_value();
-        s.hdop = s.hdop || p.hdop.has_value();
-        s.satellites = s.satellites || p.satellites.has_value();
+        if (p.fix < 2 || !p.lat_deg || !p.lon_deg) continue;
+        any = true;
+        s.up = s.up && p.alt_m.has_value();
+        s.hdop = s.hdop && p.hdop.has_value();
+        s.satellites = s.satellites && p.satellites.has_value();
     }
+    if (!any) s.up = s.hdop = s.satellites = false;
     return s;
 }
 
