@@ -23,3 +23,21 @@ gtest_discover_tests(test_record_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180
 # The record benchmark, once and tiny, so that it cannot rot.
 add_test(NAME bench.record_once COMMAND $<TARGET_FILE:spraybench> record --hours 0.01 --json)
 set_tests_properties(bench.record_once PROPERTIES PASS_REGULAR_EXPRESSION "\"geometry_faults\":0.*\"positions\":180" TIMEOUT 120)
+# ISOXML task data: the time log's bytes, the task data of a small job, the zip.
+add_executable(test_isoxml test_isoxml.cpp)
+target_link_libraries(test_isoxml PRIVATE sprayd_record PkgConfig::LIBZIP GTest::gtest GTest::gtest_main sprayd_warnings)
+set_target_properties(test_isoxml PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+gtest_discover_tests(test_isoxml DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+# A field run's ISOXML read back by the isoxml package under node (scripts/setup installs both
+# there); skipped with a message when they are absent. The real daemon: alone.
+set(SPRAYD_ISOXML_READER_DIR /usr/local/lib/sprayd/isoxml-reader/node_modules CACHE PATH
+    "node_modules holding the isoxml package the ISOXML test reads with")
+add_executable(test_isoxml_e2e test_isoxml_e2e.cpp)
+target_link_libraries(test_isoxml_e2e PRIVATE sprayd_history sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_isoxml_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                   SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+                                                   SPRAYD_ISOXML_READER_DIR="${SPRAYD_ISOXML_READER_DIR}")
+set_target_properties(test_isoxml_e2e PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_isoxml_e2e sprayd sprayctl)
+gtest_discover_tests(test_isoxml_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
