@@ -26,6 +26,7 @@ add_library(sprayd_daemon STATIC
   record_config.cpp
   record_bridge.cpp
   record_request.cpp
+  record_export.cpp
   position_source.cpp
   position_sim.cpp
   position_gpsd.cpp

@@ -1,5 +1,7 @@
 #include "export_service.hpp"
 
+#include <cmath>
+
 #include "config/settings.hpp"
 #include "history/schema.hpp"
 #include "log.hpp"
@@ -183,8 +185,67 @@ json ExportService::start_export(Session& s, const json& req, const json& id) {
     return nullptr;
 }
 
+// On the service's thread: the header, or the error to send (an unknown job's says so).
+json ExportService::open_job_export(const std::shared_ptr<ExportJob>& job, std::int64_t job_id) {
+    std::string why;
+    if (reader(why) == nullptr)
+        return protocol::error(job->id, Error::no_history, "no history to export: " + why);
+    try {
+        job->db = history::open_read_only(cfg_.database);
+        job->job = std::make_unique<JobExport>(job->db, job_id);
+        return job->job->header(job->db, job->id);
+    } catch (const history::DbError& e) {
+        return protocol::error(job->id, Error::no_history,
+                               std::string("cannot export: ") + e.what());
+    } catch (const std::exception& e) {  // no such job
+        return protocol::error(job->id, Error::bad_value, e.what());
+    }
+}
+
+json ExportService::start_job_export(Session& s, const json& req, const json& id) {
+    json err;
+    double job_id = 0;
+    if (!need_number(req, "job", 1, 9e15, "", job_id, err, id)) return err;
+    if (job_id != std::floor(job_id))
+        return protocol::error(id, Error::bad_value,
+                               "\"job\" must be a whole job id (`sprayctl export --table jobs` "
+                               "lists them)");
+    if (s.exporting)
+        return protocol::error(id, Error::busy, "an export is already running on this connection");
+    auto job = std::make_shared<ExportJob>();
+    job->id = id;
+    s.hold();
+    asio::post(work_, [this, sp = s.shared_from_this(), job, n = static_cast<std::int64_t>(job_id)] {
+        json head = open_job_export(job, n);
+        const bool ok = head["class"] == "job_export";
+        back_to(io_, sp, [job, ok, line = protocol::to_line(head)](Session& x) {
+            if (ok) x.exporting = job;
+            x.send(line);
+        });
+    });
+    return nullptr;
+}
+
+// On the service's thread: the job's next rows; the read transaction ends with the piece.
+std::string ExportService::read_job_chunk(ExportJob& e) {
+    std::string out;
+    try {
+        while (out.empty() && !e.job->done())
+            out = e.job->next_chunk(e.db, e.id);
+    } catch (const std::exception& ex) {
+        out = protocol::to_line(with_id(
+            {{"class", "export_end"}, {"error", std::string("cannot read the job: ") + ex.what()}},
+            e.id));
+        e.job.reset();
+        return out;
+    }
+    if (e.job->done()) e.job.reset();
+    return out;
+}
+
 // On the service's thread: the next rows, and export_end when they are all sent.
 std::string ExportService::read_chunk(ExportJob& e) {
+    if (e.job) return read_job_chunk(e);
     json rows = json::array();
     bool done = false;
     std::string error;
@@ -223,7 +284,7 @@ void ExportService::pump(Session& s) {
     job->reading = true;
     asio::post(work_, [this, sp = s.shared_from_this(), job] {
         std::string lines = read_chunk(*job);
-        const bool done = job->cursor == nullptr;
+        const bool done = job->cursor == nullptr && job->job == nullptr;
         asio::post(io_, [this, w = std::weak_ptr<Session>(sp), job, done,
                          lines = std::move(lines)] {
             job->reading = false;

@@ -17,6 +17,7 @@
 #include "daemon_config.hpp"
 #include "history/export.hpp"
 #include "history/sqlite.hpp"
+#include "record_export.hpp"
 
 namespace sprayd::daemon {
 
@@ -27,6 +28,7 @@ class Session;
 struct ExportJob {
     history::Db db;
     std::unique_ptr<history::Cursor> cursor;
+    std::unique_ptr<JobExport> job;  // job_export: a job's data instead of a table
     nlohmann::json id;
     std::int64_t rows = 0;
     bool reading = false;  // a chunk is being read on the service's thread
@@ -48,6 +50,10 @@ class ExportService {
     /// `export`: null when its header will follow (then the rows, through pump()), or the
     /// error to send now.
     nlohmann::json start_export(Session& s, const nlohmann::json& req, const nlohmann::json& id);
+    /// `job_export`: null when its header will follow (then the job's rows, through pump()),
+    /// or the error to send now.
+    nlohmann::json start_job_export(Session& s, const nlohmann::json& req,
+                                    const nlohmann::json& id);
     /// Reads the next chunk of the session's export (its output has drained).
     void pump(Session& s);
     /// Ends the session's export if its last chunk has waited more than `timeout_s`.
@@ -62,7 +68,9 @@ class ExportService {
                                 int points, int events);
     nlohmann::json open_export(const std::shared_ptr<ExportJob>& job, const history::Query& q,
                                const std::string& table);
+    nlohmann::json open_job_export(const std::shared_ptr<ExportJob>& job, std::int64_t job_id);
     static std::string read_chunk(ExportJob& e);
+    static std::string read_job_chunk(ExportJob& e);
 
     boost::asio::io_context& io_;
     const DaemonConfig& cfg_;

@@ -356,6 +356,10 @@ json on_export(RequestContext& c, Session& s, const json& req, const json& id) {
     return c.exports.start_export(s, req, id);
 }
 
+json on_job_export(RequestContext& c, Session& s, const json& req, const json& id) {
+    return c.exports.start_job_export(s, req, id);
+}
+
 json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
     json err;
     std::string action;
@@ -433,6 +437,7 @@ constexpr RequestSpec kRequests[] = {
     {"set_controller", Access::write, on_set_controller},
     {"history", Access::read_only, on_history},
     {"export", Access::read_only, on_export},
+    {"job_export", Access::read_only, on_job_export},
     {"job", Access::write, on_job},
     {"ack", Access::write, on_ack},
     {"calibrate", Access::write, on_calibrate},

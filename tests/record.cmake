@@ -13,8 +13,8 @@ target_link_libraries(test_record_history PRIVATE sprayd_history GTest::gtest GT
 set_target_properties(test_record_history PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(test_record_history DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 # With the real daemon on the simulated sprayer's field track; timing-sensitive, so alone.
-add_executable(test_record_e2e test_record_e2e.cpp)
-target_link_libraries(test_record_e2e PRIVATE sprayd_history sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
+add_executable(test_record_e2e test_record_e2e.cpp ${PROJECT_SOURCE_DIR}/tui/record_fetch.cpp)
+target_link_libraries(test_record_e2e PRIVATE sprayd_history sprayd_record sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
 target_compile_definitions(test_record_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                    SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 set_target_properties(test_record_e2e PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

@@ -17,6 +17,9 @@
 #include "daemon_process.hpp"
 #include "history/schema.hpp"
 #include "history/sqlite.hpp"
+#include "record/as_applied.hpp"
+#include "record/job_data.hpp"
+#include "record_fetch.hpp"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
@@ -42,6 +45,29 @@ std::string scenario(int rows, double row_m, const std::string& extra) {
            "\n"
            "[[sections]]\nt_s = 0\non = [1, 2, 3, 4, 5, 6]\n" +
            extra;
+}
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Runs sprayctl with `args`; its exit status, and its stderr in `err`.
+int sprayctl(const std::string& dir, const std::vector<std::string>& args,
+             std::string* err = nullptr) {
+    std::vector<std::string> argv = {SPRAYD_BIN_DIR "/sprayctl"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return sprayd::test::run_command(argv, nullptr, err, dir);
+}
+
+// Waits until the history file has the job's stop (written after its last positions).
+void wait_job_stored(const std::string& db_path) {
+    for (int i = 0; i < 100; ++i) {
+        h::Db db = h::open_read_only(db_path);
+        if (db.scalar_int("SELECT count(*) FROM jobs WHERE stopped_ms IS NOT NULL") > 0) return;
+        std::this_thread::sleep_for(100ms);
+    }
+    FAIL() << "the job's stop was not stored in 10 s";
 }
 
 struct ScenarioDir {
@@ -199,6 +225,96 @@ TEST(RecordE2E, FieldRunMatchesTheGeometry) {
     EXPECT_EQ(sections, (std::set<int>{1, 2, 3, 4, 5, 6}));
     EXPECT_NEAR(map_m2, area_m2, area_m2 * 0.01);
     EXPECT_NEAR(map_l, volume_l, volume_l * 0.01);  // the strips' rates carry the volume
+}
+
+// A job's export through the daemon rebuilds what the file holds, to the bit: the same
+// record, positions, events and alarms, and the same GeoJSON bytes as with --db.
+TEST(RecordE2E, ExportThroughTheDaemonIsTheFileExport) {
+    ScenarioDir run;
+    const std::string sc = run.write(scenario(2, 100.0, ""));
+    // 50 positions a second: a job of 20 s is a thousand positions, two pieces on the wire.
+    std::string config = slurp(SPRAYD_SOURCE_DIR "/etc/sprayd.toml");
+    const auto at = config.find("position_hz = 5 ");
+    ASSERT_NE(at, std::string::npos);
+    config.replace(at, 16, "position_hz = 50");
+    DaemonProcess d(config, {"--scenario", sc});
+    Client c(d.socket());
+    double end_s = 3.0;
+    while (distance_by(end_s) < 2 * 100.0 + std::numbers::pi * 12.0 + 3.0)
+        end_s += 0.1;
+    const json stopped = spray_until(c, end_s);
+    ASSERT_EQ(stopped.value("ok", false), true) << stopped.dump();
+    wait_job_stored(d.db());
+
+    const std::string live = run.dir + "/live.geojson", file = run.dir + "/file.geojson";
+    std::string err;
+    ASSERT_EQ(sprayctl(run.dir,
+                       {"--socket", d.socket(), "export", "--job", "1", "--format", "geojson",
+                        "-o", live},
+                       &err),
+              0)
+        << err;
+    EXPECT_NE(err.find("strips from"), std::string::npos) << err;
+    ASSERT_EQ(sprayctl(run.dir,
+                       {"export", "--job", "1", "--format", "geojson", "--db", d.db(), "-o", file},
+                       &err),
+              0)
+        << err;
+    const std::string a = slurp(live), b = slurp(file);
+    EXPECT_GT(a.size(), 10000u);
+    EXPECT_TRUE(a == b) << "through the daemon " << a.size() << " bytes, from the file "
+                        << b.size();
+
+    // The job rebuilt from the wire is the one in the file, every value.
+    const auto got = sprayd::tui::fetch_job(d.socket(), 1, false);
+    h::Db db = h::open_read_only(d.db());
+    const auto want = sprayd::record::load_job(db, 1);
+    EXPECT_EQ(got.record.name, want.record.name);
+    EXPECT_EQ(got.record.field, want.record.field);
+    EXPECT_EQ(got.record.operator_name, want.record.operator_name);
+    EXPECT_EQ(got.record.water_lha, want.record.water_lha);
+    EXPECT_EQ(got.record.boom, want.record.boom);
+    ASSERT_EQ(got.record.products.size(), 1u);
+    EXPECT_EQ(got.record.products[0].dose, want.record.products[0].dose);
+    EXPECT_EQ(got.started_ms, want.started_ms);
+    EXPECT_EQ(got.stopped_ms, want.stopped_ms);
+    EXPECT_EQ(got.area_ha, want.area_ha);
+    EXPECT_EQ(got.volume_l, want.volume_l);
+    EXPECT_EQ(got.overlap_ha, want.overlap_ha);
+    EXPECT_EQ(got.gaps_ha, want.gaps_ha);
+    EXPECT_EQ(got.boom.section_widths_m, want.boom.section_widths_m);
+    ASSERT_EQ(got.positions.size(), want.positions.size());
+    EXPECT_GT(want.positions.size(), 500u);  // more than one piece on the wire
+    for (std::size_t i = 0; i < want.positions.size(); ++i) {
+        const auto &g = got.positions[i], &w = want.positions[i];
+        ASSERT_TRUE(g.t_ms == w.t_ms && g.fix == w.fix && g.lat_deg == w.lat_deg &&
+                    g.lon_deg == w.lon_deg && g.alt_m == w.alt_m && g.track_deg == w.track_deg &&
+                    g.speed_kmh == w.speed_kmh && g.hdop == w.hdop &&
+                    g.satellites == w.satellites && g.sections == w.sections &&
+                    g.target_rate_lha == w.target_rate_lha &&
+                    g.actual_rate_lha == w.actual_rate_lha)
+            << "position " << i;
+    }
+    EXPECT_EQ(got.events, want.events);
+    EXPECT_GE(want.events.size(), 3u);  // the job's start and stop, the mode, the set-point
+    EXPECT_EQ(got.alarms, want.alarms);
+
+    // An unknown job: said so, and nothing written.
+    const std::string none = run.dir + "/none.geojson";
+    EXPECT_EQ(sprayctl(run.dir,
+                       {"--socket", d.socket(), "export", "--job", "7", "--format", "geojson",
+                        "-o", none},
+                       &err),
+              1);
+    EXPECT_NE(err.find("there is no job 7"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(none));
+    // A format that is not a job's, refused before anything is read.
+    EXPECT_EQ(sprayctl(run.dir,
+                       {"--socket", d.socket(), "export", "--job", "1", "--format", "csv", "-o",
+                        none},
+                       &err),
+              2);
+    EXPECT_NE(err.find("not a job format"), std::string::npos) << err;
 }
 
 TEST(RecordE2E, FixLostForTenSecondsIsAGapNotAGuess) {

@@ -310,7 +310,9 @@ int run_history(CLI::App& app, const HistoryOptions& opt, const std::string& soc
                                                        : "job";
     try {
         if (app.got_subcommand("export")) {
-            if (opt.record_export.job) return run_job_export(opt.record_export, opt.format, opt.db, opt.output);
+            if (opt.record_export.job)
+                return run_job_export(opt.record_export, opt.format, opt.db, opt.output, path,
+                                      opt.progress);
             if (opt.table.empty()) throw Usage("export: give --table TABLE, or --job ID for a job's map");
             return run_export(opt, path, json_out);
         }

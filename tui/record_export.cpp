@@ -1,52 +1,104 @@
 #include "record_export.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 
+#include "client.hpp"
 #include "history/schema.hpp"
 #include "record/as_applied.hpp"
 #include "record/job_data.hpp"
+#include "record_fetch.hpp"
 #include "usage_error.hpp"
 
 namespace sprayd::tui {
 
+namespace {
+// The stream to write to: the file, or standard output for "" and "-".
+class Output {
+  public:
+    explicit Output(const std::string& path) : path_(path == "-" ? "" : path) {
+        if (!path_.empty()) {
+            file_.open(path_, std::ios::binary | std::ios::trunc);
+            if (!file_) throw std::runtime_error("cannot write " + path_);
+        }
+    }
+    std::ostream& stream() { return path_.empty() ? std::cout : file_; }
+    void finish() {
+        stream().flush();
+        if (!stream()) throw std::runtime_error("writing " + where() + " failed (disk full?)");
+    }
+    std::string where() const { return path_.empty() ? "standard output" : path_; }
+
+  private:
+    std::string path_;
+    std::ofstream file_;
+};
+
+void write_geojson_file(const record::JobData& job, const std::string& output) {
+    const record::AsApplied map = record::as_applied(job);
+    Output out(output);
+    record::write_geojson(job, map, out.stream());
+    out.stream() << '\n';
+    out.finish();
+    std::fprintf(stderr, "sprayctl export: job %lld, %zu strips from %zu positions to %s",
+                 static_cast<long long>(job.id), map.strips.size(), job.positions.size(),
+                 out.where().c_str());
+}
+// The format dispatch: one writer per format, each given the job as the history holds it.
+struct JobFormat {
+    const char* name;
+    void (*write)(const record::JobData& job, const std::string& output);
+};
+constexpr JobFormat kJobFormats[] = {
+    {"geojson", write_geojson_file},
+};
+
+const JobFormat& job_format(const std::string& name) {
+    std::string names;
+    for (const auto& f : kJobFormats) {
+        if (name == f.name) return f;
+        names += (names.empty() ? "" : ", ") + std::string(f.name);
+    }
+    throw Usage("--format: \"" + name + "\" is not a job format; a job is written as one of " +
+                names + " (--format geojson)");
+}
+}  // namespace
+
 void add_job_export_option(CLI::App* export_cmd, CLI::Option* table, JobExportOptions& opt) {
     export_cmd
-        ->add_option("--job", opt.job, "A job's as-applied map (with --format geojson and --db)")
+        ->add_option("--job", opt.job,
+                     "A job's as-applied map (with --format geojson), through sprayd or from --db")
         ->excludes(table);
 }
 
+void write_job(const record::JobData& job, const std::string& format, const std::string& output) {
+    job_format(format).write(job, output);
+}
+
 int run_job_export(const JobExportOptions& opt, const std::string& format, const std::string& db,
-                   const std::string& output) {
-    if (format != "geojson")
-        throw Usage("--format: \"" + format +
-                    "\" is not a job format; a job's map is written as geojson (--format geojson)");
-    if (db.empty())
-        throw Usage("--job needs --db FILE: a job's map is read straight from the history file");
+                   const std::string& output, const std::string& socket, bool progress) {
+    const JobFormat& writer = job_format(format);  // before anything is read
     const auto t0 = std::chrono::steady_clock::now();
     try {
-        history::Db d = history::open_read_only(db);
-        const record::JobData job = record::load_job(d, *opt.job);
-        const record::AsApplied map = record::as_applied(job);
-        const std::string text = record::geojson(job, map).dump();
-        if (output.empty()) {
-            std::cout << text << '\n';
+        record::JobData job;
+        if (db.empty()) {
+            job = fetch_job(socket, *opt.job, progress || ::isatty(2) != 0);
         } else {
-            std::ofstream out(output, std::ios::binary);
-            out << text << '\n';
-            if (!out) {
-                std::fprintf(stderr, "sprayctl export: cannot write %s\n", output.c_str());
-                return 1;
-            }
+            history::Db d = history::open_read_only(db);
+            job = record::load_job(d, *opt.job);
         }
-        std::fprintf(stderr,
-                     "sprayctl export: job %lld, %zu strips from %zu positions%s%s in %.2f s\n",
-                     static_cast<long long>(job.id), map.strips.size(), job.positions.size(),
-                     output.empty() ? "" : " to ", output.c_str(),
+        writer.write(job, output);
+        std::fprintf(stderr, " in %.2f s\n",
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         return 0;
+    } catch (const Usage&) {
+        throw;
+    } catch (const ConnectError&) {
+        throw;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "sprayctl export: %s\n", e.what());
         return 1;

@@ -153,42 +153,45 @@ AsApplied as_applied(const JobData& job, double max_strip_s) {
     return out;
 }
 
-nlohmann::json geojson(const JobData& job, const AsApplied& map) {
+namespace {
+// One strip as an RFC 7946 Feature: exterior rings counter-clockwise, closed, [lon, lat].
+nlohmann::json feature(const AsApplied& map, const AppliedStrip& s) {
     using nlohmann::json;
     using units::round_to;
-    json features = json::array();
-    for (const auto& s : map.strips) {
-        json polys = json::array();
-        for (const auto& r : s.rings) {
-            json ring = json::array();
-            // RFC 7946: exterior rings counter-clockwise, closed, [lon, lat].
-            Ring ccw = r;
-            double twice = 0.0;
-            for (std::size_t i = 0; i < ccw.size(); ++i) {
-                const Xy& a = ccw[i];
-                const Xy& b = ccw[(i + 1) % ccw.size()];
-                twice += a.x_m * b.y_m - b.x_m * a.y_m;
-            }
-            if (twice < 0.0) std::reverse(ccw.begin(), ccw.end());
-            for (std::size_t i = 0; i <= ccw.size(); ++i) {
-                const LatLon g = map.projection.to_geo(ccw[i % ccw.size()]);
-                ring.push_back({round_to(g.lon_deg, 1e-8), round_to(g.lat_deg, 1e-8)});
-            }
-            polys.push_back(json::array({ring}));
+    json polys = json::array();
+    for (const auto& r : s.rings) {
+        json ring = json::array();
+        double twice = 0.0;
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const Xy& a = r[i];
+            const Xy& b = r[(i + 1) % r.size()];
+            twice += a.x_m * b.y_m - b.x_m * a.y_m;
         }
-        json geometry = polys.size() == 1 ? json{{"type", "Polygon"}, {"coordinates", polys[0]}}
-                                          : json{{"type", "MultiPolygon"}, {"coordinates", polys}};
-        features.push_back({{"type", "Feature"},
-                            {"geometry", std::move(geometry)},
-                            {"properties",
-                             {{"section", s.section + 1},
-                              {"applied_rate_lha", round_to(s.applied_rate_lha, 0.1)},
-                              {"target_rate_lha", round_to(s.target_rate_lha, 0.1)},
-                              {"speed_kmh", round_to(s.speed_kmh, 0.01)},
-                              {"start", history::iso_ms(s.start_ms)},
-                              {"end", history::iso_ms(s.end_ms)},
-                              {"area_m2", round_to(s.area_m2, 0.01)}}}});
+        const bool reverse = twice < 0.0;
+        for (std::size_t k = 0; k <= r.size(); ++k) {
+            const std::size_t i = k % r.size();
+            const LatLon g = map.projection.to_geo(r[reverse ? r.size() - 1 - i : i]);
+            ring.push_back({round_to(g.lon_deg, 1e-8), round_to(g.lat_deg, 1e-8)});
+        }
+        polys.push_back(json::array({std::move(ring)}));
     }
+    json geometry = polys.size() == 1
+                        ? json{{"type", "Polygon"}, {"coordinates", std::move(polys[0])}}
+                        : json{{"type", "MultiPolygon"}, {"coordinates", std::move(polys)}};
+    return {{"type", "Feature"},
+            {"geometry", std::move(geometry)},
+            {"properties",
+             {{"section", s.section + 1},
+              {"applied_rate_lha", round_to(s.applied_rate_lha, 0.1)},
+              {"target_rate_lha", round_to(s.target_rate_lha, 0.1)},
+              {"speed_kmh", round_to(s.speed_kmh, 0.01)},
+              {"start", history::iso_ms(s.start_ms)},
+              {"end", history::iso_ms(s.end_ms)},
+              {"area_m2", round_to(s.area_m2, 0.01)}}}};
+}
+
+nlohmann::json job_member(const JobData& job) {
+    using nlohmann::json;
     json rec = {{"id", job.id},
                 {"name", job.record.name},
                 {"started", history::iso_ms(job.started_ms)},
@@ -203,8 +206,27 @@ nlohmann::json geojson(const JobData& job, const AsApplied& map) {
     for (const auto& p : job.record.products)
         products.push_back({{"name", p.name}, {"dose", p.dose}, {"unit", p.unit}});
     rec["products"] = std::move(products);
-    return {
-        {"type", "FeatureCollection"}, {"job", std::move(rec)}, {"features", std::move(features)}};
+    return rec;
+}
+}  // namespace
+
+nlohmann::json geojson(const JobData& job, const AsApplied& map) {
+    nlohmann::json features = nlohmann::json::array();
+    for (const auto& s : map.strips)
+        features.push_back(feature(map, s));
+    return {{"type", "FeatureCollection"}, {"job", job_member(job)}, {"features", std::move(features)}};
+}
+
+void write_geojson(const JobData& job, const AsApplied& map, std::ostream& out) {
+    // The members in the order nlohmann::json keeps them (by name): features, job, type.
+    out << "{\"features\":[";
+    std::string text;
+    for (std::size_t i = 0; i < map.strips.size(); ++i) {
+        text = feature(map, map.strips[i]).dump();
+        if (i > 0) out << ',';
+        out << text;
+    }
+    out << "],\"job\":" << job_member(job).dump() << ",\"type\":\"FeatureCollection\"}";
 }
 
 }  // namespace sprayd::record

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <vector>
 
 #include "record/coverage.hpp"
@@ -34,5 +35,9 @@ AsApplied as_applied(const JobData& job, double max_strip_s = 5.0);
 /// properties section (from 1), applied_rate_lha, target_rate_lha, speed_kmh, start, end (ISO
 /// 8601 UTC), area_m2; the job's record in the collection's "job" member.
 nlohmann::json geojson(const JobData& job, const AsApplied& map);
+
+/// The same document written to `out` a Feature at a time (the bytes of geojson().dump()),
+/// so that a long job's map is never held whole in memory.
+void write_geojson(const JobData& job, const AsApplied& map, std::ostream& out);
 
 }  // namespace sprayd::record

@@ -14,8 +14,18 @@ std::optional<double> opt_real(const history::Stmt& st, int c) {
     if (st.type(c) == SQLITE_NULL) return std::nullopt;
     return st.real(c);
 }
+// The end of the job's time for its events and alarms: its stop, or none while it runs.
+std::int64_t end_ms(const JobData& job) {
+    return job.stopped_ms.value_or(std::numeric_limits<std::int64_t>::max());
+}
+std::int64_t limit_of(std::size_t limit) {
+    return limit > static_cast<std::size_t>(std::numeric_limits<std::int64_t>::max())
+               ? -1  // SQLite: no limit
+               : static_cast<std::int64_t>(limit);
+}
+}  // namespace
 
-BoomGeometry boom_from(const std::optional<std::string>& text) {
+BoomGeometry boom_from_record(const std::optional<std::string>& text) {
     BoomGeometry g;
     if (!text) return g;
     const auto j = nlohmann::json::parse(*text, nullptr, false);
@@ -27,9 +37,8 @@ BoomGeometry boom_from(const std::optional<std::string>& text) {
     g.antenna_right_m = j.value("antenna_right_m", 0.0);
     return g;
 }
-}  // namespace
 
-JobData load_job(history::Db& db, std::int64_t id) {
+JobData load_job_record(history::Db& db, std::int64_t id) {
     JobData out;
     history::Stmt job(
         db,
@@ -53,7 +62,7 @@ JobData load_job(history::Db& db, std::int64_t id) {
     out.overlap_ha = opt_real(job, 10);
     out.gaps_ha = opt_real(job, 11);
     out.record.boom = opt_text(job, 12);
-    out.boom = boom_from(out.record.boom);
+    out.boom = boom_from_record(out.record.boom);
     job.reset();
 
     history::Stmt prod(
@@ -62,12 +71,17 @@ JobData load_job(history::Db& db, std::int64_t id) {
     while (prod.step())
         out.record.products.push_back(
             {std::string(prod.text(0)), prod.real(1), std::string(prod.text(2))});
+    return out;
+}
 
+std::size_t read_positions(history::Db& db, JobData& job, std::int64_t after_t_ms,
+                           std::size_t limit) {
     history::Stmt pos(db,
                       "SELECT t_ms, fix, lat_deg, lon_deg, alt_m, track_deg, speed_kmh, hdop, "
                       "satellites, sections, target_rate_lha, actual_rate_lha FROM positions WHERE "
-                      "job_id = ?1 ORDER BY t_ms");
-    pos.bind(1, id);
+                      "job_id = ?1 AND t_ms > ?2 ORDER BY t_ms LIMIT ?3");
+    pos.bind(1, job.id).bind(2, after_t_ms).bind(3, limit_of(limit));
+    std::size_t n = 0;
     while (pos.step()) {
         history::PositionRow r;
         r.t_ms = pos.int64(0);
@@ -82,8 +96,53 @@ JobData load_job(history::Db& db, std::int64_t id) {
         r.sections = static_cast<std::uint32_t>(pos.int64(9));
         r.target_rate_lha = pos.real(10);
         r.actual_rate_lha = pos.real(11);
-        out.positions.push_back(r);
+        job.positions.push_back(r);
+        ++n;
     }
+    return n;
+}
+
+std::size_t read_events(history::Db& db, JobData& job, std::int64_t after_id, std::size_t limit) {
+    history::Stmt st(db,
+                     "SELECT id, t_ms, kind, actor, old, new, note FROM events WHERE t_ms >= ?1 "
+                     "AND t_ms <= ?2 AND id > ?3 ORDER BY id LIMIT ?4");
+    st.bind(1, job.started_ms).bind(2, end_ms(job)).bind(3, after_id).bind(4, limit_of(limit));
+    std::size_t n = 0;
+    while (st.step()) {
+        job.events.push_back({st.int64(0), st.int64(1), std::string(st.text(2)),
+                              std::string(st.text(3)), opt_text(st, 4), opt_text(st, 5),
+                              opt_text(st, 6)});
+        ++n;
+    }
+    return n;
+}
+
+std::size_t read_alarms(history::Db& db, JobData& job, std::int64_t after_id, std::size_t limit) {
+    history::Stmt st(db,
+                     "SELECT id, code, raised_ms, cleared_ms, cleared_by, message FROM alarms "
+                     "WHERE raised_ms <= ?1 AND (cleared_ms IS NULL OR cleared_ms >= ?2) AND "
+                     "id > ?3 ORDER BY id LIMIT ?4");
+    st.bind(1, end_ms(job)).bind(2, job.started_ms).bind(3, after_id).bind(4, limit_of(limit));
+    std::size_t n = 0;
+    while (st.step()) {
+        JobAlarm a;
+        a.id = st.int64(0);
+        a.code = std::string(st.text(1));
+        a.raised_ms = st.int64(2);
+        if (st.type(3) != SQLITE_NULL) a.cleared_ms = st.int64(3);
+        a.cleared_by = opt_text(st, 4);
+        a.message = std::string(st.text(5));
+        job.alarms.push_back(std::move(a));
+        ++n;
+    }
+    return n;
+}
+
+JobData load_job(history::Db& db, std::int64_t id) {
+    JobData out = load_job_record(db, id);
+    read_positions(db, out, kFromStart, kAll);
+    read_events(db, out, kFromStart, kAll);
+    read_alarms(db, out, kFromStart, kAll);
     return out;
 }
 
