@@ -31,6 +31,7 @@ class HistoryBridge {
     /// The job's record (positions, coverage), once the daemon has it; the job restored at
     /// start-up gets its coverage back.
     void set_record(RecordBridge* r);
+    RecordBridge* record_bridge() const { return record_; }
 
     /// Each period from the loop, in order; `flush()` hands the stored ones to the writer.
     void sample(const RtSample& s);

@@ -19,6 +19,27 @@ constexpr double kM2PerHa = 10000.0;
 constexpr std::uint64_t kGapsEvery = 50;
 // Moved less than this, the heading from the motion is noise: keep the last one.
 constexpr double kMinMove_m = 0.05;
+
+void mark_raster(record::CoverageRaster& raster, const record::BoomGeometry& boom,
+                 const record::Pose& a, const record::Pose& b, std::uint32_t sections) {
+    for (int s = 0; s < boom.sections(); ++s)
+        if ((sections >> s & 1u) != 0)
+            for (const auto& ring : record::sweep_section(boom, a, b, s))
+                raster.add(ring);
+}
+
+// A picture's row as hex digits, four cells a digit, the west-most cell the digit's top bit.
+std::string hex_row(const record::CoverageRaster& r, int row) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    std::string out;
+    for (int c = 0; c < r.cols(); c += 4) {
+        int v = 0;
+        for (int k = 0; k < 4; ++k)
+            v |= (r.at(c + k, row) ? 1 : 0) << (3 - k);
+        out += kHex[v];
+    }
+    return out;
+}
 }  // namespace
 
 RecordBridge::RecordBridge(const DaemonConfig& cfg, history::Writer* hist, const TimeBase& clock)
@@ -92,6 +113,8 @@ void RecordBridge::advance(const PositionFix& f, std::uint32_t sections, double 
     // The strip to this fix was sprayed with the sections and rate of the last one.
     const double swept_before = coverage_.swept_m2();
     coverage_.move_to({at, heading}, have_last_ ? last_sections_ : 0u);
+    if (have_last_) mark_raster(raster_, boom_, {last_xy_, last_heading_deg_}, {at, heading},
+                                last_sections_);
     volume_l_ += last_rate_lha_ * (coverage_.swept_m2() - swept_before) / kM2PerHa;
     if (++steps_ % kGapsEvery == 0) gaps_m2_ = coverage_.gaps_m2();
     last_xy_ = at;
@@ -116,6 +139,7 @@ void RecordBridge::flush() {
 void RecordBridge::job_started() {
     flush();
     coverage_ = record::Coverage(boom_);
+    raster_.clear();
     proj_.reset();
     have_origin_ = have_last_ = false;
     volume_l_ = gaps_m2_ = 0.0;
@@ -170,6 +194,25 @@ history::CoverageTotals RecordBridge::totals() const {
 json RecordBridge::position_json() const {
     if (!src_) return nullptr;
     return fix_json(latest_.value_or(PositionFix{}));
+}
+
+json RecordBridge::map_json() const {
+    json j = {{"cols", raster_.cols()}, {"rows", raster_.rows()}, {"cell_m", raster_.cell_m()}};
+    const record::Xy o = raster_.origin();
+    j["west_m"] = o.x_m;
+    j["south_m"] = o.y_m;
+    json rows = json::array();
+    for (int r = raster_.rows() - 1; r >= 0; --r)  // north first, as it is drawn
+        rows.push_back(hex_row(raster_, r));
+    j["cells"] = std::move(rows);
+    j["sprayed_m2"] = round_to(coverage_.sprayed_m2(), 0.1);
+    if (proj_ && latest_ && latest_->has_fix()) {
+        const record::Xy at = proj_->to_local({latest_->lat_deg, latest_->lon_deg});
+        j["position"] = {{"x_m", round_to(at.x_m, 0.01)},
+                         {"y_m", round_to(at.y_m, 0.01)},
+                         {"heading_deg", round_to(latest_->track_deg.value_or(last_heading_deg_), 0.1)}};
+    }
+    return j;
 }
 
 }  // namespace sprayd::daemon

@@ -16,6 +16,7 @@
 #include "history/writer.hpp"
 #include "position_source.hpp"
 #include "record/coverage.hpp"
+#include "record/coverage_raster.hpp"
 #include "record/geo.hpp"
 #include "rt_loop.hpp"
 #include "time_base.hpp"
@@ -49,6 +50,9 @@ class RecordBridge {
     history::CoverageTotals totals() const;
     /// `status`'s position: the newest fix, or null without a source.
     nlohmann::json position_json() const;
+    /// The `job_map` reply's fields: the running job's coverage as a coarse picture (at most
+    /// 256 x 256 cells) and the newest fix in the job's plane.
+    nlohmann::json map_json() const;
 
   private:
     void take(const PositionFix& f, const RtSample& s, std::int64_t t_ms);
@@ -65,6 +69,7 @@ class RecordBridge {
 
     // The job's coverage, in the plane around its first fix.
     record::Coverage coverage_;
+    record::CoverageRaster raster_;  // for spraytop's field view
     std::optional<record::LocalProjection> proj_;
     bool have_origin_ = false, have_last_ = false;
     record::Xy last_xy_{};

@@ -360,6 +360,16 @@ json on_job_export(RequestContext& c, Session& s, const json& req, const json& i
     return c.exports.start_job_export(s, req, id);
 }
 
+// spraytop's field view: the running job's coverage as a small picture (docs/PROTOCOL.md).
+json on_job_map(RequestContext& c, Session&, const json&, const json& id) {
+    const RecordBridge* r = c.history.record_bridge();
+    const RtSample& latest = c.telemetry.latest();
+    json j = r != nullptr ? r->map_json() : json{{"cols", 0}, {"rows", 0}, {"cells", json::array()}};
+    j["class"] = "job_map";
+    j["job"] = c.history.job_json(latest).value_or(json(nullptr));
+    return with_id(std::move(j), id);
+}
+
 json on_job(RequestContext& c, Session& s, const json& req, const json& id) {
     json err;
     std::string action;
@@ -438,6 +448,7 @@ constexpr RequestSpec kRequests[] = {
     {"history", Access::read_only, on_history},
     {"export", Access::read_only, on_export},
     {"job_export", Access::read_only, on_job_export},
+    {"job_map", Access::read_only, on_job_map},
     {"job", Access::write, on_job},
     {"ack", Access::write, on_ack},
     {"calibrate", Access::write, on_calibrate},

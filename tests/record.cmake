@@ -23,3 +23,12 @@ gtest_discover_tests(test_record_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180
 # The record benchmark, once and tiny, so that it cannot rot.
 add_test(NAME bench.record_once COMMAND $<TARGET_FILE:spraybench> record --hours 0.01 --json)
 set_tests_properties(bench.record_once PROPERTIES PASS_REGULAR_EXPRESSION "\"geometry_faults\":0.*\"positions\":180" TIMEOUT 120)
+# spraytop's field view: the coverage picture, the view from a model, and in tmux against the
+# real daemon after a field run.
+add_executable(test_record_spraytop test_record_spraytop.cpp)
+target_link_libraries(test_record_spraytop PRIVATE spraytop_core sprayd_record sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_record_spraytop PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                        SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(test_record_spraytop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_record_spraytop sprayd spraytop)
+gtest_discover_tests(test_record_spraytop DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

@@ -4,7 +4,8 @@ set(CURSES_NEED_WIDE TRUE)
 find_package(Curses REQUIRED)
 
 # The screen as a function of the model, and the keys: no terminal, no socket; the tests link it.
-add_library(spraytop_core STATIC units.cpp model.cpp input.cpp frame.cpp plot.cpp screen.cpp)
+add_library(spraytop_core STATIC units.cpp model.cpp input.cpp frame.cpp plot.cpp screen.cpp
+                          record_model.cpp record_screen.cpp)
 target_include_directories(spraytop_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spraytop_core PUBLIC nlohmann_json::nlohmann_json sprayd_client PRIVATE sprayd_warnings)
 

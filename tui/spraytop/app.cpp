@@ -29,6 +29,7 @@ constexpr double kStatusEvery_s = 1.0;   // the fields samples do not carry
 constexpr double kHistoryEvery_s = 5.0;  // the 10 min plot, while it is shown
 constexpr double kWatchHz = 10.0;        // 0.1 s a point: the 10 s span still looks smooth
 constexpr double kBannerWait_s = 2.0;
+constexpr double kJobMapEvery_s = 1.0;   // the field view's coverage map, while it is shown
 
 volatile std::sig_atomic_t stop_signal = 0;
 extern "C" void on_stop_signal(int signal) {
@@ -58,6 +59,7 @@ class Session {
             Now now = clock_now();
             if (!client_ && now.monotonic_s >= next_connect_s_) connect(now);
             if (client_) ask(now);
+            if (client_) ask_job_map(now);
             if (model_.new_alarm) {
                 terminal_.beep();
                 model_.new_alarm = false;
@@ -135,6 +137,12 @@ class Session {
                        {"events", 0}},
                       now);
         }
+    }
+
+    void ask_job_map(const Now& now) {
+        if (!ui_.field || now.monotonic_s < next_map_s_) return;
+        next_map_s_ = now.monotonic_s + kJobMapEvery_s;
+        send_read({{"class", "job_map"}}, now);
     }
 
     void send_read(const json& request, const Now& now) {
@@ -222,6 +230,7 @@ class Session {
     std::map<long, json> writes_;        // sent, waiting for the reply
     std::map<long, std::string> reads_;  // status, watch, history: their class
     double next_connect_s_ = 0.0, next_status_s_ = 0.0, next_history_s_ = 0.0;
+    double next_map_s_ = 0.0;
 };
 
 }  // namespace

@@ -375,6 +375,9 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
             return {};
         case 'j':
             return job_key(ui, model, now);
+        case 'f':
+            ui.field = !ui.field;
+            return {};
         case key::escape:
             ui.message.clear();  // nothing to cancel here: Esc only clears the message line
             return {};

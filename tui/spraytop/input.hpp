@@ -62,6 +62,7 @@ struct Ui {
     int jog_ms = 150;  // per key press; a held key repeats and keeps the valve moving
     double job_stop_asked_s = -1e9;  // when j asked to confirm stopping the running job
     bool ascii = false;              // the terminal has no UTF-8: ASCII digits and plot marks
+    bool field = false;              // the field view (f): the job's record and coverage map
 };
 
 /// What a request asks for, in the operator's words and units: "set-point 3.00 bar".

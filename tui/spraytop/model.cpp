@@ -245,6 +245,8 @@ void apply_message(Model& model, const json& message, const Now& now) {
         apply_event(model, message, now);
     else if (cls == "history")
         apply_history(model, message, now);
+    else if (cls == "job_map")
+        apply_job_map(model.record, message);
 }
 
 void apply_limits(Limits& l, const json& status) {
@@ -299,6 +301,7 @@ void apply_status(Model& model, const json& s, const Now& now) {
                         number(*it, "volume_l", 0.0)};
     else
         model.job.reset();
+    apply_record_status(model.record, s);
     model.area_ha = number(s, "area_ha", model.area_ha);
     model.volume_l = number(s, "volume_l", model.volume_l);
 

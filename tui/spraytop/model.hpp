@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "record_model.hpp"
+
 namespace sprayd::spraytop {
 
 /// The two clocks a message is stamped with when it arrives.
@@ -106,6 +108,7 @@ struct Model {
     int nozzles_open = 0;
     Limits limits;
     std::optional<Job> job;  // the job being sprayed, if one is
+    RecordView record;       // the field view's: the job's record, the fix, the coverage map
     double area_ha = 0, volume_l = 0;
     std::string controller;
     std::vector<std::string> controllers;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "plot.hpp"
+#include "record_screen.hpp"
 
 namespace sprayd::spraytop {
 
@@ -320,6 +321,7 @@ void key_bar(Frame& f, const Model& m, const Ui& ui) {
         keys.push_back({"j", m.job ? "Stop job" : "Job"});
         keys.push_back({"g", "Gains"});
         keys.push_back({"q", "Quit"});
+        keys.push_back({"f", ui.field ? "Gauges" : "Field"});
         if (!m.alarms.empty()) keys.push_back({"Space", "Ack"});
         keys.push_back({"v", "Span"});
         keys.push_back({"u", "Units"});
@@ -725,6 +727,7 @@ void help_screen(Frame& f, int top, int bottom_row) {
         {"g", "gains editor with the stability bound; asks before forcing"},
         {"v Tab  u", "plot span 10 s, 60 s, 10 min; units metric, us, imperial"},
         {"j", "start a job (area and volume); j twice stops the running one"},
+        {"f", "field view: the job's record and its coverage map, north up"},
         {"Space", "acknowledge the alarms; they stay listed until they clear"},
         {"Esc", "cancels typing, closes the gains editor and this help"},
         {"sections", "[n] open, (n) asked for but closed (off, or stopped), n closed"},
@@ -803,6 +806,7 @@ Frame render(const Model& m, const Ui& ui, int width, int height) {
     left_column(f, m, ui, body_top, top_rows, left);
     plot_box(f, m, ui, left, body_top, width - left, top_rows);
     events_box(f, m, ui, body_top + top_rows, events);
+    if (ui.field) field_view(f, m.record, ui.ascii, body_top, body_bottom);
     if (ui.gains.open) gains_editor(f, m, ui, left, body_top, width - left, top_rows);
     if (ui.help) help_screen(f, 1, height - 1);
     return f;
