@@ -112,7 +112,11 @@ int run_record(const RecordOptions& opt) {
     history::Db db = history::open_read_only(db_path);
     const record::JobData job = record::load_job(db, 1);
     const record::AsApplied map = record::as_applied(job);
-    std::ofstream(out) << record::geojson(job, map).dump() << '\n';
+    {
+        std::ofstream file(out, std::ios::binary);
+        record::write_geojson(job, map, file);  // a Feature at a time, as sprayctl writes it
+        file << '\n';
+    }
     const double export_s = seconds_since(e0);
     const double export_cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const auto geojson_bytes = fs::file_size(out);

@@ -16,6 +16,7 @@ add_library(sprayd_daemon STATIC
   speed_sources.cpp
   systemd_notify.cpp
   replay_speed_source.cpp
+  gpsd_client.cpp
   gpsd_speed_source.cpp
   server.cpp
   session.cpp

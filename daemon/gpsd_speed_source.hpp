@@ -1,23 +1,18 @@
 // The ground speed from gpsd (libgps): speed over ground, only while the receiver has a 2D or
-// 3D fix. A thread of its own talks to gpsd, reconnecting when it goes away; the control loop
-// only reads the newest speed, without waiting.
+// 3D fix. gpsd's own thread (GpsdClient) talks to gpsd, reconnecting when it goes away; the
+// control loop only reads the newest speed, without waiting.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <string>
-#include <thread>
 
+#include "gpsd_client.hpp"
 #include "speed/selector.hpp"
 #include "speed_mailbox.hpp"
 #include "speed_source.hpp"
 
 namespace sprayd::daemon {
-
-struct GpsdConfig {
-    std::string host = "localhost";
-    std::string port = "2947";
-};
 
 class GpsdSpeedSource final : public SpeedSource {
   public:
@@ -37,13 +32,12 @@ class GpsdSpeedSource final : public SpeedSource {
     bool connected() const { return connected_.load(); }
 
   private:
-    void run();
+    void report(const gps_data_t& gps);
 
-    GpsdConfig cfg_;
     SpeedMailbox box_;
-    std::thread thread_;
-    std::atomic<bool> running_{false}, connected_{false};
+    std::atomic<bool> connected_{false};
     std::atomic<std::uint64_t> fixes_{0};
+    GpsdClient client_;  // last: its thread stops before the rest goes
 };
 
 }  // namespace sprayd::daemon

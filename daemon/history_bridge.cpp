@@ -5,6 +5,7 @@
 #include "config/settings.hpp"
 #include "history/schema.hpp"
 #include "log.hpp"
+#include "record/job_data.hpp"
 #include "units/round.hpp"
 #include "version.hpp"
 
@@ -12,6 +13,16 @@ namespace sprayd::daemon {
 
 using nlohmann::json;
 using units::round_to;
+
+// The restored job's record (field, crop, operator, products...), as stored at its start.
+void HistoryBridge::restore_record(Job& job, const std::string& database) {
+    try {
+        history::Db db = history::open_read_only(database);
+        job.record = record::load_job_record(db, job.restored_id).record;
+    } catch (const std::exception& e) {
+        log::warning(std::string("job restored without its record: ") + e.what());
+    }
+}
 
 HistoryBridge::HistoryBridge(const DaemonConfig& cfg, history::Writer* hist,
                              const TimeBase& clock)
@@ -23,6 +34,7 @@ HistoryBridge::HistoryBridge(const DaemonConfig& cfg, history::Writer* hist,
         const auto& j = *hist_->restored().open_job;
         job_ = Job{j.name, j.started_ms, {}, j.id, {}};
         job_->record.name = j.name;
+        restore_record(*job_, cfg.database);
         job_->totals.base_area_ha = j.area_ha;
         job_->totals.base_volume_l = j.volume_l;
     }

@@ -112,6 +112,7 @@ class HistoryBridge {
         std::int64_t restored_id = 0;  // the id of a job restored at start-up
         history::JobRecord record;
     };
+    static void restore_record(Job& job, const std::string& database);
     std::optional<Job> job_;
     RecordBridge* record_ = nullptr;
 };

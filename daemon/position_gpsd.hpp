@@ -1,14 +1,13 @@
 // The position from gpsd (libgps): latitude, longitude, altitude, track, fix mode, HDOP and
-// satellites, only with a 2D or 3D fix. A thread of its own talks to gpsd, reconnecting when
-// it goes away, as the gpsd speed source does; a fix older than 2 s counts as none.
+// satellites, only with a 2D or 3D fix. gpsd's own thread (GpsdClient, as the gpsd speed
+// source has) talks to gpsd, reconnecting when it goes away; a fix older than 2 s counts as
+// none.
 #pragma once
 
-#include <atomic>
 #include <chrono>
 #include <mutex>
-#include <thread>
 
-#include "gpsd_speed_source.hpp"
+#include "gpsd_client.hpp"
 #include "position_source.hpp"
 
 namespace sprayd::daemon {
@@ -26,15 +25,12 @@ class GpsdPositionSource final : public PositionSource {
     std::string describe() const override;
 
   private:
-    void run();
     void publish(const PositionFix& f);
 
-    GpsdConfig cfg_;
-    std::thread thread_;
-    std::atomic<bool> running_{false};
     std::mutex m_;
     PositionFix latest_;
     std::chrono::steady_clock::time_point latest_at_{};
+    GpsdClient client_;  // last: its thread stops before the rest goes
 };
 
 }  // namespace sprayd::daemon

@@ -127,6 +127,11 @@ sprayd_daemon_test(test_gpsd_speed SERIAL)
 target_link_libraries(test_gpsd_speed PRIVATE sprayd_client)
 target_compile_definitions(test_gpsd_speed PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_gpsd_speed sprayd)
+# The position from a real gpsd, fed by gpsfake, alone and in the daemon.
+sprayd_daemon_test(test_gpsd_position SERIAL)
+target_link_libraries(test_gpsd_position PRIVATE sprayd_client)
+target_compile_definitions(test_gpsd_position PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_gpsd_position sprayd)
 add_test(NAME cli.sprayd_bad_replay_rate COMMAND $<TARGET_FILE:sprayd> --sim --no-rt --socket /nonexistent/s.sock
          --speed-replay ${PROJECT_SOURCE_DIR}/etc/sprayd.toml --speed-replay-rate fast)
 set_tests_properties(cli.sprayd_bad_replay_rate PROPERTIES PASS_REGULAR_EXPRESSION "neither a factor from 0.1 to 1000 nor \"max\"")

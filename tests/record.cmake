@@ -9,7 +9,7 @@ target_compile_definitions(test_field_track PRIVATE SPRAYD_SOURCE_DIR="${PROJECT
 set_target_properties(test_field_track PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(test_field_track DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 add_executable(test_record_history test_record_history.cpp)
-target_link_libraries(test_record_history PRIVATE sprayd_history GTest::gtest GTest::gtest_main sprayd_warnings)
+target_link_libraries(test_record_history PRIVATE sprayd_history sprayd_record GTest::gtest GTest::gtest_main sprayd_warnings)
 set_target_properties(test_record_history PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(test_record_history DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 # With the real daemon on the simulated sprayer's field track; timing-sensitive, so alone.

@@ -317,6 +317,120 @@ TEST(RecordE2E, ExportThroughTheDaemonIsTheFileExport) {
     EXPECT_NE(err.find("not a job format"), std::string::npos) << err;
 }
 
+// sprayd stopped with SIGTERM in the middle of a job and started again on the same file: the
+// job goes on (PROTOCOL.md, job), its coverage rebuilt from the stored positions, so that its
+// area and volume are kept and the ground sprayed again after the restart is overlap.
+TEST(RecordE2E, AJobGoesOnAcrossARestart) {
+    ScenarioDir run;
+    const double row_m = 150.0;
+    const std::string sc = run.write(scenario(1, row_m, ""));
+    const std::string db_path = run.dir + "/history.db";
+    double area1_ha = 0.0, volume1_l = 0.0;
+    std::string started;
+    {
+        DaemonProcess d("", {"--scenario", sc}, {}, db_path);
+        Client c(d.socket());
+        ASSERT_EQ(c.request({{"class", "job"},
+                             {"action", "start"},
+                             {"name", "north field"},
+                             {"crop", "winter wheat"}})
+                      .value("ok", false),
+                  true);
+        c.request({{"class", "set_pressure"}, {"bar", 3.0}});
+        c.request({{"class", "set_mode"}, {"mode", "pressure"}});
+        json st;
+        for (int i = 0; i < 300; ++i) {  // 75 m down the row
+            st = status(c);
+            if (st["uptime_s"].get<double>() >= 8.0) break;
+            std::this_thread::sleep_for(100ms);
+        }
+        ASSERT_EQ(st["job"]["area_from"], "coverage") << st.dump();
+        ASSERT_EQ(d.stop(SIGTERM), 0) << d.log();
+        h::Db db = h::open_read_only(db_path);
+        h::Stmt job(db, "SELECT area_ha, volume_l, stopped_ms FROM jobs WHERE id = 1");
+        ASSERT_TRUE(job.step());
+        area1_ha = job.real(0);
+        volume1_l = job.real(1);
+        EXPECT_EQ(job.type(2), SQLITE_NULL);  // still running
+        started = st["job"]["started"];
+        // As far as the status said, give or take the last fifth of a second.
+        EXPECT_NEAR(area1_ha * 1e4, st["job"]["area_ha"].get<double>() * 1e4,
+                    0.4 * kSpeed_mps * kBoom_m);
+        EXPECT_GT(area1_ha * 1e4, 50.0 * kBoom_m);
+    }
+    const std::int64_t restart_ms = [&] {
+        h::Db db = h::open_read_only(db_path);
+        return db.scalar_int("SELECT max(t_ms) FROM positions");
+    }();
+    const auto positions1 = [&] {
+        h::Db db = h::open_read_only(db_path);
+        return db.scalar_int("SELECT count(*) FROM positions WHERE job_id = 1");
+    }();
+    DaemonProcess d("", {"--scenario", sc}, {}, db_path);
+    Client c(d.socket());
+    json st = status(c);
+    ASSERT_TRUE(st.contains("job")) << st.dump();
+    EXPECT_EQ(st["job"]["name"], "north field");
+    EXPECT_EQ(st["job"]["started"], started);
+    EXPECT_EQ(st["job"]["crop"], "winter wheat");
+    // The coverage restored before the sprayer moves again (it stands for 2 s).
+    EXPECT_NEAR(st["job"]["area_ha"].get<double>(), area1_ha, 2e-4) << st.dump();
+    EXPECT_NEAR(st["job"]["volume_l"].get<double>(), volume1_l, 0.02) << st.dump();
+    c.request({{"class", "set_pressure"}, {"bar", 3.0}});
+    c.request({{"class", "set_mode"}, {"mode", "pressure"}});
+    double end_s = 3.0;
+    while (distance_by(end_s) < row_m + 3.0)
+        end_s += 0.1;
+    for (int i = 0; i < 600; ++i) {
+        st = status(c);
+        if (st["uptime_s"].get<double>() >= end_s && st["position"].value("speed_kmh", -1.0) == 0.0)
+            break;
+        std::this_thread::sleep_for(200ms);
+    }
+    const json stopped = c.request({{"class", "job"}, {"action", "stop"}});
+    ASSERT_EQ(stopped.value("ok", false), true) << stopped.dump();
+    const json& sum = stopped["stopped"];
+    // The row once, and the stretch before the restart a second time.
+    const double row_m2 = row_m * kBoom_m;
+    EXPECT_NEAR(sum["area_ha"].get<double>() * 1e4, row_m2, row_m2 * 0.01) << sum.dump();
+    // The overlap is where the two runs' sprayed stretches of the row meet: from the stored
+    // positions, each run's stretch from its first position with sections open to the last
+    // one after it (a sprayer slow to start may begin the second run past the row's start).
+    const auto stretch = [&](bool second) {
+        h::Db db = h::open_read_only(db_path);
+        h::Stmt p(db, second ? "SELECT lat_deg, lon_deg, sections FROM positions WHERE t_ms > "
+                               "?1 ORDER BY t_ms"
+                             : "SELECT lat_deg, lon_deg, sections FROM positions WHERE t_ms <= "
+                               "?1 ORDER BY t_ms");
+        p.bind(1, restart_ms);
+        double from_m = -1.0, to_m = -1.0;
+        bool open = false;
+        constexpr double kRad = std::numbers::pi / 180.0, kR_m = 6371008.8;
+        while (p.step()) {
+            const double north_m = (p.real(0) - 51.98) * kRad * kR_m;
+            const double east_m = (p.real(1) - 5.66) * kRad * kR_m * std::cos(51.98 * kRad);
+            const double along_m = std::hypot(north_m, east_m);
+            if (open) to_m = along_m;  // the strip to here had the last one's sections
+            open = p.int64(2) != 0;
+            if (open && from_m < 0) from_m = along_m;
+        }
+        return std::pair{from_m, to_m};
+    };
+    const auto [a1, b1] = stretch(false);
+    const auto [a2, b2] = stretch(true);
+    const double overlap_m2 = (std::min(b1, b2) - std::max(a1, a2)) * kBoom_m;
+    EXPECT_GT(overlap_m2, 0.0);
+    EXPECT_NEAR(sum["overlap_ha"].get<double>() * 1e4, overlap_m2, 2 * 0.2 * kSpeed_mps * kBoom_m)
+        << sum.dump() << " first run " << a1 << " to " << b1 << " m, second " << a2 << " to "
+        << b2 << " m";
+    EXPECT_GT(sum["volume_l"].get<double>(), volume1_l * 1.5) << sum.dump();
+    d.stop();
+    h::Db db = h::open_read_only(db_path);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM jobs"), 1);
+    EXPECT_GT(db.scalar_int("SELECT count(*) FROM positions WHERE job_id = 1"), positions1 + 50);
+    EXPECT_EQ(db.scalar_int("SELECT count(*) FROM jobs WHERE stopped_ms IS NOT NULL"), 1);
+}
+
 TEST(RecordE2E, FixLostForTenSecondsIsAGapNotAGuess) {
     ScenarioDir run;
     const double row_m = 400.0;

@@ -6,8 +6,12 @@
 #include <filesystem>
 #include <string>
 
+#include <sstream>
+
 #include "history/schema.hpp"
 #include "history/writer.hpp"
+#include "record/as_applied.hpp"
+#include "record/job_data.hpp"
 
 using namespace sprayd::history;
 namespace fs = std::filesystem;
@@ -116,4 +120,56 @@ TEST(RecordWriter, JobRecordPositionsAndCoverageTotals) {
                    "positions WHERE fix = 3"),
               "52.1 11 198.4");
     EXPECT_EQ(text(db, "SELECT coalesce(lat_deg, 'none') FROM positions WHERE fix = 0"), "none");
+}
+
+// A job read whole, as the exports read it: only the events and alarms during the job; and
+// its GeoJSON written a Feature at a time is the whole document's bytes.
+TEST(RecordJobData, EventsDuringTheJobAndTheStreamedGeoJson) {
+    TempDir dir;
+    const std::string path = (dir.path / "history.db").string();
+    {
+        Db db(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+        migrate(db);
+        db.exec("INSERT INTO jobs (name, started_ms, stopped_ms, area_ha, volume_l, boom) VALUES "
+                "('north', 10000, 60000, 0.1, 20.0, '{\"section_widths_m\":[6.0,6.0]}')");
+        db.exec("INSERT INTO events (t_ms, kind, actor) VALUES (5000, 'mode', 'ann'), "
+                "(10000, 'job', 'ann'), (30000, 'setpoint', 'ann'), (60000, 'job', 'ann'), "
+                "(70000, 'mode', 'ann')");
+        db.exec("INSERT INTO alarms (code, raised_ms, cleared_ms, message) VALUES "
+                "('a', 1000, 2000, 'before'), ('b', 5000, 20000, 'into it'), "
+                "('c', 50000, NULL, 'still on'), ('d', 61000, NULL, 'after')");
+        // Two rows east at 5 m/s, both sections, then section 2 only, then a gap.
+        for (int i = 0; i <= 40; ++i) {
+            const double lon = 5.66 + i * 1e-5;
+            db.exec("INSERT INTO positions VALUES (" + std::to_string(10000 + i * 200) +
+                    ", 1, " + (i == 30 ? "0, NULL, NULL" : "3, 51.98, " + std::to_string(lon)) +
+                    ", NULL, 90.0, 18.0, 0.8, 12, " + (i < 20 ? "3" : "2") + ", 200.0, " +
+                    std::to_string(195.0 + i * 0.5) + ")");
+        }
+    }
+    Db db = open_read_only(path);
+    const auto job = sprayd::record::load_job(db, 1);
+    ASSERT_EQ(job.events.size(), 3u);  // 10 s, 30 s, 60 s: not the ones before and after
+    EXPECT_EQ(job.events[1].kind, "setpoint");
+    ASSERT_EQ(job.alarms.size(), 2u);  // b (cleared during it) and c (raised during it)
+    EXPECT_EQ(job.alarms[0].code, "b");
+    EXPECT_EQ(job.alarms[1].code, "c");
+    EXPECT_FALSE(job.alarms[1].cleared_ms.has_value());
+    ASSERT_EQ(job.positions.size(), 41u);
+    EXPECT_FALSE(job.positions[30].lat_deg.has_value());
+    EXPECT_EQ(job.boom.section_widths_m, (std::vector<double>{6.0, 6.0}));
+    // Read in pieces, as the daemon sends it: the same rows.
+    auto pieces = sprayd::record::load_job_record(db, 1);
+    std::int64_t after = sprayd::record::kFromStart;
+    while (sprayd::record::read_positions(db, pieces, after, 7) > 0)
+        after = pieces.positions.back().t_ms;
+    ASSERT_EQ(pieces.positions.size(), job.positions.size());
+    for (std::size_t i = 0; i < job.positions.size(); ++i)
+        EXPECT_EQ(pieces.positions[i].t_ms, job.positions[i].t_ms);
+
+    const auto map = sprayd::record::as_applied(job);
+    ASSERT_GE(map.strips.size(), 3u);
+    std::ostringstream streamed;
+    sprayd::record::write_geojson(job, map, streamed);
+    EXPECT_EQ(streamed.str(), sprayd::record::geojson(job, map).dump());
 }
