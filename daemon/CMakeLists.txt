@@ -16,6 +16,7 @@ add_library(sprayd_daemon STATIC
   speed_sources.cpp
   systemd_notify.cpp
   replay_speed_source.cpp
+  gpsd_client.cpp
   gpsd_speed_source.cpp
   server.cpp
   session.cpp
@@ -26,6 +27,7 @@ add_library(sprayd_daemon STATIC
   record_config.cpp
   record_bridge.cpp
   record_request.cpp
+  record_export.cpp
   position_source.cpp
   position_sim.cpp
   position_gpsd.cpp

@@ -31,6 +31,7 @@ class HistoryBridge {
     /// The job's record (positions, coverage), once the daemon has it; the job restored at
     /// start-up gets its coverage back.
     void set_record(RecordBridge* r);
+    RecordBridge* record_bridge() const { return record_; }
 
     /// Each period from the loop, in order; `flush()` hands the stored ones to the writer.
     void sample(const RtSample& s);
@@ -111,6 +112,7 @@ class HistoryBridge {
         std::int64_t restored_id = 0;  // the id of a job restored at start-up
         history::JobRecord record;
     };
+    static void restore_record(Job& job, const std::string& database);
     std::optional<Job> job_;
     RecordBridge* record_ = nullptr;
 };

@@ -381,6 +381,9 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
         case kCalibrateKey:
             open_calibrate(ui);
             return {};
+        case 'f':
+            ui.field = !ui.field;
+            return {};
         case key::escape:
             ui.message.clear();  // nothing to cancel here: Esc only clears the message line
             return {};
