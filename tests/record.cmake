@@ -23,3 +23,11 @@ gtest_discover_tests(test_record_e2e DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180
 # The record benchmark, once and tiny, so that it cannot rot.
 add_test(NAME bench.record_once COMMAND $<TARGET_FILE:spraybench> record --hours 0.01 --json)
 set_tests_properties(bench.record_once PROPERTIES PASS_REGULAR_EXPRESSION "\"geometry_faults\":0.*\"positions\":180" TIMEOUT 120)
+# The shapefile and report exports, read back by GDAL's ogrinfo and rendered by headless
+# Chromium (both installed by scripts/setup).
+add_executable(test_shapefile test_shapefile.cpp)
+target_link_libraries(test_shapefile PRIVATE sprayd_record sprayd_history GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_shapefile PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(test_shapefile PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_shapefile sprayctl)
+gtest_discover_tests(test_shapefile DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)

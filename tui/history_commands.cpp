@@ -273,7 +273,7 @@ void add_history_commands(CLI::App& app, HistoryOptions& opt) {
                   "From this time (ISO 8601: 2026-12-13T06:00Z, 2026-12-13T07:00+01:00; UTC when no "
                   "offset is given; or seconds since 1970)");
     e->add_option("--to", opt.to, "Up to (not including) this time");
-    e->add_option("--format", opt.format, "csv (default), json or jsonl");
+    e->add_option("--format", opt.format, "csv (default), json or jsonl; with --job: geojson, shapefile or report");
     e->add_option("--every", opt.every,
                   "Samples only: one row per interval (mean, min, max), e.g. 1s, 10s, 1min");
     e->add_option("-o,--output", opt.output, "Write to FILE (default: standard output)");
