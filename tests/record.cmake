@@ -31,3 +31,11 @@ target_compile_definitions(test_shapefile PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY
 set_target_properties(test_shapefile PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_shapefile sprayctl)
 gtest_discover_tests(test_shapefile DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+find_package(PNG REQUIRED)
+add_executable(test_report test_report.cpp)
+target_link_libraries(test_report PRIVATE sprayd_record sprayd_history PNG::PNG GTest::gtest GTest::gtest_main sprayd_warnings)
+target_compile_definitions(test_report PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(test_report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_report sprayctl)
+# Chromium takes a few seconds and both cores: alone.
+gtest_discover_tests(test_report DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 200 RUN_SERIAL TRUE)

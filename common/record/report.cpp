@@ -18,7 +18,7 @@ body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; color: #1a1a1a;
        -webkit-print-color-adjust: exact; print-color-adjust: exact; }
 main { max-width: 960px; margin: 0 auto; padding: 24px 28px; }
 h1 { font-size: 24px; margin: 0 0 2px; }
-h2 { font-size: 16px; margin: 22px 0 8px; padding-bottom: 3px; border-bottom: 2px solid #31688e; }
+h2 { font-size: 16px; margin: 22px 0 8px; padding-bottom: 3px; border-bottom: 2px solid #2c3e50; }
 .sub { color: #555; margin: 0 0 12px; }
 .cols { display: flex; gap: 28px; flex-wrap: wrap; }
 .cols > div { flex: 1 1 400px; }

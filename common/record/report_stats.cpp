@@ -5,6 +5,8 @@
 #include <cmath>
 #include <utility>
 
+#include "units/round.hpp"
+
 namespace sprayd::record {
 
 namespace {
@@ -86,10 +88,11 @@ Histogram error_histogram(const AsApplied& map) {
 
 std::vector<RateClass> rate_classes(const AsApplied& map) {
     if (map.strips.empty()) return {};
-    double lo = map.strips.front().applied_rate_lha, hi = lo;
+    // The rates as the exports show them (0.1 L/ha): a mean of 180 is not 179.99999999.
+    double lo = units::round_to(map.strips.front().applied_rate_lha, 0.1), hi = lo;
     for (const auto& s : map.strips) {
-        lo = std::min(lo, s.applied_rate_lha);
-        hi = std::max(hi, s.applied_rate_lha);
+        lo = std::min(lo, units::round_to(s.applied_rate_lha, 0.1));
+        hi = std::max(hi, units::round_to(s.applied_rate_lha, 0.1));
     }
     double step = 1.0;
     if (hi - lo > 1e-9) {
@@ -111,6 +114,7 @@ std::vector<RateClass> rate_classes(const AsApplied& map) {
 }
 
 std::size_t class_of(const std::vector<RateClass>& classes, double rate_lha) {
+    rate_lha = units::round_to(rate_lha, 0.1);
     for (std::size_t i = 0; i < classes.size(); ++i)
         if (rate_lha < classes[i].to_lha) return i;
     return classes.empty() ? 0 : classes.size() - 1;

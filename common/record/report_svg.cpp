@@ -140,7 +140,7 @@ std::string legend_svg(const std::vector<RateClass>& classes) {
 }
 
 std::string histogram_svg(const Histogram& h) {
-    const double x0 = 56, x1 = 630, y0 = 16, y1 = 196;
+    const double x0 = 56, x1 = 616, y0 = 16, y1 = 196;
     const std::size_t n = h.share.size();
     double top = 0.0;
     for (const double s : h.share)
@@ -163,7 +163,7 @@ std::string histogram_svg(const Histogram& h) {
     for (std::size_t i = 0; i < n; ++i) {
         const double bh = (y1 - y0) * h.share[i] * 100.0 / top;
         put(out,
-            "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"#31688e\" "
+            "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"#6b7b8c\" "
             "stroke=\"#fff\" stroke-width=\"1\"/>\n",
             x0 + bw * static_cast<double>(i), y1 - bh, bw, bh);
     }
@@ -176,10 +176,12 @@ std::string histogram_svg(const Histogram& h) {
         const double in_labels = std::remainder(edge, h.bin_pct * static_cast<double>(every));
         if (std::abs(in_labels) > 1e-6 * h.bin_pct) continue;
         const double x = x0 + bw * static_cast<double>(i);
+        char label[32];
+        std::snprintf(label, sizeof label, std::abs(edge) < 1e-9 ? "0" : "%+g", edge);
         put(out,
             "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#333\"/>"
-            "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%+g</text>\n",
-            x, y1, x, y1 + 5, x, y1 + 18, edge);
+            "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n",
+            x, y1, x, y1 + 5, x, y1 + 18, label);
     }
     if (n > 0) {
         const double zx = x0 + (0.0 - h.from_pct) / h.bin_pct * bw;
