@@ -17,6 +17,9 @@
 #include "record/coverage.hpp"
 #include "record/field_track.hpp"
 #include "record/job_data.hpp"
+#include "record/report.hpp"
+#include "record/report_log.hpp"
+#include "record/shapefile.hpp"
 
 namespace sprayd::bench {
 
@@ -26,6 +29,32 @@ using clock_type = std::chrono::steady_clock;
 namespace {
 double seconds_since(clock_type::time_point t0) {
     return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+// The shapefile export as sprayctl does it (read back, strips, files): seconds, bytes.
+std::pair<double, std::uintmax_t> time_shapefile(const std::string& db_path, const std::string& dir) {
+    const auto t0 = clock_type::now();
+    history::Db db = history::open_read_only(db_path);
+    const record::JobData job = record::load_job(db, 1);
+    const record::ShapefilePaths p = record::write_shapefile(job, record::as_applied(job), dir);
+    const double s = seconds_since(t0);
+    return {s, fs::file_size(p.shp) + fs::file_size(p.shx) + fs::file_size(p.dbf) +
+                   fs::file_size(p.prj)};
+}
+
+// The report as sprayctl writes it: seconds, bytes.
+std::pair<double, std::uintmax_t> time_report(const std::string& db_path, const std::string& dir) {
+    const auto t0 = clock_type::now();
+    history::Db db = history::open_read_only(db_path);
+    const record::JobData job = record::load_job(db, 1);
+    const std::string html = record::job_report_html(job, record::as_applied(job),
+                                                     record::load_job_log(db, job),
+                                                     std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                         std::chrono::system_clock::now().time_since_epoch())
+                                                         .count());
+    const std::string out = dir + "/job1.html";
+    std::ofstream(out, std::ios::binary) << html;
+    return {seconds_since(t0), fs::file_size(out)};
 }
 }  // namespace
 
@@ -74,6 +103,7 @@ int run_record(const RecordOptions& opt) {
         std::vector<history::PositionRow> rows;
         double rate = 200.0;
         std::uint32_t prev_sections = 0;  // the strip to a position has the last one's sections
+        double prev_rate_lha = 0.0, volume_l = 0.0;
         for (std::int64_t i = 0; i < n; ++i) {
             const double d = static_cast<double>(i) / hz * speed_kmh / 3.6;
             const record::TrackPoint p = record::track_point(track, d);
@@ -92,9 +122,12 @@ int run_record(const RecordOptions& opt) {
             r.actual_rate_lha = rate;
             rows.push_back(r);
             const auto c0 = clock_type::now();
+            const double swept_before_m2 = cov.swept_m2();
             cov.move_to({proj.to_local(g), p.pose.heading_deg}, prev_sections);
             coverage_s += seconds_since(c0);
+            volume_l += (cov.swept_m2() - swept_before_m2) / 1e4 * prev_rate_lha;
             prev_sections = r.sections;
+            prev_rate_lha = rate;
             if (rows.size() >= 2500) {
                 w.add_positions(rows);
                 w.flush(60.0);
@@ -102,6 +135,9 @@ int run_record(const RecordOptions& opt) {
             }
         }
         w.add_positions(rows);
+        const std::int64_t end_ms = t0_ms + static_cast<std::int64_t>(opt.hours * 3600e3);
+        w.job_coverage({cov.sprayed_m2() / 1e4, cov.overlap_m2() / 1e4, cov.gaps_m2() / 1e4, volume_l},
+                       end_ms);
         w.job_stop(t0_ms + static_cast<std::int64_t>(opt.hours * 3600e3));
         w.stop();
     }
@@ -116,6 +152,8 @@ int run_record(const RecordOptions& opt) {
     const double export_s = seconds_since(e0);
     const double export_cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const auto geojson_bytes = fs::file_size(out);
+    const auto [shapefile_s, shapefile_bytes] = time_shapefile(db_path, dir);
+    const auto [report_s, report_bytes] = time_report(db_path, dir);
     const auto db_bytes = fs::file_size(db_path);
     nlohmann::json j = {{"hours", opt.hours},
                         {"positions", job.positions.size()},
@@ -126,7 +164,11 @@ int run_record(const RecordOptions& opt) {
                         {"geojson_s", export_s},
                         {"geojson_cpu_s", export_cpu_s},
                         {"geojson_bytes", geojson_bytes},
-                        {"geojson_features", map.strips.size()}};
+                        {"geojson_features", map.strips.size()},
+                        {"shapefile_s", shapefile_s},
+                        {"shapefile_bytes", shapefile_bytes},
+                        {"report_s", report_s},
+                        {"report_bytes", report_bytes}};
     if (opt.json) {
         std::printf("%s\n", j.dump().c_str());
     } else {
@@ -138,6 +180,10 @@ int run_record(const RecordOptions& opt) {
                     static_cast<unsigned long long>(cov.geometry_faults()));
         std::printf("export geojson: %.2f s (%.2f s of CPU), %.1f MB, %zu features\n", export_s,
                     export_cpu_s, static_cast<double>(geojson_bytes) / 1e6, map.strips.size());
+        std::printf("export shapefile: %.2f s, %.1f MB (.shp .shx .dbf .prj)\n", shapefile_s,
+                    static_cast<double>(shapefile_bytes) / 1e6);
+        std::printf("export report: %.2f s, %.1f MB of HTML\n", report_s,
+                    static_cast<double>(report_bytes) / 1e6);
     }
     if (own_dir) fs::remove_all(dir);
     return 0;

@@ -1,7 +1,7 @@
 // `spraybench record`: the spray record's figures on a real SQLite file: a job of `hours` at
 // 5 Hz on a field track (10 km/h, 24 m boom, all sections open, the applied rate wandering a
 // few percent), the coverage's cost per position, and the job's export to each format built so
-// far (GeoJSON): time and size.
+// far (GeoJSON, shapefile, the HTML report): time and size.
 #pragma once
 
 #include <CLI/CLI.hpp>
