@@ -4,7 +4,7 @@ add_library(sprayd_record STATIC geo.cpp boom_geometry.cpp coverage.cpp field_tr
 # The shapefile export (shapelib) and the HTML job report.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SHAPELIB REQUIRED IMPORTED_TARGET shapelib)
-target_sources(sprayd_record PRIVATE shapefile.cpp report.cpp report_log.cpp report_stats.cpp
+target_sources(sprayd_record PRIVATE shapefile.cpp shapefile_io.cpp report.cpp report_log.cpp report_stats.cpp
                                      report_svg.cpp)
 target_link_libraries(sprayd_record PRIVATE PkgConfig::SHAPELIB)
 target_include_directories(sprayd_record PUBLIC ${PROJECT_SOURCE_DIR}/common)

@@ -102,7 +102,7 @@ std::string coverage_map_svg(const AsApplied& map, const std::vector<RateClass>&
                 b.add(p);
     if (map.strips.empty() || classes.empty() || b.x1 < b.x0) return "";
     const double h = b.y1 - b.y0, e = std::max({b.x1 - b.x0, h, 1.0});
-    const double pad = 0.03 * e, band = 0.1 * e;
+    const double pad = 0.03 * e, band = 0.08 * e;
     // At least 3 wide for 4 high, the strips in the middle: room for the scale bar.
     const double view_w = std::max(b.x1 - b.x0 + 2 * pad, 0.75 * (h + 2 * pad));
     const double left = (b.x0 + b.x1) / 2 - view_w / 2;

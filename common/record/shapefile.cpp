@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "history/schema.hpp"
+#include "record/shapefile_io.hpp"
 #include "units/round.hpp"
 
 namespace sprayd::record {
@@ -115,9 +116,10 @@ ShapefilePaths write_shapefile(const JobData& job, const AsApplied& map, const f
     std::error_code ec;
     if (p.shp.has_parent_path()) fs::create_directories(p.shp.parent_path(), ec);
     if (ec) cannot_write(p.shp.parent_path(), ec.message());
-    std::unique_ptr<SHPInfo, ShpClose> shp(SHPCreate(p.shp.c_str(), SHPT_POLYGON));
+    SAHooks hooks = memory_file_hooks();
+    std::unique_ptr<SHPInfo, ShpClose> shp(SHPCreateLL(p.shp.c_str(), SHPT_POLYGON, &hooks));
     if (!shp) cannot_write(p.shp, "shapelib could not create it");
-    std::unique_ptr<DBFInfo, DbfClose> dbf(DBFCreate(p.dbf.c_str()));
+    std::unique_ptr<DBFInfo, DbfClose> dbf(DBFCreateLL(p.dbf.c_str(), "LDID/87", &hooks));
     if (!dbf) cannot_write(p.dbf, "shapelib could not create it");
     add_fields(dbf.get(), p.dbf);
     int rec = 0;
@@ -129,8 +131,16 @@ ShapefilePaths write_shapefile(const JobData& job, const AsApplied& map, const f
         write_attributes(dbf.get(), rec, job.id, s, p.dbf);
         ++rec;
     }
-    shp.reset();  // the header and the index are written on close
+    // The header and the index are written on close, which says nothing of a failed write:
+    // the files' sizes do.
+    const auto shp_bytes = static_cast<std::uintmax_t>(shp->nFileSize);
+    const auto dbf_bytes = static_cast<std::uintmax_t>(dbf->nHeaderLength) +
+                           static_cast<std::uintmax_t>(dbf->nRecordLength) *
+                               static_cast<std::uintmax_t>(dbf->nRecords);
+    shp.reset();
     dbf.reset();
+    if (fs::file_size(p.shp, ec) != shp_bytes || ec) cannot_write(p.shp, "the file came out short");
+    if (fs::file_size(p.dbf, ec) < dbf_bytes || ec) cannot_write(p.dbf, "the file came out short");
     std::ofstream prj(p.prj, std::ios::binary | std::ios::trunc);
     prj << kWgs84Prj;
     if (!prj) cannot_write(p.prj, "the write failed");
