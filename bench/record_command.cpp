@@ -31,20 +31,27 @@ double seconds_since(clock_type::time_point t0) {
     return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-// The shapefile export as sprayctl does it (read back, strips, files): seconds, bytes.
-std::pair<double, std::uintmax_t> time_shapefile(const std::string& db_path, const std::string& dir) {
+struct ExportFigures {
+    double wall_s = 0.0, cpu_s = 0.0;
+    std::uintmax_t bytes = 0;
+};
+
+// The shapefile export as sprayctl does it (read back, strips, files).
+ExportFigures time_shapefile(const std::string& db_path, const std::string& dir) {
     const auto t0 = clock_type::now();
+    const std::clock_t cpu0 = std::clock();
     history::Db db = history::open_read_only(db_path);
     const record::JobData job = record::load_job(db, 1);
     const record::ShapefilePaths p = record::write_shapefile(job, record::as_applied(job), dir);
-    const double s = seconds_since(t0);
-    return {s, fs::file_size(p.shp) + fs::file_size(p.shx) + fs::file_size(p.dbf) +
-                   fs::file_size(p.prj)};
+    return {seconds_since(t0), static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC,
+            fs::file_size(p.shp) + fs::file_size(p.shx) + fs::file_size(p.dbf) +
+                fs::file_size(p.prj)};
 }
 
-// The report as sprayctl writes it: seconds, bytes.
-std::pair<double, std::uintmax_t> time_report(const std::string& db_path, const std::string& dir) {
+// The report as sprayctl writes it.
+ExportFigures time_report(const std::string& db_path, const std::string& dir) {
     const auto t0 = clock_type::now();
+    const std::clock_t cpu0 = std::clock();
     history::Db db = history::open_read_only(db_path);
     const record::JobData job = record::load_job(db, 1);
     const std::string html = record::job_report_html(job, record::as_applied(job),
@@ -54,7 +61,8 @@ std::pair<double, std::uintmax_t> time_report(const std::string& db_path, const 
                                                          .count());
     const std::string out = dir + "/job1.html";
     std::ofstream(out, std::ios::binary) << html;
-    return {seconds_since(t0), fs::file_size(out)};
+    return {seconds_since(t0), static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC,
+            fs::file_size(out)};
 }
 }  // namespace
 
@@ -152,8 +160,7 @@ int run_record(const RecordOptions& opt) {
     const double export_s = seconds_since(e0);
     const double export_cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const auto geojson_bytes = fs::file_size(out);
-    const auto [shapefile_s, shapefile_bytes] = time_shapefile(db_path, dir);
-    const auto [report_s, report_bytes] = time_report(db_path, dir);
+    const ExportFigures shp = time_shapefile(db_path, dir), report = time_report(db_path, dir);
     const auto db_bytes = fs::file_size(db_path);
     nlohmann::json j = {{"hours", opt.hours},
                         {"positions", job.positions.size()},
@@ -165,10 +172,12 @@ int run_record(const RecordOptions& opt) {
                         {"geojson_cpu_s", export_cpu_s},
                         {"geojson_bytes", geojson_bytes},
                         {"geojson_features", map.strips.size()},
-                        {"shapefile_s", shapefile_s},
-                        {"shapefile_bytes", shapefile_bytes},
-                        {"report_s", report_s},
-                        {"report_bytes", report_bytes}};
+                        {"shapefile_s", shp.wall_s},
+                        {"shapefile_cpu_s", shp.cpu_s},
+                        {"shapefile_bytes", shp.bytes},
+                        {"report_s", report.wall_s},
+                        {"report_cpu_s", report.cpu_s},
+                        {"report_bytes", report.bytes}};
     if (opt.json) {
         std::printf("%s\n", j.dump().c_str());
     } else {
@@ -180,10 +189,10 @@ int run_record(const RecordOptions& opt) {
                     static_cast<unsigned long long>(cov.geometry_faults()));
         std::printf("export geojson: %.2f s (%.2f s of CPU), %.1f MB, %zu features\n", export_s,
                     export_cpu_s, static_cast<double>(geojson_bytes) / 1e6, map.strips.size());
-        std::printf("export shapefile: %.2f s, %.1f MB (.shp .shx .dbf .prj)\n", shapefile_s,
-                    static_cast<double>(shapefile_bytes) / 1e6);
-        std::printf("export report: %.2f s, %.1f MB of HTML\n", report_s,
-                    static_cast<double>(report_bytes) / 1e6);
+        std::printf("export shapefile: %.2f s (%.2f s of CPU), %.1f MB (.shp .shx .dbf .prj)\n",
+                    shp.wall_s, shp.cpu_s, static_cast<double>(shp.bytes) / 1e6);
+        std::printf("export report: %.2f s (%.2f s of CPU), %.1f MB of HTML\n", report.wall_s,
+                    report.cpu_s, static_cast<double>(report.bytes) / 1e6);
     }
     if (own_dir) fs::remove_all(dir);
     return 0;
