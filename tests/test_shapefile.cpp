@@ -87,7 +87,28 @@ TEST(Shapefile, OgrinfoReadsTheFieldsTheCrsAndTheCount) {
         const auto at = s.find("Feature Count: ");
         return at == std::string::npos ? -1 : std::stoi(s.substr(at + 15));
     };
-    EXPECT_GT(count(t), 6 * 3 * 6);  // 5 s strips: at least 6 per row and section
+    // From the history: runs of steps between two fixes with the boom open at one rate, cut
+    // every 25 steps (5 s at 5 Hz), for each of the 6 sections.
+    history::Db db = history::open_read_only(e.db.string());
+    history::Stmt pos(db, "SELECT fix, sections, actual_rate_lha FROM positions ORDER BY t_ms");
+    int expected = 0, run = 0, last_fix = 0;
+    double run_rate = -1.0;
+    while (pos.step()) {
+        const int fix = static_cast<int>(pos.int64(0));
+        if (run > 0 && (fix < 2 || last_fix < 2)) {  // the step to here is not drawn
+            expected += 6 * ((run + 24) / 25);
+            run = 0;
+        }
+        if (fix >= 2 && last_fix >= 2 && run_rate >= 0.0) ++run;  // the step from the last
+        last_fix = fix;
+        const bool open = pos.int64(1) == 63;
+        if (!open || pos.real(2) != run_rate) {
+            if (run > 0) expected += 6 * ((run + 24) / 25);
+            run = 0;
+        }
+        run_rate = open && fix >= 2 ? pos.real(2) : -1.0;
+    }
+    EXPECT_EQ(count(t), expected);
     EXPECT_EQ(count(t), count(gj.output)) << gj.output;
 }
 
