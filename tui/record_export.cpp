@@ -12,6 +12,9 @@
 #include "record/as_applied.hpp"
 #include "record/isoxml.hpp"
 #include "record/job_data.hpp"
+#include "record/report.hpp"
+#include "record/report_log.hpp"
+#include "record/shapefile.hpp"
 #include "record_fetch.hpp"
 #include "usage_error.hpp"
 
@@ -55,6 +58,24 @@ void write_isoxml_file(const record::JobData& job, const std::string& output) {
     std::fprintf(stderr, "sprayctl export: job %lld, ISO 11783-10 task data of %zu positions to %s",
                  static_cast<long long>(job.id), job.positions.size(), output.c_str());
 }
+void write_shapefile_files(const record::JobData& job, const std::string& output) {
+    const record::AsApplied map = record::as_applied(job);
+    const record::ShapefilePaths p = record::write_shapefile(job, map, output);
+    std::fprintf(stderr, "sprayctl export: job %lld, %zu strips from %zu positions to %s",
+                 static_cast<long long>(job.id), map.strips.size(), job.positions.size(),
+                 p.shp.c_str());
+}
+void write_report_file(const record::JobData& job, const std::string& output) {
+    const record::AsApplied map = record::as_applied(job);
+    const auto now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            std::chrono::system_clock::now().time_since_epoch())
+                            .count();
+    Output out(output);
+    out.stream() << record::job_report_html(job, map, record::job_log(job), now_ms) << '\n';
+    out.finish();
+    std::fprintf(stderr, "sprayctl export: job %lld, the report of %zu positions to %s",
+                 static_cast<long long>(job.id), job.positions.size(), out.where().c_str());
+}
 // The format dispatch: one writer per format, each given the job as the history holds it.
 struct JobFormat {
     const char* name;
@@ -64,6 +85,10 @@ struct JobFormat {
 constexpr JobFormat kJobFormats[] = {
     {"geojson", write_geojson_file, nullptr},
     {"isoxml", write_isoxml_file, "--format isoxml writes a zip file: give it with -o FILE.zip"},
+    {"shapefile", write_shapefile_files,
+     "--format shapefile needs -o PATH: a .shp file (its .shx, .dbf and .prj go beside it) or a "
+     "directory"},
+    {"report", write_report_file, nullptr},
 };
 
 const JobFormat& job_format(const std::string& name) {
@@ -81,7 +106,8 @@ void add_job_export_option(CLI::App* export_cmd, CLI::Option* table, JobExportOp
     export_cmd
         ->add_option("--job", opt.job,
                      "A job's record, through sprayd or from --db: --format geojson, its as-applied "
-                     "map; --format isoxml, ISO 11783-10 task data zipped (needs -o FILE.zip)")
+                     "map; isoxml, ISO 11783-10 task data zipped (needs -o FILE.zip); shapefile, the "
+                     "same map (needs -o); report, one printable HTML page")
         ->excludes(table);
 }
 
