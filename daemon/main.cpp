@@ -284,7 +284,8 @@ std::unique_ptr<PlantIo> open_plant_io(const DaemonConfig& cfg) {
             log::info("plant: simulated sprayer" +
                       (cfg.scenario.empty() ? std::string() : ", scenario " + cfg.scenario));
             return std::make_unique<SimPlantIo>(sc, cfg.boom.sections, cfg.boom.nozzles_per_section,
-                                                cfg.initial_setpoint_bar);
+                                                cfg.initial_setpoint_bar,
+                                                cfg.safety.overpressure_clear_bar);
         }
         auto io = std::make_unique<CanPlantIo>(open_can_waiting(cfg), cfg.can, cfg.boom.sections,
                                                cfg.boom.nozzles_per_section);

@@ -8,17 +8,18 @@ namespace sprayd::daemon {
 using sim::FaultKind;
 
 SimPlantIo::SimPlantIo(const sim::Scenario& scenario, int sections, int nozzles_per_section,
-                       double initial_bar)
+                       double initial_bar, double closed_max_bar)
     : scenario_(scenario),
       model_(scenario.plant),
       sections_(sections),
       per_section_(nozzles_per_section) {
     // Start at rest: sections closed (the daemon starts in off), the valve where the boom would
-    // read `initial_bar` with every section open.
+    // read `initial_bar` with every section open, or open enough for the closed boom to stay
+    // at `closed_max_bar` (a restored 3.5 bar set-point's angle dead-heads it at 7 bar).
     model_.set_nozzles_open(nozzles_total());
-    const double deg = model_.steady_angle_deg(initial_bar * 1e5);
+    const double open_deg = model_.steady_angle_deg(initial_bar * 1e5);
     model_.set_nozzles_open(0);
-    model_.reset_steady(deg);
+    model_.reset_steady(std::min(open_deg, model_.steady_angle_deg(closed_max_bar * 1e5)));
     last_pa_ = model_.measured_pressure_pa();
 }
 

@@ -10,8 +10,12 @@ namespace sprayd::daemon {
 
 class SimPlantIo final : public PlantIo {
   public:
+    /// At rest with the sections closed (sprayd starts in off), the valve where the boom reads
+    /// `initial_bar` with every section open, but no further closed than where the closed
+    /// boom reads `closed_max_bar`: a valve at a high set-point's angle dead-heads a closed
+    /// boom past the overpressure limit.
     SimPlantIo(const sim::Scenario& scenario, int sections, int nozzles_per_section,
-               double initial_bar);
+               double initial_bar, double closed_max_bar = 6.0);
 
     std::string_view name() const override { return "sim"; }
     PlantStatus read(double t_s, PlantReading& r) override;

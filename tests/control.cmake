@@ -46,3 +46,12 @@ sprayd_daemon_test(test_sprayd_rate_e2e SERIAL)
 target_link_libraries(test_sprayd_rate_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_sprayd_rate_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_sprayd_rate_e2e sprayd)
+
+# Every estimate follows the voltage actually applied (the supervisor's opening on overpressure,
+# the operator's jog), and a restart with a restored set-point trips no overpressure.
+sprayd_daemon_test(test_sprayd_follow)
+# The daemon restarted with a restored set-point of 3.5 bar: no overpressure.
+sprayd_daemon_test(test_sprayd_restart_e2e SERIAL)
+target_link_libraries(test_sprayd_restart_e2e PRIVATE sprayd_client)
+target_compile_definitions(test_sprayd_restart_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_sprayd_restart_e2e sprayd)

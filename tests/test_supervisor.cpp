@@ -21,7 +21,14 @@ struct FakeController final : Controller {
         return 5.0;
     }
     ControllerTelemetry telemetry() const override { return {}; }
-    int resets = 0, updates = 0;
+    void follow(double v, const ControlInput& in) override {
+        ++follows;
+        followed_v = v;
+        last_followed = in;
+    }
+    int resets = 0, updates = 0, follows = 0;
+    double followed_v = 0;
+    ControlInput last_followed;
     double last_reset_pa = 0;
     ControlInput last;
 };
@@ -354,4 +361,33 @@ TEST(Supervisor, SafetyAlarmsLatchUntilAcknowledgedTheirActionDoesNot) {
     EXPECT_FALSE(is_safety_alarm(Alarm::too_fast));
     EXPECT_FALSE(is_safety_alarm(Alarm::speed_fallback));
     EXPECT_TRUE(is_safety_alarm(Alarm::plant_io));
+}
+
+// Every period the controller is not in charge it is told the voltage the valve was given:
+// the operator's jog, the opening on overpressure, 0 V while the valve holds; with the boom
+// closed it is told no nozzle is open.
+TEST(Supervisor, TellsTheControllerTheVoltageItDidNotApply) {
+    Rig r;
+    r.sup.set_sections(0x3F);
+    r.step(2.0);
+    EXPECT_EQ(r.ctl.follows, 1);
+    EXPECT_EQ(r.ctl.followed_v, 0.0);
+    EXPECT_EQ(r.ctl.last_followed.nozzles_open, 0);  // off: the boom is closed
+    r.sup.set_mode(Mode::manual);
+    r.sup.jog(+1, 100.0, r.t);
+    r.step(2.0);
+    EXPECT_EQ(r.ctl.followed_v, RegulationParams{}.jog_voltage_v);
+    EXPECT_EQ(r.ctl.last_followed.nozzles_open, 48);
+    EXPECT_NEAR(r.ctl.last_followed.t_s, r.t - 0.001, 1e-9);
+    r.sup.set_mode(Mode::pressure);
+    const int before = r.ctl.follows;
+    r.step(2.0);
+    EXPECT_EQ(r.ctl.follows, before);  // in charge: update(), not follow()
+    EXPECT_EQ(r.ctl.updates, 1);
+    EXPECT_NEAR(r.ctl.last.t_s, r.t - 0.001, 1e-9);
+    for (int i = 0; i < 10; ++i)
+        r.step(7.0);
+    EXPECT_TRUE(r.sup.alarm(Alarm::overpressure));
+    EXPECT_GT(r.ctl.follows, before);
+    EXPECT_EQ(r.ctl.followed_v, -SafetyParams{}.open_voltage_v);
 }

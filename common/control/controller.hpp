@@ -15,6 +15,8 @@ struct ControlInput {
     double setpoint_pa = 0.0;  // desired pressure p_d
     int nozzles_open = 0;      // told in the same cycle the boom switches
     int nozzles_total = 0;
+    double t_s = -1.0;  // the loop's time at this period; < 0: not told (then no period is
+                        // known to follow the one before)
 };
 
 /// What a controller reports about itself for status displays and logs.
@@ -46,6 +48,17 @@ class Controller {
     virtual double update(const ControlInput& in) = 0;
 
     virtual ControllerTelemetry telemetry() const = 0;
+
+    /// A period in which this controller was not in charge: `voltage_v` is what the valve was
+    /// actually given (the supervisor driving it open on overpressure, the operator's jog in
+    /// manual mode, 0 V while the valve holds), `in` that period's reading. A controller that
+    /// estimates the valve follows it, so that its estimate, and what it learns after, are of
+    /// the valve as it was really driven. Called instead of update(), every such period.
+    /// Real-time safe. The default ignores it.
+    virtual void follow(double voltage_v, const ControlInput& in) {
+        (void)voltage_v;
+        (void)in;
+    }
 
     /// Takes the operator's gains between periods where this controller has operator-tuned
     /// gains, and says whether it did (a controller with fixed gains changes nothing).

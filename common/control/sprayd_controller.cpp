@@ -33,6 +33,12 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
     t.number("beyond_seen_ratio", p.beyond_seen_ratio, 1.0, 10.0);
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
+    t.number("valve_min_deg", p.valve_min_deg, -180.0, 180.0, "deg");
+    t.number("valve_max_deg", p.valve_max_deg, -180.0, 180.0, "deg");
+    if (p.valve_max_deg <= p.valve_min_deg)
+        t.problem("valve_max_deg", "is " + config::format_number(p.valve_max_deg) +
+                                       "; must be more than valve_min_deg (" +
+                                       config::format_number(p.valve_min_deg) + ")");
     if (p.restart_pct < p.tolerance_pct)
         t.problem("restart_pct", "is " + config::format_number(p.restart_pct) +
                                      "; must be at least tolerance_pct (" +
@@ -75,6 +81,7 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
     }
     caution_ratio_ = p.first_move_ratio;
     start_at(model::angle_of_pressure(p_.design, 2.0e5));
+    tracked_ = false;  // a guess, not a seat on the boom
 }
 
 model::ReducedParams SpraydController::map_for(int open, int total) const {
@@ -133,6 +140,14 @@ void SpraydController::start_at(double angle_deg) {
     ring_pos_ = 0;
     ripple_.clear();
     holdoff_s_ = 0.0;
+    tracked_ = true;
+    rings_stale_ = false;
+    restart_run();
+}
+
+void SpraydController::restart_run() {
+    x_d_ = xhat_ + bias_;
+    aim_ = x_d_;
     moving_ = false;
     quiet_s_ = 0.0;
     idle_s_ = 0.0;
@@ -153,8 +168,31 @@ void SpraydController::reset(double pressure_pa) {
         side_[0].moves = 0;
         caution_ratio_ = std::min(4.0 * p_.first_move_ratio, 2.0 * caution_ratio_);
     }
-    start_at(model::angle_of_pressure(p_.design, pressure_pa));
+    // The first update() seats the prediction on the boom, or goes on from the one that
+    // followed the valve (follow()).
+    (void)pressure_pa;
     needs_init_ = true;
+}
+
+bool SpraydController::continuous(const ControlInput& in) {
+    const double gap = in.t_s - last_in_t_s_;
+    const bool c = in.t_s >= 0.0 && last_in_t_s_ >= 0.0 && gap > 0.0 && gap <= 1.5 * in.dt_s;
+    last_in_t_s_ = in.t_s;
+    return c;
+}
+
+void SpraydController::track_nozzles(int nozzles_open) {
+    if (nozzles_open != last_nozzles_) {
+        if (last_nozzles_ >= 0) holdoff_s_ = p_.section_holdoff_s;
+        last_nozzles_ = nozzles_open;
+    }
+}
+
+void SpraydController::refill_meas(double angle_deg) {
+    std::fill(ring_meas_.begin(), ring_meas_.end(), angle_deg);
+    sum_meas_ = angle_deg * static_cast<double>(window_);
+    ripple_.clear();
+    rings_stale_ = false;
 }
 
 void SpraydController::reseat() {
@@ -191,43 +229,35 @@ void SpraydController::raise_start(int side) {
 double SpraydController::update(const ControlInput& in) {
     // The period just held: longer than one after missed periods (the plant moved on).
     const double dt = std::clamp(in.dt_s, dt_s_, 1.0);
-    if (in.nozzles_open != last_nozzles_) {
-        if (last_nozzles_ >= 0) holdoff_s_ = p_.section_holdoff_s;
-        last_nozzles_ = in.nozzles_open;
-    }
+    if (!continuous(in)) tracked_ = false;
+    track_nozzles(in.nozzles_open);
     if (in.nozzles_total > 0 && in.nozzles_open == 0) {
         // No nozzle open: there is no boom pressure to regulate; hold the valve.
+        rings_stale_ = true;
         return 0.0;
     }
     const model::ReducedParams map = map_for(in.nozzles_open, in.nozzles_total);
     if (needs_init_) {
-        // The first period after reset(): start the prediction on the measurement, read through
-        // the map of the nozzles that are open now.
-        start_at(model::angle_of_pressure(map, in.pressure_pa));
+        // The first period after reset(): go on from the prediction that followed the valve
+        // in every period since it was last seated (the supervisor drove it open, the
+        // operator jogged it: follow()), else start it on the measurement, read through the
+        // map of the nozzles that are open now.
+        const double x_m = model::angle_of_pressure(map, in.pressure_pa);
+        if (tracked_) {
+            if (rings_stale_) refill_meas(x_m);
+            restart_run();
+        } else {
+            start_at(x_m);
+        }
         target_acted_ = model::angle_of_pressure(map, in.setpoint_pa);
         needs_init_ = false;
     }
     x_d_ = model::angle_of_pressure(map, in.setpoint_pa);  // (23), live map
-    ripple_.push(in.pressure_pa);
-    if (move_pending_) move_peak_pa_ = std::max(move_peak_pa_, in.pressure_pa);
-    push_rings(model::angle_of_pressure(map, in.pressure_pa), seen_);
-    const double x_meas = mean_meas();
-    const double x_seen = mean_seen();
-
-    // Learn the bias from what the boom shows against what the prediction says it shows.
-    bool settled = false;
-    double innovation = 0.0;
-    if (holdoff_s_ > 0.0) {
-        holdoff_s_ -= dt;
-    } else {
-        // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it
-        // is still in the delay or the lag.
-        settled = std::abs(xhat_ - x_seen) < p_.in_flight_deg;
-        const double rate = settled ? p_.bias_rate_rest : p_.bias_rate_moving;
-        innovation = x_meas - (x_seen + bias_);
-        bias_ =
-            std::clamp(bias_ + std::min(1.0, dt * rate) * innovation, -kBiasMaxDeg, kBiasMaxDeg);
-    }
+    const Observation ob = observe(in, map, dt);
+    const double x_meas = ob.x_meas;
+    const double x_seen = ob.x_seen;
+    const bool settled = ob.settled;
+    const double innovation = ob.innovation;
 
     // The bands are set in pressure and turned into angle by the local slope of (20).
     const double den = x_d_ + map.gamma_deg;
@@ -345,6 +375,53 @@ double SpraydController::update(const ControlInput& in) {
     return u;
 }
 
+SpraydController::Observation SpraydController::observe(const ControlInput& in,
+                                                        const model::ReducedParams& map,
+                                                        double dt) {
+    ripple_.push(in.pressure_pa);
+    if (move_pending_) move_peak_pa_ = std::max(move_peak_pa_, in.pressure_pa);
+    push_rings(model::angle_of_pressure(map, in.pressure_pa), seen_);
+    Observation ob;
+    ob.x_meas = mean_meas();
+    ob.x_seen = mean_seen();
+    // Learn the bias from what the boom shows against what the prediction says it shows.
+    if (holdoff_s_ > 0.0) {
+        holdoff_s_ -= dt;
+        return ob;
+    }
+    // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it is
+    // still in the delay or the lag.
+    ob.settled = std::abs(xhat_ - ob.x_seen) < p_.in_flight_deg;
+    const double rate = ob.settled ? p_.bias_rate_rest : p_.bias_rate_moving;
+    ob.innovation = ob.x_meas - (ob.x_seen + bias_);
+    bias_ = std::clamp(bias_ + std::min(1.0, dt * rate) * ob.innovation, -kBiasMaxDeg, kBiasMaxDeg);
+    return ob;
+}
+
+void SpraydController::follow(double voltage_v, const ControlInput& in) {
+    // Not in charge this period: the prediction runs on the voltage the valve was given, and
+    // the bias learns from the boom as in update() where the boom reads (nozzles open). With
+    // the boom closed the pressure says nothing of the valve (the map (20) is of open nozzles):
+    // the prediction alone goes on. Nothing is learnt of the valve's sides: a drive from
+    // outside is not a move this controller aimed.
+    const double dt = std::clamp(in.dt_s, dt_s_, 1.0);
+    if (!continuous(in)) tracked_ = false;
+    track_nozzles(in.nozzles_open);
+    if (in.nozzles_total <= 0 || in.nozzles_open > 0) {
+        const model::ReducedParams map = map_for(in.nozzles_open, in.nozzles_total);
+        const double x_m = model::angle_of_pressure(map, in.pressure_pa);
+        if (!tracked_)
+            start_at(x_m);
+        else if (rings_stale_)
+            refill_meas(x_m);
+        (void)observe(in, map, dt);
+    } else {
+        rings_stale_ = true;
+    }
+    stall_side_ = -1;  // no stall watch on a drive from outside
+    advance(voltage_v, dt, true);
+}
+
 void SpraydController::check_stall(double x_meas, double x_seen, double thresh_deg) {
     // A drive whose predicted motion the boom should show by now but does not: the valve did not
     // start (its start voltage is above the drive), or stopped (its stop voltage is). The
@@ -450,7 +527,7 @@ void SpraydController::learn_move() {
     }
 }
 
-void SpraydController::advance(double u, double dt) {
+void SpraydController::advance(double u, double dt, bool at_stops) {
     // The prediction under the voltage applied: (16)-(17) with what was learnt of this
     // direction, the mount's delay, the lag.
     double v = 0.0;
@@ -479,6 +556,14 @@ void SpraydController::advance(double u, double dt) {
     vel_ += motor_gain_ * (v - vel_);
     if (u == 0.0 && std::abs(vel_) < 1e-3) vel_ = 0.0;
     xhat_ += dt * vel_;
+    if (at_stops) {
+        // Driven from outside, perhaps for long (a jog): the ball stops at its end stops.
+        const double lo = p_.valve_min_deg - bias_, hi = p_.valve_max_deg - bias_;
+        if (xhat_ < lo || xhat_ > hi) {
+            xhat_ = std::clamp(xhat_, lo, hi);
+            vel_ = 0.0;
+        }
+    }
     v = vel_;
     t_s_ += dt;
     delay_.push(t_s_, xhat_, v > 0.0 ? 1 : (v < 0.0 ? -1 : 0));

@@ -64,6 +64,8 @@ struct SpraydParams {
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
     double beyond_seen_ratio = 1.5;     // a move up past the highest pressure seen, likewise
     double u_max_v = 14.0;
+    double valve_min_deg = 0.0;   // the ball's end stops: a valve driven from outside (a jog,
+    double valve_max_deg = 90.0;  // the opening on overpressure) stops there
 };
 
 void read_sprayd_params(config::TableReader& t, SpraydParams& p);
@@ -89,6 +91,10 @@ class SpraydController final : public Controller {
     void reset(double pressure_pa) override;
     double update(const ControlInput& in) override;
     ControllerTelemetry telemetry() const override;
+    /// The prediction follows the voltage the valve was given, and the bias keeps learning from
+    /// the boom while it reads: the estimate is of the valve as it was really driven, and the
+    /// first update() after reset() goes on from it (a prediction that missed no period).
+    void follow(double voltage_v, const ControlInput& in) override;
 
     double bias_deg() const { return bias_; }
     const ValveSide& side(int i) const { return side_[static_cast<std::size_t>(i)]; }
@@ -97,14 +103,25 @@ class SpraydController final : public Controller {
     double band_scale() const { return band_scale_; }
 
   private:
+    struct Observation {
+        double x_meas = 0.0;  // the measured angle over one ripple period
+        double x_seen = 0.0;  // the predicted seen angle, likewise
+        double innovation = 0.0;
+        bool settled = false;  // nothing of the prediction still in the delay or the lag
+    };
     model::ReducedParams map_for(int nozzles_open, int nozzles_total) const;
+    bool continuous(const ControlInput& in);  // this period follows the last one seen
+    void track_nozzles(int nozzles_open);
+    Observation observe(const ControlInput& in, const model::ReducedParams& map, double dt);
+    void restart_run();                  // the run's state, the prediction kept
+    void refill_meas(double angle_deg);  // the measurement's ring, from a boom that was closed
     void push_rings(double meas, double model);
     double mean_meas() const;  // the measured angle over one ripple period
     double mean_seen() const;  // the predicted seen angle, likewise
     void start_at(double angle_deg);
     void reseat();
     void begin_move(int nozzles_open);
-    void advance(double u, double dt);
+    void advance(double u, double dt, bool at_stops = false);
     void learn_move();
     void check_stall(double x_meas, double x_seen, double thresh_deg);
     void raise_start(int side);  // a stall: the start voltage goes up (bounded)
@@ -160,6 +177,10 @@ class SpraydController final : public Controller {
     double stall_bias_from_ = 0.0;
     int stall_side_ = -1;
     double t_s_ = 0;
+    // Following the valve while another drives it.
+    double last_in_t_s_ = -1.0;  // the loop's time of the last period seen
+    bool tracked_ = false;       // the prediction has seen every period since it was seated
+    bool rings_stale_ = false;   // the boom was closed: the measurement's ring is not its own
 };
 
 }  // namespace sprayd::control

@@ -242,23 +242,26 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     }
 
     double u = 0.0;
+    ControlInput ci;
+    ci.t_s = t;
+    ci.dt_s = in.dt_s;
+    ci.pressure_pa = in.pressure_pa;
+    ci.setpoint_pa = out.setpoint_pa;
+    ci.nozzles_open = out.sections != 0 ? in.nozzles_for_sections : 0;  // the boom as it is
+    ci.nozzles_total = in.nozzles_total;
     if (alarm(Alarm::overpressure)) {
         u = -safe_.open_voltage_v;  // drive open
     } else if (!signal || !in.plant_ok) {
         u = 0.0;  // regulation stops, the valve holds
     } else if (want_regulation && controller_ != nullptr) {
         if (!was_regulating_) controller_->reset(in.pressure_pa);
-        ControlInput ci;
-        ci.dt_s = in.dt_s;
-        ci.pressure_pa = in.pressure_pa;
-        ci.setpoint_pa = out.setpoint_pa;
-        ci.nozzles_open = in.nozzles_for_sections;
-        ci.nozzles_total = in.nozzles_total;
         u = controller_->update(ci);
         out.regulating = true;
     } else if (mode_ == Mode::manual && t < jog_until_s_) {
         u = jog_dir_ * reg_.jog_voltage_v;
     }
+    // Whoever drove the valve this period, the controller's estimate follows what it was given.
+    if (controller_ != nullptr && !out.regulating) controller_->follow(u, ci);
     // Off target: the pressure (through a 0.1 s lag, against the pump ripple) stays too far from
     // a set-point the controller is working on.
     const double lag = 1.0 - std::exp(-in.dt_s / 0.1);
