@@ -196,3 +196,67 @@ TEST(SpraydRegression, SlowRampOnAHighBreakawayTeachesNoSpeed) {
     EXPECT_NEAR(o.late_error_pct, 0.0, 2.0);
     EXPECT_LT(o.settle_s, 14.0);
 }
+
+// Found on the population's field run (rate mode: the set-point follows the tractor's speed).
+
+namespace {
+// Mean |error| in % of the set-point over a ramp from `from_bar` at `rate_bar_s` for `ramp_s`,
+// through the supervisor in pressure mode on `pp`, after 3 s at rest, with `sp` the controller;
+// `warm`: after steps of 0.5 bar up and down first (2 s each), so that it knows both sides.
+double ramp_error_pct(const model::PlantParams& pp, const control::SpraydParams& sp,
+                      double from_bar, double rate_bar_s, double ramp_s, bool warm = false) {
+    model::EvaluationModel plant{pp};
+    plant.reset_steady(plant.steady_angle_deg(from_bar * 1e5));
+    control::SpraydController ctl{sp, kDt};
+    control::Supervisor sup{control::SafetyParams{}, control::RegulationParams{},
+                            rate::NozzleRating{}};
+    sup.set_controller(&ctl);
+    sup.set_sections(0x3F);
+    sup.set_mode(control::Mode::pressure);
+    double sum = 0.0;
+    long n = 0;
+    const double t0 = warm ? 4.0 : 0.0;
+    for (long k = 0; k < static_cast<long>((t0 + 3.0 + ramp_s) / kDt); ++k) {
+        const double t = static_cast<double>(k) * kDt - t0;
+        double bar = from_bar + rate_bar_s * std::max(0.0, t - 3.0);
+        if (t < -2.0)
+            bar = from_bar + 0.5;
+        else if (t < 0.0)
+            bar = from_bar - 0.5;
+        sup.set_pressure_setpoint(bar);
+        control::SupervisorInput in;
+        in.t_s = t + t0;
+        in.dt_s = kDt;
+        in.pressure_pa = plant.measured_pressure_pa();
+        in.nozzles_total = plant.nozzles_total();
+        in.nozzles_for_sections = plant.nozzles_open();
+        plant.step(sup.step(in).voltage_v, kDt);
+        if (t >= 3.5) {  // past the start of the ramp, where every controller lags
+            sum += std::abs(plant.sensor_pressure_true_pa() * 1e-5 / bar - 1.0) * 100.0;
+            ++n;
+        }
+    }
+    return sum / static_cast<double>(n);
+}
+}  // namespace
+
+// The boom shows the valve one mount delay and one hydraulic lag late: a target that moves was
+// always that far behind (1 bar/s: 0.3 bar, 10 % at 3 bar). The target now leads a moving
+// set-point by the delay of its direction plus the lag (feed-forward through the map (20)),
+// and while following it the bias learns faster (the prediction of many small drives near the
+// breakaway drifts from the valve: on a valve 1.5x the design's speed with 1.5x its friction
+// the boom fell 1.2 bar behind a slow-down).
+TEST(SpraydRegression, MovingSetpointIsLedByTheMountDelay) {
+    const control::SpraydParams p;
+    // Cold on the Table II plant; without the lead 13.2, 12.8, 10.3 and 5.3 %.
+    const model::PlantParams table2;
+    EXPECT_LT(ramp_error_pct(table2, p, 2.0, 1.0, 2.0), 5.0);
+    EXPECT_LT(ramp_error_pct(table2, p, 4.0, -1.0, 2.0), 5.0);
+    EXPECT_LT(ramp_error_pct(table2, p, 1.5, 0.5, 2.0), 5.0);
+    EXPECT_LT(ramp_error_pct(table2, p, 4.0, -0.5, 2.0), 4.0);
+    // Warm, on the valve of 1.5x the speed and friction (population seed 1, plant 19): 19.9 and
+    // 21.5 % without the lead, 12.0 and 16.0 % with the lead but the bias at its in-flight rate.
+    const auto fast = population_plant(1.49, 1.51, 1.79, 0.167, 0.098, 0.86, 744, 0.74, 2.40);
+    EXPECT_LT(ramp_error_pct(fast, p, 2.0, 1.0, 2.0, true), 11.0);
+    EXPECT_LT(ramp_error_pct(fast, p, 4.0, -1.0, 2.0, true), 15.0);
+}

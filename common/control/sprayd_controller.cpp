@@ -19,6 +19,7 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("band_scale_max", p.band_scale_max, 1.0, 10.0);
     t.number("bias_rate_rest", p.bias_rate_rest, 0.0, 500.0, "1/s");
     t.number("bias_rate_moving", p.bias_rate_moving, 0.0, 500.0, "1/s");
+    t.number("bias_rate_ramp", p.bias_rate_ramp, 0.0, 500.0, "1/s");
     t.number("in_flight_deg", p.in_flight_deg, 0.0, 5.0, "deg");
     t.number("section_holdoff_s", p.section_holdoff_s, 0.0, 5.0, "s");
     t.number("speed_learning", p.speed_learning, 0.0, 1.0);
@@ -33,6 +34,9 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
     t.number("beyond_seen_ratio", p.beyond_seen_ratio, 1.0, 10.0);
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
+    t.number("setpoint_lead", p.setpoint_lead, 0.0, 2.0);
+    t.number("ramp_max_bar_s", p.ramp_max_bar_s, 0.0, 100.0, "bar/s");
+    t.number("ramp_filter_s", p.ramp_filter_s, 0.001, 1.0, "s");
     t.number("valve_min_deg", p.valve_min_deg, -180.0, 180.0, "deg");
     t.number("valve_max_deg", p.valve_max_deg, -180.0, 180.0, "deg");
     if (p.valve_max_deg <= p.valve_min_deg)
@@ -146,6 +150,8 @@ void SpraydController::start_at(double angle_deg) {
 }
 
 void SpraydController::restart_run() {
+    last_sp_pa_ = -1.0;
+    sp_rate_pa_s_ = 0.0;
     x_d_ = xhat_ + bias_;
     aim_ = x_d_;
     moving_ = false;
@@ -252,7 +258,7 @@ double SpraydController::update(const ControlInput& in) {
         target_acted_ = model::angle_of_pressure(map, in.setpoint_pa);
         needs_init_ = false;
     }
-    x_d_ = model::angle_of_pressure(map, in.setpoint_pa);  // (23), live map
+    x_d_ = model::angle_of_pressure(map, led_setpoint_pa(in.setpoint_pa, dt));  // (23), live map
     const Observation ob = observe(in, map, dt);
     const double x_meas = ob.x_meas;
     const double x_seen = ob.x_seen;
@@ -392,10 +398,30 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it is
     // still in the delay or the lag.
     ob.settled = std::abs(xhat_ - ob.x_seen) < p_.in_flight_deg;
-    const double rate = ob.settled ? p_.bias_rate_rest : p_.bias_rate_moving;
+    // Following a moving set-point the motion never ends, and a prediction of many small drives
+    // near the breakaway drifts from the valve: the in-flight rate is higher there.
+    const bool ramp = move_pending_ && move_followed_ && side_[0].moves > 0 && side_[1].moves > 0;
+    const double moving_rate = ramp ? p_.bias_rate_ramp : p_.bias_rate_moving;
+    const double rate = ob.settled ? p_.bias_rate_rest : moving_rate;
     ob.innovation = ob.x_meas - (ob.x_seen + bias_);
     bias_ = std::clamp(bias_ + std::min(1.0, dt * rate) * ob.innovation, -kBiasMaxDeg, kBiasMaxDeg);
     return ob;
+}
+
+double SpraydController::led_setpoint_pa(double setpoint_pa, double dt) {
+    // A moving set-point (rate mode following the speed, a ramp): the boom shows the valve one
+    // mount delay and one hydraulic lag late, so a target that moves at p_d' is aimed
+    // p_d' (h_i + T_lag) ahead, through the map (20) like the set-point itself: feed-forward of
+    // the reference, no feedback. A jump faster than ramp_max_bar_s is a step: no lead.
+    const double dsp = setpoint_pa - last_sp_pa_;
+    if (last_sp_pa_ < 0.0 || std::abs(dsp) > p_.ramp_max_bar_s * 1e5 * dt)
+        sp_rate_pa_s_ = 0.0;
+    else
+        sp_rate_pa_s_ += std::min(1.0, dt / p_.ramp_filter_s) * (dsp / dt - sp_rate_pa_s_);
+    last_sp_pa_ = setpoint_pa;
+    const double h = sp_rate_pa_s_ > 0.0 ? p_.design.delay_closing_s : p_.design.delay_opening_s;
+    const double lead_s = p_.setpoint_lead * (h + p_.hydraulic_lag_s);
+    return std::max(0.0, setpoint_pa + lead_s * sp_rate_pa_s_);
 }
 
 void SpraydController::follow(double voltage_v, const ControlInput& in) {

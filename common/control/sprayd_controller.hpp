@@ -50,6 +50,7 @@ struct SpraydParams {
     double band_scale_max = 3.0;        // the bands widen up to this factor on a valve that hunts
     double bias_rate_rest = 40.0;       // 1/s, once the boom shows the resting valve
     double bias_rate_moving = 0.5;      // 1/s, while the boom still shows a move
+    double bias_rate_ramp = 2.0;        // 1/s, likewise while following a moving set-point
     double in_flight_deg = 0.01;        // "at rest": less than this still in the delay and lag
     double section_holdoff_s = 0.3;     // bias frozen this long after a section switch
     double speed_learning = 1.0;        // share of a move's travel error learnt (0: off)
@@ -64,6 +65,10 @@ struct SpraydParams {
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
     double beyond_seen_ratio = 1.5;     // a move up past the highest pressure seen, likewise
     double u_max_v = 14.0;
+    double setpoint_lead = 1.0;   // share of the mount's delay plus the lag that the target leads
+                                  // a moving set-point by (0: off)
+    double ramp_max_bar_s = 5.0;  // a set-point moving faster than this is a step, not a ramp
+    double ramp_filter_s = 0.05;  // the set-point's slope through this first-order lag
     double valve_min_deg = 0.0;   // the ball's end stops: a valve driven from outside (a jog,
     double valve_max_deg = 90.0;  // the opening on overpressure) stops there
 };
@@ -122,6 +127,7 @@ class SpraydController final : public Controller {
     void reseat();
     void begin_move(int nozzles_open);
     void advance(double u, double dt, bool at_stops = false);
+    double led_setpoint_pa(double setpoint_pa, double dt);
     void learn_move();
     void check_stall(double x_meas, double x_seen, double thresh_deg);
     void raise_start(int side);  // a stall: the start voltage goes up (bounded)
@@ -177,6 +183,9 @@ class SpraydController final : public Controller {
     double stall_bias_from_ = 0.0;
     int stall_side_ = -1;
     double t_s_ = 0;
+    // The set-point's slope, for the lead of a moving target.
+    double last_sp_pa_ = -1.0;
+    double sp_rate_pa_s_ = 0.0;
     // Following the valve while another drives it.
     double last_in_t_s_ = -1.0;  // the loop's time of the last period seen
     bool tracked_ = false;       // the prediction has seen every period since it was seated
