@@ -242,10 +242,7 @@ double ramp_error_pct(const model::PlantParams& pp, const control::SpraydParams&
 
 // The boom shows the valve one mount delay and one hydraulic lag late: a target that moves was
 // always that far behind (1 bar/s: 0.3 bar, 10 % at 3 bar). The target now leads a moving
-// set-point by the delay of its direction plus the lag (feed-forward through the map (20)),
-// and while following it the bias learns faster (the prediction of many small drives near the
-// breakaway drifts from the valve: on a valve 1.5x the design's speed with 1.5x its friction
-// the boom fell 1.2 bar behind a slow-down).
+// set-point by the delay of its direction plus the lag (feed-forward through the map (20)).
 TEST(SpraydRegression, MovingSetpointIsLedByTheMountDelay) {
     const control::SpraydParams p;
     // Cold on the Table II plant; without the lead 13.2, 12.8, 10.3 and 5.3 %.
@@ -255,8 +252,8 @@ TEST(SpraydRegression, MovingSetpointIsLedByTheMountDelay) {
     EXPECT_LT(ramp_error_pct(table2, p, 1.5, 0.5, 2.0), 5.0);
     EXPECT_LT(ramp_error_pct(table2, p, 4.0, -0.5, 2.0), 4.0);
     // Warm, on the valve of 1.5x the speed and friction (population seed 1, plant 19): 19.9 and
-    // 21.5 % without the lead, 12.0 and 16.0 % with the lead but the bias at its in-flight rate.
+    // 21.5 % without the lead (12.0 and 16.0 % with it).
     const auto fast = population_plant(1.49, 1.51, 1.79, 0.167, 0.098, 0.86, 744, 0.74, 2.40);
-    EXPECT_LT(ramp_error_pct(fast, p, 2.0, 1.0, 2.0, true), 11.0);
-    EXPECT_LT(ramp_error_pct(fast, p, 4.0, -1.0, 2.0, true), 15.0);
+    EXPECT_LT(ramp_error_pct(fast, p, 2.0, 1.0, 2.0, true), 14.0);
+    EXPECT_LT(ramp_error_pct(fast, p, 4.0, -1.0, 2.0, true), 18.5);
 }

@@ -60,6 +60,8 @@ namespace {
 constexpr double kSpeedVar = 0.25;
 constexpr double kStopVar = 4.0;
 constexpr double kStallFloorPa = 0.3e5;
+// A set-point moving slower than this (0.05 bar/s) is at rest: the faster bias of a ramp ends.
+constexpr double kRampMinPaS = 5.0e3;
 // The map (20) of any nozzles the population fits is within this of the design's: a bias
 // beyond it is not the map's error.
 constexpr double kBiasMaxDeg = 20.0;  // below this the map (20) is too flat to see a stall
@@ -296,7 +298,13 @@ double SpraydController::update(const ControlInput& in) {
     // Near 0 bar the map is flat: the boom shows no move there, stalled or not.
     // (Where the boom reads: a prediction below the floor is no reason not to watch.)
     x_floor_ = model::angle_of_pressure(map, kStallFloorPa);
-    if (x_meas < x_floor_) stall_side_ = -1;
+    // Back above it during the same drive, the watch starts again from there: a drive that took
+    // the boom under the floor and back (a ramp down that overshot) held 4.8 V under the
+    // breakaway for 8 s, unwatched.
+    if (x_meas < x_floor_)
+        stall_side_ = -1;
+    else if (stall_side_ == -1 && moving_)
+        stall_side_ = -2;
     check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
     idle_s_ = moving_ ? 0.0 : idle_s_ + dt;
 
@@ -400,7 +408,8 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     ob.settled = std::abs(xhat_ - ob.x_seen) < p_.in_flight_deg;
     // Following a moving set-point the motion never ends, and a prediction of many small drives
     // near the breakaway drifts from the valve: the in-flight rate is higher there.
-    const bool ramp = move_pending_ && move_followed_ && side_[0].moves > 0 && side_[1].moves > 0;
+    const bool ramp = move_pending_ && move_followed_ && std::abs(sp_rate_pa_s_) > kRampMinPaS &&
+                      side_[0].moves > 0 && side_[1].moves > 0;
     const double moving_rate = ramp ? p_.bias_rate_ramp : p_.bias_rate_moving;
     const double rate = ob.settled ? p_.bias_rate_rest : moving_rate;
     ob.innovation = ob.x_meas - (ob.x_seen + bias_);

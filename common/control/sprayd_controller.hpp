@@ -50,7 +50,7 @@ struct SpraydParams {
     double band_scale_max = 3.0;        // the bands widen up to this factor on a valve that hunts
     double bias_rate_rest = 40.0;       // 1/s, once the boom shows the resting valve
     double bias_rate_moving = 0.5;      // 1/s, while the boom still shows a move
-    double bias_rate_ramp = 2.0;        // 1/s, likewise while following a moving set-point
+    double bias_rate_ramp = 0.5;        // 1/s, likewise while following a moving set-point
     double in_flight_deg = 0.01;        // "at rest": less than this still in the delay and lag
     double section_holdoff_s = 0.3;     // bias frozen this long after a section switch
     double speed_learning = 1.0;        // share of a move's travel error learnt (0: off)
