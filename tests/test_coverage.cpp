@@ -171,3 +171,29 @@ TEST(Coverage, SweptSectionsTileTheBoom) {
     EXPECT_GT(boom_m2, 200.0);
     EXPECT_NEAR(sections_m2, boom_m2, 1e-6);
 }
+
+// Known wrong, kept to be fixed (docs/RECORD.md, "Known limits"): three passes 22 m apart with
+// the 24 m boom on an oblique heading lose part of their overlap in Boost.Geometry 1.74's
+// unions (400 m^2 at 0 and 90 degrees; 370.8 at 10, 231.5 at 30, 267.4 at 77). Run it with
+// --gtest_also_run_disabled_tests.
+TEST(Coverage, DISABLED_ThreeObliquePassesKeepTheirOverlap) {
+    for (const double deg : {0.0, 10.0, 30.0, 45.0, 77.0, 90.0}) {
+        const double th = deg * std::numbers::pi / 180.0;
+        const auto turned = [&](double x, double y) {
+            return Xy{x * std::cos(th) + y * std::sin(th), -x * std::sin(th) + y * std::cos(th)};
+        };
+        Coverage c(BoomGeometry{});
+        const auto drive = [&](double x, double y0, double y1) {
+            const double heading = (y1 > y0 ? 0.0 : 180.0) + deg;
+            c.lift();
+            for (int k = 0; k <= 200; ++k)
+                c.move_to({turned(x, y0 + (y1 - y0) * k / 200), heading}, kAll);
+        };
+        drive(0, 0, 100);
+        drive(22, 100, 0);
+        drive(44, 0, 100);
+        EXPECT_NEAR(c.sprayed_m2(), 6800.0, 0.1) << deg << " deg";
+        EXPECT_NEAR(c.overlap_m2(), 400.0, 0.1) << deg << " deg";
+        EXPECT_EQ(c.geometry_faults(), 0u) << deg << " deg";
+    }
+}

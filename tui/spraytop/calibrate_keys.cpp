@@ -115,6 +115,7 @@ void calibrate_reply(Ui& ui, Model& model, const json& req, const json& reply, c
         cal.erase("pending");
         c.note.clear();  // the progress says it
     } else if (action == "abort") {
+        cal["state"] = "idle";  // as sprayd has it now; the next status says the same
         c.note = "aborted: the valve holds and the mode is off";
     } else if (action == "confirm") {
         cal.erase("pending");
