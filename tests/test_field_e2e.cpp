@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -125,6 +126,10 @@ TEST(FieldE2E, JobStartWhileOneRunsIsRefusedNamingItUnlessSwitch) {
         << second.err;
     EXPECT_NE(second.err.find("--switch"), std::string::npos);
     EXPECT_EQ(second.err.find("\"switch\""), std::string::npos);
+    // When it started, in local time with the zone, as a person reads it.
+    EXPECT_TRUE(std::regex_search(
+        second.err, std::regex(R"(\(started \d{4}-\d\d-\d\d \d\d:\d\d:\d\d [+-]\d\d:\d\d\))")))
+        << second.err;
     const CliRun still = sprayctl(d, {"--json", "job"});
     EXPECT_NE(still.out.find("North field"), std::string::npos);
     const CliRun switched = sprayctl(d, {"job", "start", "South", "--switch"});

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <utility>
 
+#include "local_time.hpp"
+
 namespace sprayd::tui {
 
 namespace {
@@ -47,6 +49,13 @@ std::string plain_words(const nlohmann::json& request, std::string message) {
         if (message.rfind(field, 0) == 0)
             message.replace(0, field.size(), std::string(words[i].second) + " ");
         replace_all(message, std::string("\"") + fields[i].second + "\"", words[i].second);
+    }
+    // sprayd says when in UTC; a person reads local time with its zone.
+    static const std::string started = "(started ";
+    if (const auto at = message.find(started); at != std::string::npos) {
+        const auto from = at + started.size();
+        if (const auto end = message.find(')', from); end != std::string::npos)
+            message.replace(from, end - from, local_time_text(message.substr(from, end - from)));
     }
     return message;
 }
