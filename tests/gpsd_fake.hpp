@@ -28,8 +28,9 @@ inline std::string nmea(const std::string& body) {
 }
 
 // `fixes` seconds of a receiver with a 3D fix moving east at `kmh`, then `lost` seconds
-// without a fix. The speed in RMC is in knots.
-inline std::string nmea_log(double kmh, int fixes, int lost) {
+// without a fix. The speed in RMC is in knots. With `sky` it talks as a real one does: GSA (the
+// satellites used and the DOPs, which gpsd reports in SKY: HDOP 0.9, 8 satellites) and GSV too.
+inline std::string nmea_log(double kmh, int fixes, int lost, bool sky = false) {
     std::string out;
     for (int s = 0; s < fixes + lost; ++s) {
         char t[16], body[160];
@@ -39,6 +40,12 @@ inline std::string nmea_log(double kmh, int fixes, int lost) {
                       "GPGGA,%s,5050.0000,N,00440.0000,E,%d,%02d,0.9,20.0,M,47.0,M,,", t,
                       fix ? 1 : 0, fix ? 8 : 0);
         out += nmea(body);
+        if (sky) {
+            out += nmea(fix ? "GPGSA,A,3,01,02,03,04,05,06,07,08,,,,,1.8,0.9,1.5"
+                            : "GPGSA,A,1,,,,,,,,,,,,,,,");
+            out += nmea("GPGSV,2,1,08,01,40,083,46,02,17,308,41,03,07,344,39,04,22,228,45");
+            out += nmea("GPGSV,2,2,08,05,40,083,46,06,17,308,41,07,07,344,39,08,22,228,45");
+        }
         std::snprintf(body, sizeof body,
                       "GPRMC,%s,%c,5050.0000,N,00440.0000,E,%.3f,90.0,131226,,,%c", t,
                       fix ? 'A' : 'V', fix ? kmh / 1.852 : 0.0, fix ? 'A' : 'N');

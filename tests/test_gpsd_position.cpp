@@ -26,30 +26,10 @@ namespace {
 // 50 deg 50' N, 4 deg 40' E, as nmea_log writes them.
 constexpr double kLat_deg = 50.0 + 50.0 / 60.0, kLon_deg = 4.0 + 40.0 / 60.0;
 
-// `fixes` seconds of a receiver as a real one talks: GGA, GSA (the satellites used and the
-// DOPs, which gpsd reports in SKY), GSV and RMC, 3D fix, HDOP 0.9, 8 satellites, standing at
-// kLat_deg, kLon_deg and 20 m, at 10 km/h; then `lost` seconds without a fix.
+// `fixes` seconds of a receiver as a real one talks (GGA, GSA, GSV, RMC), 3D fix, HDOP 0.9,
+// 8 satellites, at kLat_deg, kLon_deg and 20 m, at 10 km/h; then `lost` seconds without a fix.
 std::string position_log(int fixes, int lost) {
-    using sprayd::test::nmea;
-    std::string out;
-    for (int s = 0; s < fixes + lost; ++s) {
-        char t[16], body[160];
-        std::snprintf(t, sizeof t, "10%02d%02d.00", s / 60, s % 60);
-        const bool fix = s < fixes;
-        std::snprintf(body, sizeof body,
-                      "GPGGA,%s,5050.0000,N,00440.0000,E,%d,%02d,0.9,20.0,M,47.0,M,,", t,
-                      fix ? 1 : 0, fix ? 8 : 0);
-        out += nmea(body);
-        out += nmea(fix ? "GPGSA,A,3,01,02,03,04,05,06,07,08,,,,,1.8,0.9,1.5"
-                        : "GPGSA,A,1,,,,,,,,,,,,,,,");
-        out += nmea("GPGSV,2,1,08,01,40,083,46,02,17,308,41,03,07,344,39,04,22,228,45");
-        out += nmea("GPGSV,2,2,08,05,40,083,46,06,17,308,41,07,07,344,39,08,22,228,45");
-        std::snprintf(body, sizeof body,
-                      "GPRMC,%s,%c,5050.0000,N,00440.0000,E,%.3f,90.0,131226,,,%c", t,
-                      fix ? 'A' : 'V', fix ? 10.0 / 1.852 : 0.0, fix ? 'A' : 'N');
-        out += nmea(body);
-    }
-    return out;
+    return sprayd::test::nmea_log(10.0, fixes, lost, true);
 }
 
 template <class F>
@@ -133,7 +113,9 @@ TEST(GpsdPosition, TheDaemonShowsAndKeepsThePosition) {
     ASSERT_TRUE(wait_for(
         [&] {
             st = c.request({{"class", "status"}});
-            return st.contains("position") && st["position"]["fix"] != "none";
+            // gpsd's first report with the fix can come before the one with its DOPs (SKY).
+            return st.contains("position") && st["position"]["fix"] != "none" &&
+                   st["position"].contains("hdop") && st["position"]["hdop"].is_number();
         },
         10s))
         << st.dump() << "\n"
