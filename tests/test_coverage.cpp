@@ -172,28 +172,89 @@ TEST(Coverage, SweptSectionsTileTheBoom) {
     EXPECT_NEAR(sections_m2, boom_m2, 1e-6);
 }
 
-// Known wrong, kept to be fixed (docs/RECORD.md, "Known limits"): three passes 22 m apart with
-// the 24 m boom on an oblique heading lose part of their overlap in Boost.Geometry 1.74's
-// unions (400 m^2 at 0 and 90 degrees; 370.8 at 10, 231.5 at 30, 267.4 at 77). Run it with
-// --gtest_also_run_disabled_tests.
-TEST(Coverage, DISABLED_ThreeObliquePassesKeepTheirOverlap) {
-    for (const double deg : {0.0, 10.0, 30.0, 45.0, 77.0, 90.0}) {
-        const double th = deg * std::numbers::pi / 180.0;
-        const auto turned = [&](double x, double y) {
-            return Xy{x * std::cos(th) + y * std::sin(th), -x * std::sin(th) + y * std::cos(th)};
-        };
+// Passes that run neither north-south nor east-west: Boost.Geometry's corners a rounding error
+// off the strips' shared edges once lost up to a third of the ground sprayed twice (docs/RECORD.md,
+// "Accuracy"). Every heading from 0 to 180 degrees in 7 degree steps, the passes 22 m apart with
+// the 24 m boom: 6800 m^2 sprayed, 400 m^2 (two strips of 2 m x 100 m) twice. Optionally the
+// second pass loses its fix for 10 m: its 20 m not covered by the others (10 x 20 m) is a gap
+// and each overlap strip is 10 m shorter.
+namespace {
+struct Areas {
+    double sprayed_m2, overlap_m2, gaps_m2;
+    std::uint64_t faults;
+};
+
+Areas three_passes(double deg, bool gap_in_second) {
+    const double th = deg * std::numbers::pi / 180.0;
+    const auto turned = [&](double x, double y) {
+        return Xy{x * std::cos(th) + y * std::sin(th), -x * std::sin(th) + y * std::cos(th)};
+    };
+    Coverage c(BoomGeometry{});
+    const auto drive = [&](double x, double y0, double y1, bool gap) {
+        const double heading = (y1 > y0 ? 0.0 : 180.0) + deg;
+        c.lift();
+        for (int k = 0; k <= 200; ++k) {
+            const double y = y0 + (y1 - y0) * k / 200;
+            if (gap && y < 60.0 && y > 50.0) {
+                c.lift();  // the fix lost from 60 m to 50 m
+                continue;
+            }
+            c.move_to({turned(x, y), heading}, kAll);
+        }
+    };
+    drive(0, 0, 100, false);
+    drive(22, 100, 0, gap_in_second);
+    drive(44, 0, 100, false);
+    return {c.sprayed_m2(), c.overlap_m2(), c.gaps_m2(), c.geometry_faults()};
+}
+
+// A circle of radius `r_m` about the origin driven clockwise from `start_deg` through
+// `sweep_deg`, in steps of `step_deg`.
+void circle(Coverage& c, double r_m, double start_deg, double sweep_deg, double step_deg) {
+    c.lift();
+    const int steps = static_cast<int>(std::lround(sweep_deg / step_deg));
+    for (int k = 0; k <= steps; ++k) {
+        const double a_deg = start_deg + sweep_deg * k / steps;
+        const double a = a_deg * std::numbers::pi / 180.0;
+        c.move_to({{r_m * std::sin(a), r_m * std::cos(a)}, a_deg + 90.0}, kAll);
+    }
+}
+}  // namespace
+
+TEST(Coverage, ThreeObliquePassesKeepTheirOverlapAtEveryHeading) {
+    for (double deg = 0.0; deg <= 180.0; deg += 7.0) {
+        const Areas a = three_passes(deg, false);
+        EXPECT_NEAR(a.sprayed_m2, 6800.0, 6800.0 * 1e-4) << deg << " deg";
+        EXPECT_NEAR(a.overlap_m2, 400.0, 400.0 * 1e-4) << deg << " deg";
+        EXPECT_NEAR(a.gaps_m2, 0.0, 0.1) << deg << " deg";
+        EXPECT_EQ(a.faults, 0u) << deg << " deg";
+    }
+}
+
+TEST(Coverage, AGapInAnObliquePassIsAGapAtEveryHeading) {
+    for (double deg = 0.0; deg <= 180.0; deg += 7.0) {
+        const Areas a = three_passes(deg, true);
+        EXPECT_NEAR(a.sprayed_m2, 6600.0, 6600.0 * 1e-4) << deg << " deg";
+        EXPECT_NEAR(a.overlap_m2, 360.0, 360.0 * 1e-4) << deg << " deg";
+        EXPECT_NEAR(a.gaps_m2, 200.0, 200.0 * 1e-3) << deg << " deg";
+        EXPECT_EQ(a.faults, 0u) << deg << " deg";
+    }
+}
+
+TEST(Coverage, TwoLapsOfACircleOverlapByTheirAnnuli) {
+    // A lap at 40 m (the ground 28 to 52 m from the centre), then three quarters of a lap at
+    // 50 m (38 to 62 m), each started at another angle and stepped by another angle so that no
+    // corner repeats: sprayed pi (52^2 - 28^2) + 3/4 pi (62^2 - 52^2), twice 3/4 pi (52^2 - 38^2).
+    // The chords of 1 degree or less lose under 1e-4 of the annuli's areas.
+    const double pi = std::numbers::pi;
+    const double sprayed_m2 = pi * (52.0 * 52.0 - 28.0 * 28.0) + 0.75 * pi * (62.0 * 62.0 - 52.0 * 52.0);
+    const double twice_m2 = 0.75 * pi * (52.0 * 52.0 - 38.0 * 38.0);
+    for (double start_deg = 0.0; start_deg < 90.0; start_deg += 7.0) {
         Coverage c(BoomGeometry{});
-        const auto drive = [&](double x, double y0, double y1) {
-            const double heading = (y1 > y0 ? 0.0 : 180.0) + deg;
-            c.lift();
-            for (int k = 0; k <= 200; ++k)
-                c.move_to({turned(x, y0 + (y1 - y0) * k / 200), heading}, kAll);
-        };
-        drive(0, 0, 100);
-        drive(22, 100, 0);
-        drive(44, 0, 100);
-        EXPECT_NEAR(c.sprayed_m2(), 6800.0, 0.1) << deg << " deg";
-        EXPECT_NEAR(c.overlap_m2(), 400.0, 0.1) << deg << " deg";
-        EXPECT_EQ(c.geometry_faults(), 0u) << deg << " deg";
+        circle(c, 40.0, start_deg, 360.0, 0.8);
+        circle(c, 50.0, start_deg + 3.3, 270.0, 0.6);
+        EXPECT_NEAR(c.sprayed_m2(), sprayed_m2, sprayed_m2 * 2e-4) << start_deg << " deg";
+        EXPECT_NEAR(c.overlap_m2(), twice_m2, twice_m2 * 2e-4) << start_deg << " deg";
+        EXPECT_EQ(c.geometry_faults(), 0u) << start_deg << " deg";
     }
 }

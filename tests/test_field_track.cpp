@@ -84,6 +84,30 @@ TEST(FieldTrack, FieldRunCoversTheRowsAndTurnsOfTheGeometry) {
     }
 }
 
+TEST(FieldTrack, RowsCloserThanTheBoomOverlapAtEveryHeading) {
+    // Rows 22 m apart with the 24 m boom, every heading from 0 to 180 degrees in 7 degree steps.
+    // Each pair of neighbouring rows shares a strip of 2 m x 150 m. Each turn, of radius 11 m,
+    // pivots the boom about a point 1 m in from its inner end: a half disc of 23 m beyond the
+    // headland, and one of 1 m inside the rows' shared strip. The turns at one headland are 44 m
+    // apart: two half discs of 23 m overlap by half a lens, 2 r^2 acos(d / 2r) - d/2 sqrt(4 r^2 - d^2)
+    // over 2, and there are two such pairs in 4 turns. The turns' chords of 2.6 degrees lose
+    // 3.4e-4 of their area.
+    const double r = 23.0, d = 44.0;
+    const double half_lens_m2 = (2 * r * r * std::acos(d / (2 * r)) - d / 2 * std::sqrt(4 * r * r - d * d)) / 2;
+    const double rows_twice_m2 = 4 * 2.0 * 150.0;
+    const double overlap_m2 = rows_twice_m2 + 2 * half_lens_m2;
+    const double sprayed_m2 =
+        5 * 150.0 * 24.0 - rows_twice_m2 + 4 * std::numbers::pi / 2 * r * r - 2 * half_lens_m2;
+    for (double heading = 0.0; heading <= 180.0; heading += 7.0) {
+        FieldTrack t = track(heading, true);
+        t.row_spacing_m = 22.0;
+        const Coverage c = drive(t, 0.5, true);
+        EXPECT_NEAR(c.sprayed_m2(), sprayed_m2, sprayed_m2 * 1e-3) << heading << " deg";
+        EXPECT_NEAR(c.overlap_m2(), overlap_m2, overlap_m2 * 1e-3) << heading << " deg";
+        EXPECT_EQ(c.geometry_faults(), 0u) << heading << " deg";
+    }
+}
+
 TEST(FieldTrack, ShippedScenarioHasATrackAndAFixLoss) {
     const auto sc = sim::load_scenario(SPRAYD_SOURCE_DIR "/etc/scenarios/field-track.toml",
                                        model::PlantParams{}, 6);

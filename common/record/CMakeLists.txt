@@ -10,6 +10,9 @@ pkg_check_modules(SHAPELIB REQUIRED IMPORTED_TARGET shapelib)
 target_sources(sprayd_record PRIVATE shapefile.cpp shapefile_io.cpp report.cpp report_log.cpp report_stats.cpp
                                      report_svg.cpp)
 target_link_libraries(sprayd_record PRIVATE PkgConfig::SHAPELIB)
+# The coverage's layers: Clipper's set operations on integer coordinates (docs/RECORD.md).
+pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)
+target_link_libraries(sprayd_record PRIVATE PkgConfig::POLYCLIPPING)
 target_include_directories(sprayd_record PUBLIC ${PROJECT_SOURCE_DIR}/common)
 target_link_libraries(sprayd_record PUBLIC Boost::boost sprayd_history nlohmann_json::nlohmann_json PRIVATE sprayd_common
                       PkgConfig::LIBZIP sprayd_warnings)

@@ -4,11 +4,11 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <boost/geometry.hpp>
-#include <boost/geometry/geometries/box.hpp>
-#include <boost/geometry/geometries/multi_polygon.hpp>
+#include <boost/geometry/geometries/multi_point.hpp>
 #include <boost/geometry/geometries/point_xy.hpp>
 #include <boost/geometry/geometries/polygon.hpp>
 #pragma GCC diagnostic pop
+#include <clipper.hpp>
 #include <cmath>
 #include <map>
 #include <utility>
@@ -16,31 +16,66 @@
 namespace sprayd::record {
 
 namespace bg = boost::geometry;
+namespace cl = ClipperLib;
 using Point = bg::model::d2::point_xy<double>;
 using Polygon = bg::model::polygon<Point>;
-using Multi = bg::model::multi_polygon<Polygon>;
-using Box = bg::model::box<Point>;
 
 namespace {
 // Pieces smaller than this are rounding, not ground (a pose repeated, a sliver at a seam).
 constexpr double kNegligible_m2 = 1e-9;
 
-// Corners on a 0.1 mm grid: a corner a rounding error off a tile's edge (1e-15 m) is one
-// Boost.Geometry 1.74 clips wrongly (the whole tile for a sliver); on the grid it is on the edge.
-constexpr double kPerGrid = 1e4;  // 1 / 0.1 mm; dividing by it keeps 50 m exactly 50 m
-double snap(double v) {
-    return std::round(v * kPerGrid) / kPerGrid;
+// The layers are kept in whole units of 0.1 mm (Clipper's integer coordinates): every set
+// operation decides which side of an edge a corner lies on exactly, so that corners a rounding
+// error off a shared edge (the norm where strips at an oblique heading meet) cannot make it
+// drop or invent ground, as Boost.Geometry 1.74's floating-point overlay did. A crossing of two
+// edges is rounded to the nearest unit: each moves an edge by at most 0.07 mm.
+constexpr double kPerUnit_m = 1e-4;
+constexpr double kUnitsPerM = 1e4;  // 1 / kPerUnit_m; 50 m tiles are exactly 500 000 units
+constexpr double kM2PerUnit2 = kPerUnit_m * kPerUnit_m;
+
+cl::cInt to_units(double v_m) {
+    return static_cast<cl::cInt>(std::llround(v_m * kUnitsPerM));
 }
 
-Polygon to_polygon(const Ring& r) {
-    Polygon p;
+// The ring in units, counter-clockwise (the orientation of outer rings in the layers: with
+// non-zero filling a clockwise piece would cancel the ground under it).
+cl::Path to_path(const Ring& r) {
+    cl::Path p;
+    p.reserve(r.size());
     for (const auto& c : r)
-        bg::append(p.outer(), Point(snap(c.x_m), snap(c.y_m)));
-    // A corner twice (a boom end that stays put, as the inner end in a turn of half the boom's
-    // width) makes Boost.Geometry's union lose ground: one of each.
-    bg::unique(p);
-    bg::correct(p);  // orientation and closing point as Boost.Geometry wants them
+        p.push_back({to_units(c.x_m), to_units(c.y_m)});
+    if (!cl::Orientation(p)) cl::ReversePath(p);
     return p;
+}
+
+// The area of a layer (outer rings counter-clockwise, holes clockwise), m^2.
+double area_m2(const cl::Paths& layer) {
+    double units2 = 0.0;
+    for (const auto& p : layer)
+        units2 += cl::Area(p);
+    return units2 * kM2PerUnit2;
+}
+
+double perimeter_m(const cl::Path& p) {
+    double units = 0.0;
+    for (std::size_t i = 0, n = p.size(); i < n; ++i) {
+        const cl::IntPoint& a = p[i];
+        const cl::IntPoint& b = p[(i + 1) % n];
+        units += std::hypot(static_cast<double>(b.X - a.X), static_cast<double>(b.Y - a.Y));
+    }
+    return units * kPerUnit_m;
+}
+
+cl::Paths combine(cl::ClipType op, const cl::Paths& subject, const cl::Paths& clip) {
+    cl::Clipper c;
+    // Rings that touch only at a corner come out as two: otherwise a union now and then left
+    // out ground in its area (though not in its rings), found on a field run at 133 degrees.
+    c.StrictlySimple(true);
+    c.AddPaths(subject, cl::ptSubject, true);
+    c.AddPaths(clip, cl::ptClip, true);
+    cl::Paths out;
+    c.Execute(op, out, cl::pftNonZero, cl::pftNonZero);
+    return out;
 }
 
 // Where the segments a0-a1 and b0-b1 cross strictly inside both, if they do.
@@ -91,51 +126,44 @@ std::vector<Ring> sweep_section(const BoomGeometry& g, const Pose& a, const Pose
 
 struct Coverage::Tiles {
     struct Tile {
-        Multi once, twice;  // sprayed at least once, at least twice
+        cl::Paths once, twice;  // sprayed at least once, at least twice
         double once_m2 = 0.0, twice_m2 = 0.0;
     };
     double size_m;
     std::uint64_t faults = 0;
     std::map<std::pair<long, long>, Tile> tiles;
 
-    long index(double v) const { return static_cast<long>(std::floor(v / size_m)); }
-    Box box(long i, long j) const {
-        return Box(Point(static_cast<double>(i) * size_m, static_cast<double>(j) * size_m),
-                   Point(static_cast<double>(i + 1) * size_m, static_cast<double>(j + 1) * size_m));
+    long index(cl::cInt v) const {
+        return static_cast<long>(std::floor(static_cast<double>(v) * kPerUnit_m / size_m));
+    }
+    cl::Path box(long i, long j) const {
+        const auto at = [&](long k) { return to_units(static_cast<double>(k) * size_m); };
+        return {{at(i), at(j)}, {at(i + 1), at(j)}, {at(i + 1), at(j + 1)}, {at(i), at(j + 1)}};
     }
 
-    // Adds `piece` to the tile (i, j); returns the growth of (once, twice), m^2.
-    std::pair<double, double> add(const Polygon& piece, const Box& envelope, long i, long j) {
-        const Box b = box(i, j);
-        Multi part;
-        if (bg::within(envelope, b)) {
-            part.push_back(piece);
-        } else {
-            bg::intersection(piece, b, part);
-            const double part_m2 = bg::area(part);
-            if (part_m2 < kNegligible_m2) return {0.0, 0.0};
-            // More than the piece itself cannot be right: leave it out and count it.
-            if (part_m2 > bg::area(piece) + 1e-6) {
-                ++faults;
-                return {0.0, 0.0};
-            }
-        }
+    // Adds `piece` (`piece_m2`, and wholly inside the tile when `inside`) to the tile (i, j);
+    // returns the growth of (once, twice), m^2.
+    std::pair<double, double> add(const cl::Path& piece, double piece_m2, bool inside, long i,
+                                  long j) {
+        cl::Paths part{piece};
+        if (!inside) part = combine(cl::ctIntersection, part, {box(i, j)});
+        const double part_m2 = inside ? piece_m2 : area_m2(part);
+        if (part_m2 < kNegligible_m2) return {0.0, 0.0};
         Tile& t = tiles[{i, j}];
-        Multi again, once;
-        bg::intersection(part, t.once, again);
-        bg::union_(t.once, part, once);
-        t.once = std::move(once);
-        const double once_m2 = bg::area(t.once);
-        const double again_m2 = bg::area(again);
-        // |A u B| = |A| + |B| - |A n B|, or the union went wrong (counted, to be seen).
-        if (std::abs(once_m2 - (t.once_m2 + bg::area(part) - again_m2)) > 1e-6 * (1.0 + once_m2))
+        const cl::Paths again = combine(cl::ctIntersection, part, t.once);
+        const double again_m2 = area_m2(again);
+        t.once = combine(cl::ctUnion, t.once, part);
+        const double once_m2 = area_m2(t.once);
+        // |A u B| = |A| + |B| - |A n B|, or it went wrong (counted, to be seen; none in the
+        // tests), to within the rounding of the crossings: each moves a corner by at most half
+        // a unit's diagonal, at the end of edges no longer than the piece's or the tile's.
+        if (std::abs(once_m2 - (t.once_m2 + part_m2 - again_m2)) >
+            1e-9 * once_m2 + kPerUnit_m * (perimeter_m(piece) + 2.0 * std::sqrt(2.0) * size_m))
             ++faults;
         double twice_grew = 0.0;
         if (again_m2 > kNegligible_m2) {
-            Multi twice;
-            bg::union_(t.twice, again, twice);
-            t.twice = std::move(twice);
-            const double twice_m2 = bg::area(t.twice);
+            t.twice = combine(cl::ctUnion, t.twice, again);
+            const double twice_m2 = area_m2(t.twice);
             twice_grew = twice_m2 - t.twice_m2;
             t.twice_m2 = twice_m2;
         }
@@ -180,14 +208,26 @@ void Coverage::move_to(const Pose& p, std::uint32_t sections) {
 }
 
 void Coverage::add(const Ring& piece) {
-    const Polygon poly = to_polygon(piece);
-    swept_m2_ += bg::area(poly);
-    const Box env = bg::return_envelope<Box>(poly);
-    const long i0 = tiles_->index(env.min_corner().x()), i1 = tiles_->index(env.max_corner().x());
-    const long j0 = tiles_->index(env.min_corner().y()), j1 = tiles_->index(env.max_corner().y());
+    const cl::Path path = to_path(piece);
+    const double piece_m2 = cl::Area(path) * kM2PerUnit2;
+    if (piece_m2 < kNegligible_m2) return;
+    swept_m2_ += piece_m2;
+    const cl::IntRect env = [&] {
+        cl::IntRect r{path[0].X, path[0].Y, path[0].X, path[0].Y};
+        for (const auto& c : path) {
+            r.left = std::min(r.left, c.X);
+            r.right = std::max(r.right, c.X);
+            r.bottom = std::min(r.bottom, c.Y);
+            r.top = std::max(r.top, c.Y);
+        }
+        return r;
+    }();
+    const long i0 = tiles_->index(env.left), i1 = tiles_->index(env.right);
+    const long j0 = tiles_->index(env.bottom), j1 = tiles_->index(env.top);
+    const bool inside = i0 == i1 && j0 == j1;
     for (long i = i0; i <= i1; ++i)
         for (long j = j0; j <= j1; ++j) {
-            const auto [once, twice] = tiles_->add(poly, env, i, j);
+            const auto [once, twice] = tiles_->add(path, piece_m2, inside, i, j);
             sprayed_m2_ += once;
             overlap_m2_ += twice;
         }
@@ -200,9 +240,11 @@ std::uint64_t Coverage::geometry_faults() const {
 double Coverage::gaps_m2() const {
     bg::model::multi_point<Point> corners;
     for (const auto& [key, t] : tiles_->tiles)
-        for (const auto& poly : t.once)
-            for (const auto& c : poly.outer())
-                corners.push_back(c);
+        for (const auto& ring : t.once)
+            if (cl::Orientation(ring))  // an outer ring: a hole's corners lie inside it
+                for (const auto& c : ring)
+                    corners.push_back(Point(static_cast<double>(c.X) * kPerUnit_m,
+                                            static_cast<double>(c.Y) * kPerUnit_m));
     if (corners.size() < 3) return 0.0;
     Polygon hull;
     bg::convex_hull(corners, hull);
