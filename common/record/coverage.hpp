@@ -1,8 +1,8 @@
 // Coverage: the ground the open sections sweep as the sprayer moves, the area sprayed, the
 // area sprayed twice or more (overlap) and the unsprayed area left inside the field, in the
 // local metric plane (docs/RECORD.md). Pure code: fed poses, it keeps the union of the strips
-// (Boost.Geometry) in square tiles, so that each step works on a few small polygons however
-// long the job.
+// (Clipper's set operations on integer coordinates) in square tiles, so that each step works on
+// a few small polygons however long the job.
 #pragma once
 
 #include <cstdint>
@@ -54,9 +54,8 @@ class Coverage {
     /// The sum of every strip's area: sprayed + overlap when nothing is sprayed three times.
     double swept_m2() const { return swept_m2_; }
     const BoomGeometry& geometry() const { return g_; }
-    /// Steps whose Boost.Geometry result failed a check: a piece clipped to its tile larger
-    /// than the piece (left out), a union that is not |A| + |B| - |A n B|. Counted so that it
-    /// shows; none in the tests since corners are on a 0.1 mm grid and never repeated.
+    /// Steps whose union is not |A| + |B| - |A n B| to within the rounding of its crossings.
+    /// Counted so that it shows; none in the tests.
     std::uint64_t geometry_faults() const;
 
   private:
