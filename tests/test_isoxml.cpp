@@ -208,6 +208,61 @@ TEST(IsoxmlTaskData, AltitudeOnlyWhereEveryFixHasOne) {
               2 * (6 + 8 + 1 + 2 + 1 + 1 + 7 * 5) + (6 + 8 + 1 + 2 + 1 + 1 + 6 * 5));
 }
 
+TEST(IsoxmlTaskData, ABoomOf20SectionsHasTheirStatesIn161And162) {
+    r::JobData job;
+    job.record.name = "wide";
+    job.boom.section_widths_m.assign(20, 1.5);
+    job.positions = {row(1796000000000, 0), row(1796000000200, 2)};
+    job.positions[0].sections = 0xFFFFF;           // all 20 open
+    job.positions[1].sections = 0x80001 | 1u << 16;  // 1, 17 and 20
+    const r::TaskData files = r::isoxml_taskdata(job, r::as_applied(job));
+    // The header: DDI 162 for sections 17-32 after the seven others, on the boom.
+    EXPECT_NE(files.tlg_xml.find("<DLV A=\"00A2\" B=\"\" C=\"DET-2\"/>"), std::string::npos)
+        << files.tlg_xml;
+    const std::string& t = files.taskdata_xml;
+    EXPECT_NE(t.find("B=\"00A1\" C=\"1\" D=\"8\" E=\"sections 1-16\""), std::string::npos) << t;
+    EXPECT_NE(t.find("B=\"00A2\" C=\"1\" D=\"8\" E=\"sections 17-32\""), std::string::npos) << t;
+    for (int s = 1; s <= 20; ++s)  // a DET of type section for every section
+        EXPECT_NE(t.find("<DET A=\"DET-" + std::to_string(3 + s) + "\" B=\"" +
+                         std::to_string(3 + s) + "\" C=\"4\" D=\"section " + std::to_string(s) +
+                         "\""),
+                  std::string::npos)
+            << s;
+    // Each record: 8 values of 5 bytes; #3 is DDI 161, #7 DDI 162.
+    const std::size_t record = 6 + 8 + 4 + 1 + 2 + 1 + 1 + 8 * 5;
+    ASSERT_EQ(files.tlg_bin.size(), 2 * record);
+    const std::string& b = files.tlg_bin;
+    const std::size_t v = 6 + 8 + 4 + 1 + 2 + 1;
+    EXPECT_EQ(static_cast<unsigned char>(b[v]), 8);
+    EXPECT_EQ(static_cast<unsigned char>(b[v + 16]), 3);
+    EXPECT_EQ(u32(b, v + 17), 0x55555555u);  // sections 1-16 on
+    EXPECT_EQ(static_cast<unsigned char>(b[v + 36]), 7);
+    EXPECT_EQ(u32(b, v + 37), 0xFFFFFF55u);  // 17-20 on, 21-32 not installed
+    EXPECT_EQ(u32(b, record + v + 17), 0x00000001u);  // section 1 alone of 1-16
+    EXPECT_EQ(u32(b, record + v + 37), 0xFFFFFF41u);  // 17 and 20 of 17-32
+}
+
+TEST(IsoxmlTaskData, TheWaterIsAProductAndTheNoteAComment) {
+    r::JobData job;
+    job.record.name = "j";
+    job.record.products = {{"Capalo", 1.2, "l/ha"}};
+    job.record.water_lha = 200.0;
+    job.record.note = "wind 2 m/s from the west, dry \xC3\xA9t\xC3\xA9 and more after it";
+    job.started_ms = 1796000000000;
+    job.positions = {row(1796000000000, 0), row(1796000000200, 2)};
+    const std::string t = r::isoxml_taskdata(job, r::as_applied(job)).taskdata_xml;
+    EXPECT_NE(t.find("<PDT A=\"PDT2\" B=\"water\"/>"), std::string::npos) << t;
+    EXPECT_NE(t.find("<PAN A=\"PDT2\" B=\"0001\" C=\"2000000\" E=\"DET-2\""), std::string::npos);
+    // A comment's free text holds 32 characters (ISO 11783-10): here 33 bytes, no character cut.
+    EXPECT_NE(t.find("<CAN C=\"wind 2 m/s from the west, dry \xC3\xA9t\"/>"), std::string::npos)
+        << t;
+    job.record.water_lha.reset();
+    job.record.note = "";
+    const std::string bare = r::isoxml_taskdata(job, r::as_applied(job)).taskdata_xml;
+    EXPECT_EQ(bare.find("water"), std::string::npos);
+    EXPECT_EQ(bare.find("<CAN"), std::string::npos);
+}
+
 TEST(IsoxmlZip, HoldsTheTaskDataFolder) {
     const std::string dir = temp_dir();
     r::JobData job;

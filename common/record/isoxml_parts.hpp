@@ -24,6 +24,14 @@ constexpr std::uint16_t kOffsetY = 135;                 // 1 mm, right
 constexpr std::uint16_t kActualWorkState = 141;         // 0 off, 1 on
 constexpr std::uint16_t kCondensedWorkState1_16 = 161;  // 2 bits a section, section 1 lowest
 constexpr std::uint16_t kActualSpeed = 397;             // 1 mm/s
+// Actual condensed work state (1-16) is 161, (17-32) 162, ... (241-256) 176: sixteen sections
+// a DDI, `group` from 0. A boom has at most 32 sections (boom.sections), so 161 and 162.
+constexpr std::uint16_t condensed_work_state_ddi(int group) {
+    return static_cast<std::uint16_t>(kCondensedWorkState1_16 + group);
+}
+constexpr int condensed_work_state_groups(int sections) {
+    return (sections + 15) / 16;
+}
 // 1 l/ha = 1e6 mm^3 / 1e4 m^2 = 100 mm^3/m^2 = 10000 x 0.01 mm^3/m^2.
 constexpr double kRaw_per_lha = 10000.0;
 // 1 kg/ha = 1e6 mg / 1e4 m^2 = 100 mg/m^2.

@@ -112,7 +112,10 @@ Element device(const JobData& job) {
     process_data(dvc, boom, ids, kSetpointVolumePerArea, 1 | 8, "target rate", &rate);
     process_data(dvc, boom, ids, kActualVolumePerArea, 1 | 8, "applied rate", &rate);
     process_data(dvc, boom, ids, kActualWorkState, 8, "work state", nullptr);
-    process_data(dvc, boom, ids, kCondensedWorkState1_16, 8, "sections 1-16", nullptr);
+    for (int g = 0; g < std::max(1, condensed_work_state_groups(job.boom.sections())); ++g)
+        process_data(dvc, boom, ids, condensed_work_state_ddi(g), 8,
+                     "sections " + std::to_string(16 * g + 1) + "-" + std::to_string(16 * g + 16),
+                     nullptr);
     property(dvc, boom, ids, kActualWorkingWidth, job.boom.width_m() * 1000.0, "width", metres);
     property(dvc, boom, ids, kOffsetX, 0.0, "offset forward", metres);
     property(dvc, boom, ids, kOffsetY, 0.0, "offset right", metres);
@@ -160,6 +163,27 @@ std::optional<std::pair<std::uint16_t, std::int32_t>> dose_ddi(const history::Pr
     if (u == "kg/ha") return std::pair{kSetpointMassPerArea, to_int32(p.dose * kRaw_per_kgha)};
     return std::nullopt;
 }
+// The products allocated to the boom: the job's, then the water it carries them in, a product
+// of its own at its rate (ISO 11783-10 has no attribute for a carrier's rate).
+std::vector<history::Product> allocated_products(const history::JobRecord& r) {
+    std::vector<history::Product> out = r.products;
+    if (r.water_lha) out.push_back({"water", *r.water_lha, "l/ha"});
+    return out;
+}
+
+// A comment allocation's free text (CAN C) holds at most 32 characters.
+constexpr std::size_t kMaxFreeComment = 32;
+
+// The first `n` characters of UTF-8 text (no character cut in two).
+std::string first_code_points(const std::string& text, std::size_t n) {
+    std::size_t at = 0;
+    for (std::size_t count = 0; at < text.size() && count < n; ++count) {
+        ++at;
+        while (at < text.size() && (static_cast<unsigned char>(text[at]) & 0xC0u) == 0x80u)
+            ++at;  // a continuation byte
+    }
+    return text.substr(0, at);
+}
 }  // namespace
 
 Element task_data(const JobData& job, std::size_t bin_bytes) {
@@ -179,10 +203,9 @@ Element task_data(const JobData& job, std::size_t bin_bytes) {
         if (job.record.crop) pfd.set("G", "CTP1");
         root.add(std::move(pfd));
     }
-    for (std::size_t i = 0; i < job.record.products.size(); ++i)
-        root.add(Element("PDT")
-                     .set("A", "PDT" + std::to_string(i + 1))
-                     .set("B", job.record.products[i].name));
+    const std::vector<history::Product> products = allocated_products(job.record);
+    for (std::size_t i = 0; i < products.size(); ++i)
+        root.add(Element("PDT").set("A", "PDT" + std::to_string(i + 1)).set("B", products[i].name));
     Element tsk("TSK");
     tsk.set("A", "TSK1").set("B", job.record.name);
     if (job.record.field) tsk.set("E", "PFD1");
@@ -201,10 +224,10 @@ Element task_data(const JobData& job, std::size_t bin_bytes) {
                 .set("B", std::to_string(to_int32(job.area_ha * 1e4)))
                 .set("C", kDetDevice));
     tsk.add(std::move(tim));
-    for (std::size_t i = 0; i < job.record.products.size(); ++i) {
+    for (std::size_t i = 0; i < products.size(); ++i) {
         Element pan("PAN");
         pan.set("A", "PDT" + std::to_string(i + 1));
-        if (const auto d = dose_ddi(job.record.products[i])) {
+        if (const auto d = dose_ddi(products[i])) {
             pan.set("B", ddi_hex(d->first)).set("C", std::to_string(d->second));
         }
         pan.set("E", kDetBoom);
@@ -215,6 +238,8 @@ Element task_data(const JobData& job, std::size_t bin_bytes) {
         pan.add(std::move(asp));
         tsk.add(std::move(pan));
     }
+    if (job.record.note && !job.record.note->empty())
+        tsk.add(Element("CAN").set("C", first_code_points(*job.record.note, kMaxFreeComment)));
     tsk.add(Element("TLG")
                 .set("A", kTimeLogName)
                 .set("B", std::to_string(bin_bytes))

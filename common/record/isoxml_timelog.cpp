@@ -14,7 +14,8 @@ namespace sprayd::record::isoxml {
 namespace {
 constexpr double kMinMove_m = 0.05;  // as the as-applied map: a heading from smaller moves is noise
 
-// The header's values, in the order of their index in each record.
+// The header's values, in the order of their index in each record: the condensed work states
+// of sections 17-32 (DDI 162) after the others, where the boom has them.
 struct Slot {
     std::uint16_t ddi;
     const std::string& det;
@@ -25,6 +26,14 @@ const Slot kSlots[] = {
     {kActualSpeed, kDetDevice},         {kTotalVolume, kDetDevice},
     {kTotalArea, kDetDevice},
 };
+constexpr int kFirstMoreSections = static_cast<int>(std::size(kSlots));  // the slot of DDI 162
+
+std::vector<Slot> value_slots(const JobData& job) {
+    std::vector<Slot> out(std::begin(kSlots), std::end(kSlots));
+    for (int g = 1; g < condensed_work_state_groups(job.boom.sections()); ++g)
+        out.push_back({condensed_work_state_ddi(g), kDetBoom});
+    return out;
+}
 
 struct Running {
     double area_m2 = 0.0, volume_l = 0.0;
@@ -86,7 +95,7 @@ PositionSlots slots_of(const JobData& job) {
     return s;
 }
 
-Element header(const PositionSlots& s) {
+Element header(const PositionSlots& s, const std::vector<Slot>& values) {
     Element tim("TIM");
     tim.set("A", "").set("D", "4");  // Start in the records; type 4, effective
     Element ptn("PTN");
@@ -96,16 +105,19 @@ Element header(const PositionSlots& s) {
     if (s.hdop) ptn.set("F", "");
     if (s.satellites) ptn.set("G", "");
     tim.add(std::move(ptn));
-    for (const auto& slot : kSlots)
+    for (const auto& slot : values)
         tim.add(Element("DLV").set("A", ddi_hex(slot.ddi)).set("B", "").set("C", slot.det));
     return tim;
 }
 
-std::int32_t condensed_work_state(std::uint32_t sections, int n) {
+// Sections 16 g + 1 to 16 g + 16 of `n`, 2 bits each from the lowest: 1 open, 0 closed, 3 not
+// installed.
+std::int32_t condensed_work_state(std::uint32_t sections, int n, int g) {
     std::uint32_t v = 0;
-    for (int s = 0; s < 16; ++s) {
-        const std::uint32_t state = s < n ? (sections >> s & 1u) : 3u;  // 3: not installed
-        v |= state << (2 * s);
+    for (int k = 0; k < 16; ++k) {
+        const int s = 16 * g + k;
+        const std::uint32_t state = s < n && s < 32 ? (sections >> s & 1u) : 3u;
+        v |= state << (2 * k);
     }
     return static_cast<std::int32_t>(v);
 }
@@ -133,7 +145,8 @@ std::int32_t to_int32(double v) {
 TimeLog time_log(const JobData& job, const AsApplied& map) {
     TimeLog out;
     const PositionSlots slots = slots_of(job);
-    out.header = header(slots);
+    out.header = header(slots, value_slots(job));
+    const int groups = condensed_work_state_groups(job.boom.sections());
     const std::vector<Running> totals = running_totals(job, map.projection);
     out.bin.reserve(job.positions.size() * 64);
     TlgRecord r;
@@ -147,10 +160,13 @@ TimeLog time_log(const JobData& job, const AsApplied& map) {
         const std::uint32_t mask =
             job.boom.sections() >= 32 ? ~0u : (1u << job.boom.sections()) - 1u;
         r.values.emplace_back(2, (p.sections & mask) != 0 ? 1 : 0);
-        r.values.emplace_back(3, condensed_work_state(p.sections, job.boom.sections()));
+        r.values.emplace_back(3, condensed_work_state(p.sections, job.boom.sections(), 0));
         if (p.speed_kmh) r.values.emplace_back(4, to_int32(*p.speed_kmh / 3.6 * 1000.0));
         r.values.emplace_back(5, to_int32(totals[i].volume_l));
         r.values.emplace_back(6, to_int32(totals[i].area_m2));
+        for (int g = 1; g < groups; ++g)
+            r.values.emplace_back(static_cast<std::uint8_t>(kFirstMoreSections + g - 1),
+                                  condensed_work_state(p.sections, job.boom.sections(), g));
         append_record(out.bin, slots, r);
     }
     out.records = job.positions.size();
