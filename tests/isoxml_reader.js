@@ -124,6 +124,7 @@ async function main() {
             ddi: pan.attributes.QuantityDDI || null, value: pan.attributes.QuantityValue,
             element: ref(pan.attributes.DeviceElementIdRef),
         })),
+        comments: (t.CommentAllocation || []).map((c) => c.attributes.FreeCommentText ?? null),
         device: deviceOf(root.Device[0]),
         timelogs: [],
     };

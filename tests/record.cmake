@@ -33,7 +33,7 @@ gtest_discover_tests(test_isoxml DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 set(SPRAYD_ISOXML_READER_DIR /usr/local/lib/sprayd/isoxml-reader/node_modules CACHE PATH
     "node_modules holding the isoxml package the ISOXML test reads with")
 add_executable(test_isoxml_e2e test_isoxml_e2e.cpp)
-target_link_libraries(test_isoxml_e2e PRIVATE sprayd_history sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
+target_link_libraries(test_isoxml_e2e PRIVATE sprayd_history sprayd_record sprayd_client GTest::gtest GTest::gtest_main sprayd_warnings)
 target_compile_definitions(test_isoxml_e2e PRIVATE SPRAYD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                    SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
                                                    SPRAYD_ISOXML_READER_DIR="${SPRAYD_ISOXML_READER_DIR}")

@@ -15,6 +15,7 @@
 #include "daemon_process.hpp"
 #include "history/schema.hpp"
 #include "history/sqlite.hpp"
+#include "record/isoxml.hpp"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
@@ -269,5 +270,68 @@ TEST(IsoxmlE2E, FieldRunReadBackByTheIsoxmlPackage) {
     // The last totals are the job's: the run sprays nothing twice (rows one boom apart).
     EXPECT_NEAR(last_area, area_m2, area_m2 * 0.01);
     EXPECT_NEAR(last_volume, volume_l, 1.0 + volume_l * 0.01);
+    std::filesystem::remove_all(dir);
+}
+
+// A boom of 20 sections (their states in DDIs 161 and 162), the water rate and the note, in task
+// data written without a daemon and read back by the package: the reader takes every element
+// (it refuses what the schema does not have) and agrees with the plain parse of the records.
+TEST(IsoxmlE2E, TwentySectionsWaterAndNoteReadBackByTheIsoxmlPackage) {
+    const std::string node = command_path("node");
+    const std::string modules = SPRAYD_ISOXML_READER_DIR;
+    if (node.empty() || !std::filesystem::exists(modules + "/isoxml/package.json"))
+        GTEST_SKIP() << "the independent ISOXML reader is not installed; scripts/setup installs it";
+    const std::string dir = sprayd::test::make_temp_dir();
+    sprayd::record::JobData job;
+    job.record.name = "wide";
+    job.record.products = {{"Capalo", 1.2, "l/ha"}};
+    job.record.water_lha = 150.0;
+    job.record.note = "wind from the west";
+    job.boom.section_widths_m.assign(20, 1.5);
+    job.started_ms = 1796000000000;
+    for (int i = 0; i < 4; ++i) {
+        h::PositionRow p;
+        p.t_ms = job.started_ms + 200 * i;
+        p.fix = 3;
+        p.lat_deg = 51.98 + 2.0 * i / 111250.0;
+        p.lon_deg = 5.66;
+        p.track_deg = 0.0;
+        p.speed_kmh = 36.0;
+        p.sections = i < 2 ? 0xFFFFFu : 0x90001u;  // all 20, then 1, 17 and 20
+        p.target_rate_lha = p.actual_rate_lha = 200.0;
+        job.positions.push_back(p);
+    }
+    const std::string zip = dir + "/task.zip";
+    sprayd::record::write_isoxml(job, sprayd::record::as_applied(job), zip);
+    std::string out, err;
+    ASSERT_EQ(sprayd::test::run_command({"env", "NODE_PATH=" + modules, node,
+                                         SPRAYD_SOURCE_DIR "/tests/isoxml_reader.js", zip},
+                                        &out, &err, dir),
+              0)
+        << err;
+    const json got = json::parse(out);
+    ASSERT_EQ(got["products"].size(), 2u);
+    EXPECT_EQ(got["products"][1]["designator"], "water");
+    EXPECT_EQ(got["products"][1]["ddi"], "0001");
+    EXPECT_EQ(got["products"][1]["value"], 1500000);  // 150 l/ha
+    EXPECT_EQ(got["comments"], json::array({"wind from the west"}));
+    int sections = 0;
+    for (const auto& e : got["device"]["elements"])
+        sections += e["type"] == "4" ? 1 : 0;
+    EXPECT_EQ(sections, 20);
+    const json& tl = got["timelogs"][0];
+    EXPECT_TRUE(tl["parsing_errors"].empty()) << tl["parsing_errors"];
+    ASSERT_EQ(tl["records"].size(), 4u);
+    for (std::size_t i = 0; i < 4; ++i) {
+        const json& v = tl["records"][i]["values"];
+        const bool all = i < 2;
+        EXPECT_EQ(static_cast<std::uint32_t>(v["00A1_DET-2"].get<std::int32_t>()),
+                  all ? 0x55555555u : 0x00000001u)
+            << i;
+        EXPECT_EQ(static_cast<std::uint32_t>(v["00A2_DET-2"].get<std::int32_t>()),
+                  all ? 0xFFFFFF55u : 0xFFFFFF41u)
+            << i;
+        EXPECT_EQ(tl["plain"][i]["values"], v) << i;
+    }
     std::filesystem::remove_all(dir);
 }
