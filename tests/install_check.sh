@@ -43,10 +43,15 @@ type _init_completion >/dev/null 2>&1 || _init_completion() {
 source "$1"
 COMP_WORDS=(sprayctl st); COMP_CWORD=1; _sprayctl; printf '%s\n' "${COMPREPLY[@]}"
 COMP_WORDS=(sprayctl mode ''); COMP_CWORD=2; _sprayctl; printf '%s\n' "${COMPREPLY[@]}"
+COMP_WORDS=(sprayctl export --job 1 --format ''); COMP_CWORD=5; _sprayctl; printf 'job:%s\n' "${COMPREPLY[@]}"
 SH
 bash "$tmp/complete.sh" "$tmp/root/usr/share/bash-completion/completions/sprayctl" >"$tmp/completion" 2>&1 || true
 grep -qx status "$tmp/completion" || fail "bash completion does not offer status for 'sprayctl st'"
 grep -qx manual "$tmp/completion" || fail "bash completion does not offer manual for 'sprayctl mode '"
+for f in isoxml geojson shapefile report; do
+  grep -qx "job:$f" "$tmp/completion" || fail "bash completion does not offer $f for 'sprayctl export --job 1 --format '"
+done
+grep -qx "job:csv" "$tmp/completion" && fail "bash completion offers csv, a table's format, for a job"
 
 cpack -G DEB --config "$build/CPackConfig.cmake" -B "$tmp/pkg" >/dev/null
 deb=$(ls "$tmp/pkg"/sprayd_*.deb) bench=$(ls "$tmp/pkg"/spraybench_*.deb)

@@ -11,7 +11,8 @@
 namespace sprayd::protocol {
 
 inline constexpr int kProtoMajor = 1;
-inline constexpr int kProtoMinor = 1;  // 1: history, export, job; event messages
+inline constexpr int kProtoMinor = 2;  // 1: history, export, job; event messages. 2: calibrate,
+                                       // ack, job_export, job_map
 inline constexpr std::size_t kMaxLineBytes = 4096;
 inline constexpr int kMaxClients = 64;
 inline constexpr int kWriterRoom = 8;    // of kMaxClients, kept for root and the control group
