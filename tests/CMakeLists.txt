@@ -156,7 +156,7 @@ add_dependencies(test_field_e2e sprayd sprayctl)
 sprayd_daemon_test(test_field_alarms_e2e SERIAL)
 target_link_libraries(test_field_alarms_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_field_alarms_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-add_dependencies(test_field_alarms_e2e sprayd)
+add_dependencies(test_field_alarms_e2e sprayd sprayctl)
 # Every program answers --version, and a usage error exits 2 (not CLI11's own 105-109).
 foreach(prog sprayd sprayctl spraytop spraybench)
   add_test(NAME cli.${prog}_version COMMAND $<TARGET_FILE:${prog}> --version)

@@ -6,13 +6,17 @@
 #include <chrono>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "client.hpp"
 #include "daemon_process.hpp"
+#include "sprayctl_run.hpp"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
+using sprayd::test::CliRun;
 using sprayd::test::DaemonProcess;
+using sprayd::test::sprayctl;
 using sprayd::tui::Client;
 
 namespace {
@@ -63,10 +67,21 @@ TEST(FieldAlarms, OverpressureInManualModeLatchesUntilAcknowledged) {
     const json later = c.request({{"class", "status"}});
     EXPECT_FALSE(alarm_in(later, "overpressure").is_null()) << later.dump();
     EXPECT_EQ(later.value("mode", ""), "manual");
-    const json ack = c.request({{"class", "ack"}});
-    ASSERT_TRUE(ack.value("ok", false)) << ack.dump();
-    EXPECT_EQ(ack["cleared"], json::array({"overpressure"})) << ack.dump();
+    // A script sees it latched in sprayctl's status and acknowledges it with sprayctl.
+    const CliRun status = sprayctl(d, {"status"});
+    EXPECT_NE(status.out.find("its condition has gone: sprayctl ack clears it"), std::string::npos)
+        << status.out;
+    const CliRun ack = sprayctl(d, {"ack"});
+    EXPECT_EQ(ack.rc, 0) << ack.err;
+    EXPECT_EQ(ack.out, "cleared: overpressure\n") << ack.err;
     const json after =
         status_when(c, [](const json& s) { return alarm_in(s, "overpressure").is_null(); }, 2s);
     EXPECT_TRUE(alarm_in(after, "overpressure").is_null()) << after.dump();
+    const CliRun again = sprayctl(d, {"ack"});
+    EXPECT_EQ(again.out, "no safety alarm to acknowledge\n") << again.err;
+    const CliRun as_json = sprayctl(d, {"--json", "ack"});
+    ASSERT_EQ(as_json.rc, 0) << as_json.err;
+    const json reply = json::parse(as_json.out);
+    EXPECT_TRUE(reply.value("ok", false)) << as_json.out;
+    EXPECT_EQ(reply["cleared"], json::array()) << as_json.out;
 }

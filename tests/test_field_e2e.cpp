@@ -12,26 +12,16 @@
 
 #include "client.hpp"
 #include "daemon_process.hpp"
+#include "sprayctl_run.hpp"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
+using sprayd::test::CliRun;
 using sprayd::test::DaemonProcess;
+using sprayd::test::sprayctl;
 using sprayd::tui::Client;
 
 namespace {
-
-struct CliRun {
-    int rc = -1;
-    std::string out, err;
-};
-
-CliRun sprayctl(const DaemonProcess& d, std::vector<std::string> args) {
-    std::vector<std::string> argv = {SPRAYD_BIN_DIR "/sprayctl", "--socket", d.socket()};
-    argv.insert(argv.end(), args.begin(), args.end());
-    CliRun r;
-    r.rc = sprayd::test::run_command(argv, &r.out, &r.err, d.dir());
-    return r;
-}
 
 bool ok(Client& c, const json& req) {
     return c.request(req).value("ok", false);

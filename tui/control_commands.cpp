@@ -72,9 +72,12 @@ void print_status(const json& st) {
                 g.value("hhat", 0.0), b.value("E_max", 0.0), b.value("why", "").c_str());
     const json alarms = st.value("alarms", json::array());
     if (alarms.empty()) std::printf("alarms      none\n");
-    for (const auto& a : alarms)
+    for (const auto& a : alarms) {
         std::printf("ALARM       %s since %s: %s\n", a.value("code", "").c_str(),
                     local_time_text(a.value("since", "")).c_str(), a.value("message", "").c_str());
+        if (!a.value("active", true))
+            std::printf("            its condition has gone: sprayctl ack clears it\n");
+    }
     const json rt = st.value("rt", json::object());
     const json lat = rt.value("latency_us", json::object());
     std::printf(
@@ -115,6 +118,30 @@ int send(Client& c, const json& req, bool print_json) {
     return 0;
 }
 
+// Acknowledges the latched safety alarms and says what that did.
+int acknowledge(Client& c, const json& req, bool print_json) {
+    const json r = c.request(req);
+    if (r.value("class", "") == "error") return report_refusal(req, r, print_json, "ack");
+    if (print_json) {
+        std::printf("%s\n", r.dump().c_str());
+        return 0;
+    }
+    auto names = [](const json& list) {
+        std::string out;
+        for (const auto& x : list)
+            out += (out.empty() ? "" : ", ") + x.get<std::string>();
+        return out;
+    };
+    const json cleared = r.value("cleared", json::array());
+    const json active = r.value("still_active", json::array());
+    if (cleared.empty() && active.empty()) std::printf("no safety alarm to acknowledge\n");
+    if (!cleared.empty()) std::printf("cleared: %s\n", names(cleared).c_str());
+    if (!active.empty())
+        std::printf("still active: %s (its condition has not gone; it stays until it does)\n",
+                    names(active).c_str());
+    return 0;
+}
+
 }  // namespace
 
 void add_control_commands(CLI::App& app, ControlOptions& opt) {
@@ -150,6 +177,9 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
     words(
         app.add_subcommand("nudge", "nudge up|down: the set-point or rate by the configured step"),
         "up or down");
+    app.add_subcommand("ack",
+                       "Acknowledge the safety alarms: those whose condition has gone are "
+                       "cleared, one still active stays");
     auto* ctl = app.add_subcommand("controller",
                                    "controller NAME [--force]: switch the running controller");
     words(ctl, "controller name");
@@ -215,6 +245,8 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
             if (a.size() != 1 || (a[0] != "up" && a[0] != "down"))
                 throw Usage("usage: sprayctl nudge up|down");
             req = {{"class", "nudge"}, {"direction", a[0]}};
+        } else if (cmd == "ack") {
+            req = {{"class", "ack"}};
         } else if (cmd == "controller") {
             if (a.size() != 1) throw Usage("usage: sprayctl controller NAME");
             req = {{"class", "set_controller"}, {"name", a[0]}};
@@ -269,6 +301,7 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
             }
             return 0;
         }
+        if (cmd == "ack") return acknowledge(c, req, opt.json);
         return send(c, req, opt.json);
     } catch (const Usage& e) {
         std::fprintf(stderr, "sprayctl %s: %s\n", cmd.c_str(), e.what());
