@@ -111,6 +111,60 @@ TEST_F(Screen, EightyByTwentyFourShowsWhatTheOperatorReads) {
     EXPECT_NE(lines[23].find("q Quit"), std::string::npos);
 }
 
+// The bottom line's words, split at the spaces.
+std::vector<std::string> key_bar_words(const Frame& f) {
+    const std::string line = f.lines().back();
+    std::vector<std::string> words;
+    std::size_t start = 0;
+    while (start < line.size()) {
+        const auto end = line.find(' ', start);
+        if (end != start) words.push_back(line.substr(start, end - start));
+        if (end == std::string::npos) break;
+        start = end + 1;
+    }
+    return words;
+}
+
+bool has_word(const std::vector<std::string>& words, const std::string& w) {
+    return std::find(words.begin(), words.end(), w) != words.end();
+}
+
+TEST_F(Screen, KeyBarNamesEveryKeyAtEightyColumnsAndTheWordsWhereThereIsRoom) {
+    const std::vector<std::string> every = {"?", "p/r/m/o", "s", "t", "+-", "1-9/a/n", "j",
+                                            "g", "C", "f", "v", "u", "q"};
+    for (const int width : {80, 90, 100, 120, 200}) {
+        const Frame f = render(model, ui, width, 24);
+        const auto words = key_bar_words(f);
+        EXPECT_LE(columns(f.lines().back()), width);
+        for (const auto& k : every)
+            EXPECT_TRUE(has_word(words, k)) << "key " << k << " missing at " << width << ":\n"
+                                            << f.lines().back();
+    }
+    // At 80 the words of the keys an operator reaches for first stay.
+    const std::string at80 = render(model, ui, 80, 24).lines().back();
+    for (const char* w : {"? Help", "p/r/m/o Mode", "C Calib", "f Field", "g Gains", "q Quit"})
+        EXPECT_NE(at80.find(w), std::string::npos) << w << " at 80:\n" << at80;
+    // With room, every key's full words.
+    const std::string wide = render(model, ui, 200, 24).lines().back();
+    for (const char* w : {"? Help", "s Set", "t Rate", "+- Nudge", "1-9/a/n Sections", "j Job",
+                          "g Gains", "C Calibrate", "f Field", "v Span", "u Units", "q Quit"})
+        EXPECT_NE(wide.find(w), std::string::npos) << w << " at 200:\n" << wide;
+    EXPECT_NE(render(model, ui, 100, 24).lines().back().find("C Calibrate"), std::string::npos);
+    // An alarm adds Space, manual mode the arrows: still every key at 80.
+    json status = json::parse(kStatus);
+    status["alarms"] = json::array({json::parse(kTooFast)});
+    status["mode"] = "manual";
+    apply_status(model, status, at(31));
+    settle(31);
+    model.mode = "manual";
+    const Frame f = render(model, ui, 80, 24);
+    const auto words = key_bar_words(f);
+    EXPECT_LE(columns(f.lines().back()), 80);
+    for (const char* k : {"?", "p/r/m/o", "s", "t", "↑↓", "1-9/a/n", "j", "g", "C", "f", "Space",
+                          "v", "u", "q"})
+        EXPECT_TRUE(has_word(words, k)) << "key " << k << " missing:\n" << f.lines().back();
+}
+
 TEST_F(Screen, PlotDrawsPressureSolidAndSetPointDottedOnABarScale) {
     const Frame f = render(model, ui, 80, 24);
     int pressure_cells = 0, setpoint_cells = 0;

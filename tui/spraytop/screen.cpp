@@ -302,45 +302,92 @@ std::vector<Line> bottom(const Model& m, const Ui& ui, int width, int lines) {
     return out;
 }
 
+// One key of the bar: its label where there is room, a shorter one, or the key alone.
+struct BarKey {
+    std::string key, label, compact;  // compact empty: the key alone once it must shrink
+    int shrink = 0;                   // the order in which keys give up their words (0 first)
+};
+
+int bar_width(const std::vector<BarKey>& keys, const std::vector<int>& level) {
+    int w = 0;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        const std::string& l = level[i] == 0 ? keys[i].label : keys[i].compact;
+        w += columns(keys[i].key) + (level[i] < 2 && !l.empty() ? 1 + columns(l) : 0) + 1;
+    }
+    return w - 1;
+}
+
+// The main screen's keys, every one of them; the words go, least needed first, only as far as
+// the width needs (at 80 columns: "? Help p/r/m/o Mode s/t ... C Calib f Field ... q Quit").
+std::vector<BarKey> main_keys(const Model& m, const Ui& ui) {
+    std::vector<BarKey> keys = {{"?", "Help", "Help", 13},
+                                {"p/r/m/o", "Mode", "Mode", 5},
+                                {"s", "Set", "", 3},
+                                {"t", "Rate", "", 2}};
+    if (m.mode == "manual")
+        keys.push_back({"↑↓", "Jog", "Jog", 6});
+    else
+        keys.push_back({"+-", "Nudge", "", 4});
+    keys.push_back({"1-9/a/n", "Sections", "Sect", 7});
+    keys.push_back({"j", m.job ? "Stop job" : "Job", m.job ? "Stop" : "Job", 8});
+    keys.push_back({"g", "Gains", "Gains", 9});
+    keys.push_back({"C", "Calibrate", "Calib", 10});
+    keys.push_back({"f", ui.field ? "Gauges" : "Field", ui.field ? "Gauges" : "Field", 11});
+    if (!m.alarms.empty()) keys.push_back({"Space", "Ack", "Ack", 12});
+    keys.push_back({"v", "Span", "", 1});
+    keys.push_back({"u", "Units", "", 0});
+    keys.push_back({"q", "Quit", "Quit", 14});
+    return keys;
+}
+
+// Each key's level (0 its label, 1 the compact one, 2 the key alone): the fewest changes that fit.
+std::vector<int> fit_levels(const std::vector<BarKey>& keys, int width) {
+    std::vector<int> level(keys.size(), 0);
+    std::vector<std::size_t> order(keys.size());
+    for (std::size_t i = 0; i < order.size(); ++i)
+        order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return keys[a].shrink < keys[b].shrink; });
+    for (int to = 1; to <= 2; ++to)
+        for (const std::size_t i : order) {
+            if (bar_width(keys, level) <= width) return level;
+            level[i] = to;
+        }
+    return level;
+}
+
 void key_bar(Frame& f, const Model& m, const Ui& ui) {
     const int y = f.height() - 1;
-    std::vector<std::pair<std::string, std::string>> keys;
+    std::vector<std::pair<std::string, std::string>> pairs;
+    std::vector<BarKey> keys;
     if (ui.help) {
-        keys = {{"Esc", "Close help"}, {"q", "Close help"}};
+        pairs = {{"Esc", "Close help"}, {"q", "Close help"}};
     } else if (ui.gains.open && ui.gains.confirm_force) {
-        keys = {{"y", "Apply anyway (force, recorded)"}, {"n", "Back"}, {"Esc", "Back"}};
+        pairs = {{"y", "Apply anyway (force, recorded)"}, {"n", "Back"}, {"Esc", "Back"}};
     } else if (ui.gains.open) {
-        keys = {{"Tab", "Next"},
-                {"0-9.", "Type"},
-                {"Bksp", "Delete"},
-                {"Enter", "Send"},
-                {"Esc", "Close"}};
+        pairs = {{"Tab", "Next"},
+                 {"0-9.", "Type"},
+                 {"Bksp", "Delete"},
+                 {"Enter", "Send"},
+                 {"Esc", "Close"}};
     } else if (ui.calibrate.open) {
-        keys = calibrate_key_bar(m, ui);
+        pairs = calibrate_key_bar(m, ui);
     } else if (ui.entry != Entry::none) {
-        keys = {{"0-9.", "Type"}, {"Bksp", "Delete"}, {"Enter", "Send"}, {"Esc", "Cancel"}};
+        pairs = {{"0-9.", "Type"}, {"Bksp", "Delete"}, {"Enter", "Send"}, {"Esc", "Cancel"}};
     } else {
-        keys = {{"?", "Help"}, {"p/r/m/o", "Mode"}, {"s", "Set"}, {"t", "Rate"}};
-        if (m.mode == "manual")
-            keys.push_back({"↑↓", "Jog"});
-        else
-            keys.push_back({"+-", "Nudge"});
-        keys.push_back({"1-9/a/n", "Sections"});
-        keys.push_back({"j", m.job ? "Stop job" : "Job"});
-        keys.push_back({"g", "Gains"});
-        keys.push_back({"q", "Quit"});
-        keys.push_back({"C", "Calibrate"});
-        keys.push_back({"f", ui.field ? "Gauges" : "Field"});
-        if (!m.alarms.empty()) keys.push_back({"Space", "Ack"});
-        keys.push_back({"v", "Span"});
-        keys.push_back({"u", "Units"});
+        keys = main_keys(m, ui);
     }
+    for (auto& [k, label] : pairs)
+        keys.push_back({std::move(k), label, label, 0});
+    const std::vector<int> level = fit_levels(keys, f.width());
     f.fill(0, y, f.width(), U' ', Role::key_label);
     int x = 0;
-    for (const auto& [k, label] : keys) {
-        if (x + columns(k) + 1 + columns(label) > f.width()) break;
-        x = f.put(x, y, k, Role::key);
-        x = f.put(x + 1, y, label, Role::key_label);
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        const std::string& label = level[i] == 0 ? keys[i].label : keys[i].compact;
+        const bool words = level[i] < 2 && !label.empty();
+        if (x + columns(keys[i].key) + (words ? 1 + columns(label) : 0) > f.width()) break;
+        x = f.put(x, y, keys[i].key, Role::key);
+        if (words) x = f.put(x + 1, y, label, Role::key_label);
         x += 1;
     }
 }
