@@ -163,7 +163,18 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
                                             {"settle_sum_s", b.settle_sum_s}, {"iae", b.iae}}}};
             }
         } else {
-            line += " " + std::string(calibrate::abort_text(run.reason)) + " |";
+            line += " " + std::string(calibrate::abort_text(run.reason)) + " in " +
+                    std::string(calibrate::phase_name(run.phase)) + " |";
+            row["phase"] = calibrate::phase_name(run.phase);
+            json last = json::array();  // the last drives: what took the pressure out
+            const auto& dr = run.drives;
+            for (std::size_t k = dr.size() > 4 ? dr.size() - 4 : 0; k < dr.size(); ++k)
+                last.push_back({{"phase", calibrate::phase_name(dr[k].move.phase)},
+                                {"voltage_v", dr[k].move.voltage_v},
+                                {"drive_s", static_cast<double>(dr[k].move.end - dr[k].move.start) * 0.001},
+                                {"start_bar", dr[k].start_bar},
+                                {"extreme_bar", dr[k].extreme_bar}});
+            row["last_drives"] = last;
         }
         if (all) ++within_all;
         if (o.json)

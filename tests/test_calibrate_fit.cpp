@@ -79,23 +79,51 @@ TEST(CalibrateFit, NoRippleIsRefusedWithAReason) {
     EXPECT_NE(f.hz.refused.find("noise"), std::string::npos) << f.hz.refused;
 }
 
-TEST(CalibrateFit, PulseResponseGivesDelayLagAndLevels) {
-    // sqrt(bar) through the model, the ripple's window of 43 samples, noise.
-    const double dt = 0.001, t0 = 0.2, T = 0.12, h = 0.17, tau = 0.075;
-    const std::size_t window = 43;
+// The transducer's pressure of a pulse through the model, with noise, as identify() sees it:
+// sqrt of the trailing mean over the ripple's window of 43 samples.
+std::vector<double> pulse_record(double t0, double T, double h, double tau, double alpha_sqrt_bar) {
+    const double dt = 0.001;
     std::mt19937_64 rng(11);
-    std::normal_distribution<double> noise(0.0, 0.002);
-    std::vector<double> raw = pulse_model(1900, dt, 1.41, 1.9, t0, T, h, tau, 9.0, 0.5);
+    std::normal_distribution<double> noise(0.0, 0.004);
+    std::vector<double> raw = pulse_model(1900, dt, 1.41, 1.9, t0, T, h, tau, 9.0, 0.5,
+                                          alpha_sqrt_bar);
     for (auto& x : raw)
         x += noise(rng);
-    const std::vector<double> s = moving_mean(raw, window);
-    const PulseResponse f = fit_pulse_response(s, dt, window, t0, T);
+    std::vector<double> s = moving_mean(raw, 43);
+    for (auto& x : s)
+        x = std::sqrt(x);
+    return s;
+}
+
+TEST(CalibrateFit, PulseResponseGivesDelayLagAndLevels) {
+    const double dt = 0.001, t0 = 0.2, T = 0.12, h = 0.17, tau = 0.075;
+    const std::vector<double> s = pulse_record(t0, T, h, tau, 0.0);
+    const PulseResponse f = fit_pulse_response(s, dt, 43, t0, T);
     ASSERT_TRUE(f.delay_s.ok()) << f.delay_s.refused;
     EXPECT_NEAR(f.delay_s.value, h, 0.002);
     EXPECT_NEAR(f.lag_s.value, tau, 0.003);
     EXPECT_NEAR(f.level_before.value, 1.41, 1e-3);
     EXPECT_NEAR(f.level_after.value, 1.41 + 1.9 * T, 1e-3);
     EXPECT_GT(f.delay_s.sd, 0.0);
+}
+
+TEST(CalibrateFit, TheNozzlesFlowThroughTheHoseAndTheLagIsTheAccumulators) {
+    // At 2 bar with Table II's alpha (5.03 sqrt(bar)) the nozzles take 28 % of the flow, through
+    // the hose (9 Hz, damping 0.5): the node feels that share of its outflow about 18 ms late.
+    // Fitted with the nozzles at the node (alpha 0), the lag comes out several per cent low.
+    const double dt = 0.001, t0 = 0.2, T = 0.12, h = 0.17, tau = 0.075, a = 1590.0 / 316.227766;
+    const std::vector<double> s = pulse_record(t0, T, h, tau, a);
+    const PulseResponse f = fit_pulse_response(s, dt, 43, t0, T, a);
+    ASSERT_TRUE(f.lag_s.ok()) << f.lag_s.refused;
+    EXPECT_NEAR(f.lag_s.value, tau, 0.002);
+    EXPECT_NEAR(f.delay_s.value, h, 0.002);
+    EXPECT_NEAR(f.hose_hz, 9.0, 1.0);
+    const PulseResponse without = fit_pulse_response(s, dt, 43, t0, T, 0.0);
+    ASSERT_TRUE(without.lag_s.ok());
+    EXPECT_LT(without.lag_s.value, 0.96 * tau);
+    // Started from a fit already near the answer, it ends at the same one.
+    const PulseResponse again = fit_pulse_response(s, dt, 43, t0, T, a, &without);
+    EXPECT_NEAR(again.lag_s.value, f.lag_s.value, 5e-4);
 }
 
 TEST(CalibrateFit, PulseThatMovedNothingIsRefused) {

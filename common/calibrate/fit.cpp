@@ -191,36 +191,46 @@ double accumulator_lag_factor(double p_bar) {
 
 namespace {
 
-// The model on the sample grid: the valve's angle (a ramp of `slope` for `T` from t0, seen `h`
-// later) through the accumulator's first-order lag `tau` (at the level before the pulse) and the hose's second-order section
-// (`hose_hz`, `zeta`, unit gain), RK4 at a quarter of the sample period.
+// The model on the sample grid, the pressure at the transducer in bar: the valve's angle (a
+// ramp of `slope` in sqrt(bar) for `T` from t0, seen `h` later) sets where the node would
+// settle, s_ss; the node (sqrt(bar)) follows through the accumulator (8)-(10) against the
+// outflow, the return's share at the node and the nozzles' share (13) at the far end of the
+// hose's second-order section (6)-(7), which also gives the transducer its pressure. In flow
+// balance (11) relative to the pump's mean flow, with the nozzles' share s_y / a (a = alpha in
+// sqrt(bar), the map's value at the closed valve):
+//   ds/dt = s / tau(s^2) * ((s_ss - s) + s_ss (s - s_y) / a) / s_ss,
+// tau(p) the accumulator's time constant 2 p C(p) / K_p, `tau` at the level before the pulse.
+// a = 0 leaves the nozzles out (a node that sees the whole outflow at once). RK4 at a quarter
+// of the sample period.
 void simulate(std::vector<double>& out, double dt, double level, double slope, double t0,
-              double T, double h, double tau, double hose_hz, double zeta) {
+              double T, double h, double tau, double hose_hz, double zeta, double a) {
     const double w = 2.0 * std::numbers::pi * hose_hz;
-    auto input = [&](double t) { return slope * std::clamp(t - t0 - h, 0.0, T); };
-    double z = 0.0, y = 0.0, v = 0.0;  // lagged angle, hose output and its rate
+    const double inv_a = a > 0.0 ? 1.0 / a : 0.0;
+    auto target = [&](double t) {
+        return std::max(0.1, level + slope * std::clamp(t - t0 - h, 0.0, T));
+    };
+    double x = std::max(0.1, level), y = x * x, v = 0.0;  // node sqrt(bar), hose bar and rate
     const int sub = 4;
     const double hs = dt / sub;
-    // The accumulator's time constant follows the pressure (docs/MODEL.md): tau at the level
-    // before the pulse, scaled by 2 s s_ss C(s^2) of where the lag is and where it goes.
-    const double tau_ref = accumulator_lag_factor(level * level);
-    auto f = [&](double t, double z_, double y_, double v_, double& dz, double& dy, double& dv) {
-        const double s_now = std::max(0.1, level + z_), s_ss = std::max(0.1, level + input(t));
-        const double c_now = accumulator_lag_factor(s_now * s_now) / (s_now * s_now);
-        dz = (input(t) - z_) / (tau * s_now * s_ss * c_now / tau_ref);
+    const double tau_ref = accumulator_lag_factor(x * x);
+    auto f = [&](double t, double x_, double y_, double v_, double& dx, double& dy, double& dv) {
+        const double s = std::max(0.1, x_), s_ss = target(t);
+        const double s_y = std::sqrt(std::max(0.0, y_));
+        const double tau_now = tau * accumulator_lag_factor(s * s) / tau_ref;
+        dx = s / tau_now * ((s_ss - s) + s_ss * (s - s_y) * inv_a) / s_ss;
         dy = v_;
-        dv = w * w * (z_ - y_) - 2.0 * zeta * w * v_;
+        dv = w * w * (s * s - y_) - 2.0 * zeta * w * v_;
     };
     for (std::size_t i = 0; i < out.size(); ++i) {
-        out[i] = level + y;
+        out[i] = y;
         for (int k = 0; k < sub; ++k) {
             const double t = static_cast<double>(i) * dt + k * hs;
             double a1, b1, c1, a2, b2, c2, a3, b3, c3, a4, b4, c4;
-            f(t, z, y, v, a1, b1, c1);
-            f(t + hs / 2, z + hs / 2 * a1, y + hs / 2 * b1, v + hs / 2 * c1, a2, b2, c2);
-            f(t + hs / 2, z + hs / 2 * a2, y + hs / 2 * b2, v + hs / 2 * c2, a3, b3, c3);
-            f(t + hs, z + hs * a3, y + hs * b3, v + hs * c3, a4, b4, c4);
-            z += hs / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
+            f(t, x, y, v, a1, b1, c1);
+            f(t + hs / 2, x + hs / 2 * a1, y + hs / 2 * b1, v + hs / 2 * c1, a2, b2, c2);
+            f(t + hs / 2, x + hs / 2 * a2, y + hs / 2 * b2, v + hs / 2 * c2, a3, b3, c3);
+            f(t + hs, x + hs * a3, y + hs * b3, v + hs * c3, a4, b4, c4);
+            x += hs / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
             y += hs / 6 * (b1 + 2 * b2 + 2 * b3 + b4);
             v += hs / 6 * (c1 + 2 * c2 + 2 * c3 + c4);
         }
@@ -230,7 +240,8 @@ void simulate(std::vector<double>& out, double dt, double level, double slope, d
 }  // namespace
 
 PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size_t window,
-                                 double t0, double T) {
+                                 double t0, double T, double alpha_sqrt_bar,
+                                 const PulseResponse* start) {
     PulseResponse out;
     const std::size_t n = s.size();
     const auto i0 = static_cast<std::size_t>(std::max(0.0, t0 / dt));
@@ -256,14 +267,18 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
                    0.01, 0.5);
     std::vector<double> model(n);
     auto residuals = [&](const Eigen::VectorXd& th, Eigen::VectorXd& r) {
-        simulate(model, dt, th(0), th(1), t0, T, th(2), th(3), th(4), th(5));
-        const std::vector<double> f = moving_mean(model, window);
+        simulate(model, dt, th(0), th(1), t0, T, th(2), th(3), th(4), th(5), alpha_sqrt_bar);
+        const std::vector<double> f = moving_mean(model, window);  // as the data: sqrt of the mean
         r.resize(static_cast<Eigen::Index>(n - window));
         for (std::size_t i = window; i < n; ++i)
-            r(static_cast<Eigen::Index>(i - window)) = f[i] - s[i];
+            r(static_cast<Eigen::Index>(i - window)) = std::sqrt(std::max(0.0, f[i])) - s[i];
     };
     Eigen::VectorXd th0(6), step(6);
     th0 << before, (after - before) / T, h0, 0.07, 10.0, 0.6;
+    if (start && start->level_after.ok())
+        th0 << start->level_before.value,
+            (start->level_after.value - start->level_before.value) / T, start->delay_s.value,
+            start->lag_s.value, start->hose_hz, start->hose_damping;
     step << 1e-5, std::max(1e-5, std::abs(th0(1)) * 1e-4), 1e-4, 1e-4, 1e-2, 1e-3;
     auto project = [](Eigen::VectorXd& th) {
         th(2) = std::clamp(th(2), 0.0, 1.0);
@@ -289,9 +304,10 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
 }
 
 std::vector<double> pulse_model(std::size_t n, double dt, double level, double slope, double t0,
-                                double T, double h, double tau, double hose_hz, double zeta) {
+                                double T, double h, double tau, double hose_hz, double zeta,
+                                double alpha_sqrt_bar) {
     std::vector<double> out(n);
-    simulate(out, dt, level, slope, t0, T, h, tau, hose_hz, zeta);
+    simulate(out, dt, level, slope, t0, T, h, tau, hose_hz, zeta, alpha_sqrt_bar);
     return out;
 }
 

@@ -54,29 +54,35 @@ RippleFit fit_ripple(std::span<const double> x, double dt_s, double min_hz, doub
 
 /// The response of the pressure (as sqrt(p), nearly linear in the valve angle through (20)) to
 /// a pulse: the valve turns at a constant speed for `pulse_s` from `t_start_s`; the return sees
-/// it `delay_s` later (5); the pressure follows through the accumulator's first-order lag (10)
-/// and the hose's second-order section (6)-(7). The model is passed through the same trailing
-/// mean as the data (which removes the ripple).
+/// it `delay_s` later (5); the node's pressure follows through the accumulator (8)-(10) against
+/// the outflow, of which the nozzles' share (13) flows through the hose's second-order section
+/// (6)-(7) and so feels the node's pressure only through it, as the transducer does. The model
+/// is passed through the same trailing mean as the data (which removes the ripple).
 struct PulseResponse {
     Estimate level_before;  // sqrt(bar)
     Estimate level_after;   // sqrt(bar): where the hold settles
     Estimate delay_s;
-    Estimate lag_s;  // the accumulator's, at level_before
+    Estimate lag_s;  // the accumulator's, 2 p C(p) / K_p, at level_before
     double hose_hz = 0.0, hose_damping = 0.0;
     double rms = 0.0;
 };
-/// `s` is the filtered sqrt(pressure) from sample 0 at time 0, sampled every `dt_s`, through a
-/// trailing mean of `window` samples; the pulse runs from `t_start_s` for `pulse_s`.
+/// `s` is sqrt of the pressure's trailing mean of `window` samples (bar), from sample 0 at time
+/// 0, sampled every `dt_s`; the pulse runs from `t_start_s` for `pulse_s`. `alpha_sqrt_bar` is
+/// (20)'s alpha in sqrt(bar): the nozzles take sqrt(p) / alpha of the pump's flow (0: leave the
+/// hose out of the flow balance). `start`, if given, is where the fit starts.
 PulseResponse fit_pulse_response(std::span<const double> s, double dt_s, std::size_t window,
-                                 double t_start_s, double pulse_s);
+                                 double t_start_s, double pulse_s, double alpha_sqrt_bar = 0.0,
+                                 const PulseResponse* start = nullptr);
 
 /// How the accumulator's time constant changes with the pressure, relative: 2 p C(p) against the
 /// outflow's conductance (8)-(10), C of a gas charge at 0 bar gauge, in arbitrary units.
 double accumulator_lag_factor(double p_bar);
 
-/// The model of fit_pulse_response before filtering, `n` samples (for tests and plots).
+/// The model of fit_pulse_response before filtering: the transducer's pressure in bar, `n`
+/// samples (for tests and plots).
 std::vector<double> pulse_model(std::size_t n, double dt_s, double level_before,
                                 double slope_per_s, double t_start_s, double pulse_s,
-                                double delay_s, double lag_s, double hose_hz, double hose_damping);
+                                double delay_s, double lag_s, double hose_hz, double hose_damping,
+                                double alpha_sqrt_bar = 0.0);
 
 }  // namespace sprayd::calibrate

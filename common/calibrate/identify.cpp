@@ -24,6 +24,8 @@ constexpr double kAllowanceValve = 0.003;    // K_m and c0, relative
 constexpr double kAllowanceDelayS = 0.0015;  // the delays
 constexpr double kAllowanceMap = 0.015;      // alpha, beta, gamma, relative
 constexpr double kAllowanceLag = 0.06;       // the accumulator's lag, relative
+// The pulses are fitted again with the measured alpha where it differs from [design]'s by more.
+constexpr double kRefitAlpha = 0.01;
 
 std::string format_chi2(double chi2) {
     char b[200];
@@ -85,8 +87,11 @@ Estimate ripple_of(const Record& rec, const std::vector<double>& p_bar) {
         .hz;
 }
 
-// Each pulse's and probe's response (fit.hpp): the levels before and after, the delay, the lag.
-std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s, std::size_t W) {
+// Each pulse's and probe's response (fit.hpp): the levels before and after, the delay, the lag;
+// `a` is (20)'s alpha in sqrt(bar), which gives the nozzles' share of the flow; `start` an
+// earlier fit of the same moves to start from.
+std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s, std::size_t W,
+                                   double a, const std::vector<MoveFit>* start = nullptr) {
     const auto& moves = rec.moves;
     const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
@@ -96,9 +101,12 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
         const std::size_t next = k + 1 < moves.size() ? moves[k + 1].start : n;
         if (m.start < 2 * W + 60 || next <= m.end) continue;
         const std::size_t from = m.start - W - 60;
+        const PulseResponse* from_fit =
+            start && (*start)[k].used ? &(*start)[k].r : nullptr;
         fits[k].r = fit_pulse_response({s.data() + from, next - from}, rec.dt_s, W,
                                        static_cast<double>(m.start - from) * rec.dt_s,
-                                       static_cast<double>(m.end - m.start) * rec.dt_s);
+                                       static_cast<double>(m.end - m.start) * rec.dt_s, a,
+                                       from_fit);
         fits[k].used = fits[k].r.level_after.ok();
     }
     return fits;
@@ -282,7 +290,10 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
     for (std::size_t i = 0; i < n; ++i)
         s[i] = std::sqrt(std::max(0.0, f[i]));
 
-    const std::vector<MoveFit> fits = fit_responses(rec, s, W);
+    // The nozzles' share of the flow, which reaches the node through the hose, needs (20)'s
+    // alpha: [design]'s first, the measured one once the map is fitted.
+    const double design_a = design.alpha / kSqrtPaPerSqrtBar;
+    const std::vector<MoveFit> fits = fit_responses(rec, s, W, design_a);
     delays_and_lag(rec, fits, out);
     const Steady steady = steady_points(rec, fits, s, W);
     const double c1c = 0.5 * (rec.c1_bracket_close[0] + rec.c1_bracket_close[1]);
@@ -290,6 +301,8 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
     const MapFit map =
         fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
     map_estimates(map, design, out);
+    if (map.fit.ok && std::abs(map.fit.theta(1) / design_a - 1.0) > kRefitAlpha)
+        delays_and_lag(rec, fit_responses(rec, s, W, map.fit.theta(1), &fits), out);
     out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);
     out.c1_open = breakaway(rec, s, map, rec.c1_bracket_open, out.c0_open, out.km_open, -1);
     add_model_allowance(out);

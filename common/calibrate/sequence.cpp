@@ -13,6 +13,9 @@ constexpr double kSettleS = 1.0;  // after the boom opens, before the ripple hol
 constexpr double kFineMoveBar = 0.3;  // the largest move a fine breakaway probe may make
 constexpr double kSettleLookS = 0.3;  // a probe starts once the pressure moved less than ...
 constexpr int kSettleMaxWaits = 10;   // ... a quarter of the threshold over this, or 3 s passed
+constexpr double kProbeMoveBar = 0.25;  // the most a coarse breakaway probe should move
+constexpr double kRoomShare = 0.5;      // a drive may take at most this share of the room left
+constexpr double kShortestProbeS = 0.005;
 int side(int dir) {
     return dir > 0 ? 0 : 1;
 }
@@ -161,6 +164,7 @@ void Sequence::reset(double) {
     n_.store(0, std::memory_order_relaxed);
     ripple_.clear();
     rate_[0] = rate_[1] = Rate{};
+    probe_rate_bar_s_[0] = probe_rate_bar_s_[1] = 0.0;
     c1_v_[0] = c1_v_[1] = 0.0;
     pairs_[0] = pairs_[1] = 0;
     fine_done_[0] = fine_done_[1] = false;
@@ -276,12 +280,18 @@ void Sequence::evaluate_last(std::size_t i) {
     const double y = std::abs(delta) / t_s / std::sqrt(p_mid);
     const double u = std::abs(mv.voltage_v);
     Rate& r = rate_[side(dir)];
+    if (mv.kind == MoveKind::probe && (phase() == Phase::breakaway_close ||
+                                       phase() == Phase::breakaway_open))
+        probe_rate_bar_s_[side(dir)] = std::abs(delta) / t_s;
     // Of the probes, the strongest: its rate depends least on the c0 still unknown.
     if (mv.kind != MoveKind::probe || u >= r.last_u) {
         r.last_y = y;
         r.last_u = u;
     }
     if (mv.kind == MoveKind::pulse) {
+        r.pulse_u[r.pulses % Rate::kKept] = u;
+        r.pulse_y[r.pulses % Rate::kKept] = y;
+        ++r.pulses;
         r.n += 1;
         r.su += u;
         r.sy += y;
@@ -302,6 +312,10 @@ double Sequence::c0_guess(int dir) const {
     return 0.85 * c1;
 }
 
+double Sequence::room_bar(int dir, double p_bar) const {
+    return std::max(0.0, dir > 0 ? p_.max_bar - p_bar : p_bar - p_.min_bar);
+}
+
 double Sequence::pulse_s_for(int dir, double u_v, double p_bar) const {
     const Rate& r = rate_[side(dir)];
     const double c0 = c0_guess(dir);
@@ -310,8 +324,32 @@ double Sequence::pulse_s_for(int dir, double u_v, double p_bar) const {
     if (r.n >= 2 && det > 1e-3 * r.n * r.n) a = (r.n * r.suy - r.su * r.sy) / det;
     if (!(a > 0.0) && r.last_u > c0 + 0.05) a = r.last_y / (r.last_u - c0);
     if (!(a > 0.0)) return p_.probe_s;
-    const double rate_bar_s = a * std::max(0.1, u_v - c0) * std::sqrt(std::max(0.3, p_bar));
-    return std::clamp(p_.step_bar / rate_bar_s, 0.02, 0.6);
+    const double sqrt_p = std::sqrt(std::max(0.3, p_bar));
+    double rate_bar_s = a * std::max(0.1, u_v - c0) * sqrt_p;
+    // What the pulses measured at this voltage (or above: the valve is no slower there) is
+    // worth more than the line through them, whose c0 two close voltages tell poorly: a pulse
+    // is never sized slower than one at its voltage was, nor so long that one as fast as the
+    // fastest at or above its voltage would take more than half the room to the limit.
+    double y_same = 0.0, y_above = 0.0;
+    for (int j = 0; j < std::min(r.pulses, Rate::kKept); ++j) {
+        if (std::abs(r.pulse_u[j] - u_v) < 0.01) y_same = std::max(y_same, r.pulse_y[j]);
+        if (r.pulse_u[j] >= u_v - 0.01) y_above = std::max(y_above, r.pulse_y[j]);
+    }
+    rate_bar_s = std::max(rate_bar_s, y_same * sqrt_p);
+    double t_s = p_.step_bar / rate_bar_s;
+    if (y_above > 0.0) t_s = std::min(t_s, kRoomShare * room_bar(dir, p_bar) / (y_above * sqrt_p));
+    return std::clamp(t_s, 0.02, 0.6);
+}
+
+double Sequence::probe_s_for(int dir, double p_bar) const {
+    // A coarse probe only has to show whether the valve moved: once one has moved fast (a fast,
+    // sticky valve runs well above c0 as soon as it breaks away), the next are shorter, so that
+    // the bisection's moves, all one way, keep within the limits.
+    const double rate = probe_rate_bar_s_[side(dir)];
+    if (!(rate > 0.0)) return p_.probe_s;
+    const double t_s =
+        std::min({p_.probe_s, kProbeMoveBar / rate, kRoomShare * room_bar(dir, p_bar) / rate});
+    return std::max(kShortestProbeS, t_s);
 }
 
 double Sequence::voltage_low(int dir) const {
@@ -438,7 +476,7 @@ bool Sequence::plan(std::size_t i) {
     }
 }
 
-bool Sequence::plan_breakaway(std::size_t, int dir) {
+bool Sequence::plan_breakaway(std::size_t i, int dir) {
     if (count_ > 0) {
         const Move& mv = rec_.moves.back();
         (mv.moved ? hi_v_ : lo_v_) = std::abs(mv.voltage_v);
@@ -455,8 +493,8 @@ bool Sequence::plan_breakaway(std::size_t, int dir) {
         return false;
     }
     ++count_;
-    begin(dir * 0.5 * (lo_v_ + hi_v_), samples_for(p_.probe_s), samples_for(p_.probe_hold_s),
-          MoveKind::probe);
+    begin(dir * 0.5 * (lo_v_ + hi_v_), samples_for(probe_s_for(dir, mean_bar(i))),
+          samples_for(p_.probe_hold_s), MoveKind::probe);
     return true;
 }
 

@@ -139,6 +139,8 @@ class Sequence final : public control::Controller {
     double mean_bar(std::size_t i) const;  // trailing mean over the window, up to sample i
     std::size_t samples_for(double s) const;
     double pulse_s_for(int dir, double u_v, double p_bar) const;
+    double room_bar(int dir, double p_bar) const;
+    double probe_s_for(int dir, double p_bar) const;
     double c0_guess(int dir) const;
     double voltage_low(int dir) const;
 
@@ -183,7 +185,11 @@ class Sequence final : public control::Controller {
     struct Rate {                 // least squares of r / sqrt(p) = a u + b, r in bar/s
         double n = 0, su = 0, sy = 0, suu = 0, suy = 0;
         double last_y = 0, last_u = 0;
+        static constexpr int kKept = 8;  // the last pulses' own u and y, to size the next ones
+        double pulse_u[kKept] = {}, pulse_y[kKept] = {};
+        int pulses = 0;
     } rate_[2];
+    double probe_rate_bar_s_[2] = {0.0, 0.0};  // the last breakaway probe that moved, |dp| / T
 };
 
 }  // namespace sprayd::calibrate

@@ -40,6 +40,25 @@ SimRun run_on_sim(const model::PlantParams& plant, const CalibrateParams& p,
     out.state = seq.state();
     out.reason = seq.abort_reason();
     out.phase = seq.phase();
+    const Record& rec = seq.record();
+    const auto window = std::max<std::size_t>(1, rec.window);
+    auto mean_at = [&](std::size_t i) {
+        const std::size_t from = i + 1 >= window ? i + 1 - window : 0;
+        double sum = 0.0;
+        for (std::size_t j = from; j <= i; ++j)
+            sum += rec.pressure_pa[j];
+        return sum / static_cast<double>(i + 1 - from) * 1e-5;
+    };
+    for (std::size_t k = 0; k < rec.moves.size(); ++k) {
+        const Move& mv = rec.moves[k];
+        if (mv.start >= rec.samples) break;
+        const std::size_t next = k + 1 < rec.moves.size() ? rec.moves[k + 1].start : rec.samples;
+        SimRun::Drive d{mv, mean_at(mv.start), mean_at(mv.start)};
+        for (std::size_t i = mv.start; i < std::min(next, rec.samples); ++i)
+            d.extreme_bar = mv.voltage_v > 0 ? std::max(d.extreme_bar, mean_at(i))
+                                             : std::min(d.extreme_bar, mean_at(i));
+        out.drives.push_back(d);
+    }
     if (out.state == RunState::done) out.result = identify(seq.record(), design);
     return out;
 }

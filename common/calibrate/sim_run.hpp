@@ -4,6 +4,7 @@
 
 #include "calibrate/identify.hpp"
 #include "calibrate/params.hpp"
+#include "calibrate/sequence.hpp"
 #include "control/supervisor.hpp"
 #include "model/plant_params.hpp"
 
@@ -16,6 +17,13 @@ struct SimRun {
     Result result;       // fitted where the run was done
     double start_bar = 0.0;
     double min_bar = 0.0, max_bar = 0.0;  // the measured pressure's extremes during the run
+    // The drives, each with the window's mean pressure at its start and the extreme one
+    // (the lowest for an opening drive, the highest for a closing one) up to the next drive.
+    struct Drive {
+        Move move;
+        double start_bar = 0.0, extreme_bar = 0.0;
+    };
+    std::vector<Drive> drives;
 };
 
 /// Starts the plant at rest at `start_bar` and runs the sequence to its end.
