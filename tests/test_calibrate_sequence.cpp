@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <utility>
 
 #include "calibrate/sim_run.hpp"
 #include "model/evaluation_model.hpp"
@@ -31,7 +33,7 @@ void expect_all(const calibrate::Result& r, const calibrate::Result& t) {
     expect_pct(r.beta, t.beta, 5, "beta");
     expect_pct(r.gamma, t.gamma, 5, "gamma");
     expect_pct(r.ripple_hz, t.ripple_hz, 1, "ripple_hz");
-    expect_pct(r.lag_s, t.lag_s, 15, "lag_s");
+    expect_pct(r.lag_s, t.lag_s, 5, "lag_s");  // the accumulator's own, 2 p C(p) / K_p
     ASSERT_TRUE(r.delay_close_s.ok()) << r.delay_close_s.refused;
     ASSERT_TRUE(r.delay_open_s.ok()) << r.delay_open_s.refused;
     EXPECT_NEAR(r.delay_close_s.value, t.delay_close_s.value, 0.010);
@@ -177,4 +179,35 @@ TEST(CalibrateSequence, LeavingThePressureLimitsAbortsIt) {
     seq.update(in);
     EXPECT_EQ(seq.state(), calibrate::RunState::aborted);
     EXPECT_EQ(seq.abort_reason(), calibrate::AbortReason::over_limit);
+}
+
+TEST(CalibrateSequence, FastStickyValvesKeepWithinTheLimits) {
+    // The population's plants that left the limits: seed 2027 plant 4 and seed 4242 plant 8
+    // (a breakaway twice the running friction, three times the noise) fell below min_bar in the
+    // speed phase, an opening pulse sized from the line through two close voltages lasting
+    // 0.6 s; seed 7 plant 6 (K_m x1.7) rose above max_bar in the coarse breakaway, each 60 ms
+    // probe that broke away moving the pressure by nearly 0.9 bar, all of them up.
+    const calibrate::CalibrateParams p;
+    for (const auto& [seed, index] : {std::pair{2027, 4}, std::pair{4242, 8}}) {
+        const auto plants = sim::population_plants(index + 1, static_cast<std::int64_t>(seed));
+        const auto plant = sim::population_params(plants[static_cast<std::size_t>(index)], {});
+        const auto run = calibrate::run_on_sim(plant, p, model::ReducedParams{});
+        EXPECT_EQ(run.state, calibrate::RunState::done)
+            << "seed " << seed << " plant " << index << ": " << calibrate::abort_text(run.reason)
+            << " in " << calibrate::phase_name(run.phase);
+        for (const auto& d : run.drives) {
+            if (d.move.phase != calibrate::Phase::speed) continue;
+            EXPECT_GE(d.extreme_bar, p.min_bar) << "seed " << seed << " plant " << index;
+        }
+    }
+    const auto plants = sim::population_plants(7, 7);
+    const auto run = calibrate::run_on_sim(sim::population_params(plants[6], {}), p,
+                                           model::ReducedParams{});
+    int probes = 0;
+    for (const auto& d : run.drives)
+        if (d.move.phase == calibrate::Phase::breakaway_close) {
+            ++probes;
+            EXPECT_LE(d.extreme_bar, p.max_bar) << "a closing probe of " << d.move.voltage_v << " V";
+        }
+    EXPECT_EQ(probes, p.probes);
 }
