@@ -211,3 +211,41 @@ TEST(CalibrateSequence, FastStickyValvesKeepWithinTheLimits) {
         }
     EXPECT_EQ(probes, p.probes);
 }
+
+// The evaluation model's mean pressure held at (20)'s angle for `bar`, relative to `bar`.
+static double steady_error(const model::PlantParams& plant, double bar) {
+    const model::ReducedParams red = model::reduce(plant, plant.nozzle.count);
+    model::EvaluationModel m(plant);
+    m.set_nozzles_open(plant.nozzle.count);
+    const double s = std::sqrt(bar * 1e5);
+    m.reset_steady((red.beta - red.gamma_deg * s) / (s - red.alpha));  // (20) inverted
+    for (int k = 0; k < 3000; ++k)
+        m.step(0.0, 0.001);
+    double sum = 0.0;
+    for (int k = 0; k < 4000; ++k) {
+        m.step(0.0, 0.001);
+        sum += m.measured_pressure_pa() * 1e-5;
+    }
+    return sum / 4000.0 / bar - 1.0;
+}
+
+TEST(CalibrateSequence, OnASmallChargeAndASlowPumpTheCircuitItselfDepartsFromTheMap) {
+    // Why alpha misses on seed 2027 plant 14 and seed 31 plant 8 (docs/BENCHMARKS.md): held at
+    // (20)'s angles, the circuit's mean pressure is off (20) by a per cent or two, unevenly over
+    // 1-5 bar, where seed 1 plant 0 (a larger charge, a faster pump) keeps within 0.1 %.
+    const auto plant_of = [](std::int64_t seed, int index) {
+        const auto plants = sim::population_plants(index + 1, seed);
+        return sim::population_params(plants[static_cast<std::size_t>(index)], {});
+    };
+    for (const double bar : {1.0, 3.0, 5.0})
+        EXPECT_LT(std::abs(steady_error(plant_of(1, 0), bar)), 0.001) << bar << " bar";
+    EXPECT_GT(steady_error(plant_of(2027, 14), 4.0), 0.01);
+    EXPECT_GT(steady_error(plant_of(31, 8), 3.0), 0.015);
+    EXPECT_LT(steady_error(plant_of(31, 8), 5.0), -0.03);
+    // The pump's ripple does it: with a steady pump flow the same plants keep to (20).
+    for (auto plant : {plant_of(2027, 14), plant_of(31, 8)}) {
+        plant.pump.ripple = 0.0;
+        for (const double bar : {3.0, 4.0, 5.0})
+            EXPECT_LT(std::abs(steady_error(plant, bar)), 1e-4) << bar << " bar";
+    }
+}
