@@ -37,6 +37,9 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("setpoint_lead", p.setpoint_lead, 0.0, 2.0);
     t.number("ramp_max_bar_s", p.ramp_max_bar_s, 0.0, 100.0, "bar/s");
     t.number("ramp_filter_s", p.ramp_filter_s, 0.001, 1.0, "s");
+    t.number("delay_learning", p.delay_learning, 0.0, 1.0);
+    t.number("delay_min_s", p.delay_min_s, 0.0, 2.0, "s");
+    t.number("delay_max_s", p.delay_max_s, 0.0, 2.0, "s");
     t.number("valve_min_deg", p.valve_min_deg, -180.0, 180.0, "deg");
     t.number("valve_max_deg", p.valve_max_deg, -180.0, 180.0, "deg");
     if (p.valve_max_deg <= p.valve_min_deg)
@@ -47,6 +50,10 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
         t.problem("restart_pct", "is " + config::format_number(p.restart_pct) +
                                      "; must be at least tolerance_pct (" +
                                      config::format_number(p.tolerance_pct) + ")");
+    if (p.delay_max_s < p.delay_min_s)
+        t.problem("delay_max_s", "is " + config::format_number(p.delay_max_s) +
+                                     "; must be at least delay_min_s (" +
+                                     config::format_number(p.delay_min_s) + ")");
     if (p.ripple_max_s <= p.ripple_min_s)
         t.problem("ripple_max_s", "is " + config::format_number(p.ripple_max_s) +
                                       "; must be more than ripple_min_s (" +
@@ -86,6 +93,7 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
         s.cov = {kSpeedVar, 0.0, kStopVar};
     }
     caution_ratio_ = p.first_move_ratio;
+    delay_s_ = {p.design.delay_closing_s, p.design.delay_opening_s};
     start_at(model::angle_of_pressure(p_.design, 2.0e5));
     tracked_ = false;  // a guess, not a seat on the boom
 }
@@ -306,6 +314,7 @@ double SpraydController::update(const ControlInput& in) {
     else if (stall_side_ == -1 && moving_)
         stall_side_ = -2;
     check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
+    watch_onset(x_meas, x_seen);
     idle_s_ = moving_ ? 0.0 : idle_s_ + dt;
 
     const double x_now = xhat_ + bias_;
@@ -350,9 +359,10 @@ double SpraydController::update(const ControlInput& in) {
                 if (x_now + ratio * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
             }
-            if (!move_pending_)
+            if (!move_pending_) {
                 begin_move(in.nozzles_open);
-            else if (new_target)
+                if (settled) arm_onset(s, std::abs(aim_ - x_now));
+            } else if (new_target)
                 move_followed_ = true;  // one pending move over several targets: a ramp
             // Armed: advance() starts the watch on the first drive. A watch of this direction
             // that the boom has not answered yet goes on: small drives (a slow ramp) add up.
@@ -387,6 +397,40 @@ double SpraydController::update(const ControlInput& in) {
     }
     advance(u, dt);
     return u;
+}
+
+void SpraydController::arm_onset(int side, double travel_deg) {
+    // A move from rest: the time at which the boom shows a fifth of it, against the time at
+    // which the prediction says it does, is the error of this direction's delay (plus a little
+    // of the hydraulic lag's). Only moves that stand well out of the ripple mean's noise.
+    onset_.armed = p_.delay_learning > 0.0 && travel_deg > 0.05;
+    onset_.side = side;
+    onset_.nozzles = last_nozzles_;
+    onset_.thresh_deg = 0.2 * travel_deg;
+    onset_.seen_from = mean_seen();
+    onset_.meas_from = mean_meas();
+    onset_.t_begin_s = t_s_;
+    onset_.t_seen_s = onset_.t_meas_s = -1.0;
+}
+
+void SpraydController::watch_onset(double x_meas, double x_seen) {
+    if (!onset_.armed) return;
+    if (onset_.nozzles != last_nozzles_ || t_s_ - onset_.t_begin_s > 1.5) {
+        onset_.armed = false;  // the map changed, or the boom never showed it: nothing to time
+        return;
+    }
+    const double dir = onset_.side == 0 ? 1.0 : -1.0;
+    if (onset_.t_seen_s < 0.0 && dir * (x_seen - onset_.seen_from) > onset_.thresh_deg)
+        onset_.t_seen_s = t_s_;
+    if (onset_.t_meas_s < 0.0 && dir * (x_meas - onset_.meas_from) > onset_.thresh_deg)
+        onset_.t_meas_s = t_s_;
+    if (onset_.t_seen_s < 0.0 || onset_.t_meas_s < 0.0) return;
+    onset_.armed = false;
+    const auto i = static_cast<std::size_t>(onset_.side);
+    const double err_s = onset_.t_meas_s - onset_.t_seen_s;
+    delay_s_[i] = std::clamp(delay_s_[i] + p_.delay_learning * err_s, p_.delay_min_s,
+                             p_.delay_max_s);
+    delay_.set_delays(delay_s_[0], delay_s_[1]);
 }
 
 SpraydController::Observation SpraydController::observe(const ControlInput& in,
@@ -428,7 +472,7 @@ double SpraydController::led_setpoint_pa(double setpoint_pa, double dt) {
     else
         sp_rate_pa_s_ += std::min(1.0, dt / p_.ramp_filter_s) * (dsp / dt - sp_rate_pa_s_);
     last_sp_pa_ = setpoint_pa;
-    const double h = sp_rate_pa_s_ > 0.0 ? p_.design.delay_closing_s : p_.design.delay_opening_s;
+    const double h = sp_rate_pa_s_ > 0.0 ? delay_s_[0] : delay_s_[1];
     const double lead_s = p_.setpoint_lead * (h + p_.hydraulic_lag_s);
     return std::max(0.0, setpoint_pa + lead_s * sp_rate_pa_s_);
 }
@@ -477,6 +521,7 @@ void SpraydController::check_stall(double x_meas, double x_seen, double thresh_d
     }
     if (t_s_ - stall_seen_at_s_ < p_.stall_margin_s) return;
     raise_start(stall_side_);
+    onset_.armed = false;  // the valve did not start when driven: no onset to time
     bias_ = stall_bias_from_;
     reseat();
     begin_move(move_nozzles_);
@@ -577,6 +622,7 @@ void SpraydController::advance(double u, double dt, bool at_stops) {
             move_volt_s_[k] += mag * dt;
             move_time_s_[k] += dt;
         }
+        if (onset_.armed && onset_.side != s) onset_.armed = false;  // a reversal: not one onset
         if (stall_side_ == -2 || (stall_side_ >= 0 && stall_side_ != s)) {
             // A new drive to watch: from what the boom and the prediction show now.
             stall_side_ = s;

@@ -69,6 +69,10 @@ struct SpraydParams {
                                   // a moving set-point by (0: off)
     double ramp_max_bar_s = 5.0;  // a set-point moving faster than this is a step, not a ramp
     double ramp_filter_s = 0.05;  // the set-point's slope through this first-order lag
+    double delay_learning = 0.5;  // share of a move's onset error learnt into the mount's delay
+                                  // of that direction (0: the design's delays)
+    double delay_min_s = 0.04;    // the learnt delays stay within these (the longest at most
+    double delay_max_s = 0.45;    // twice the design's longer delay)
     double valve_min_deg = 0.0;   // the ball's end stops: a valve driven from outside (a jog,
     double valve_max_deg = 90.0;  // the opening on overpressure) stops there
 };
@@ -106,6 +110,8 @@ class SpraydController final : public Controller {
     /// The ripple period in use, s.
     double window_s() const { return static_cast<double>(window_) * dt_s_; }
     double band_scale() const { return band_scale_; }
+    /// The mount's delay in use for moves closing (0) and opening (1), s.
+    double delay_s(int side) const { return delay_s_[static_cast<std::size_t>(side)]; }
 
   private:
     struct Observation {
@@ -129,6 +135,8 @@ class SpraydController final : public Controller {
     void advance(double u, double dt, bool at_stops = false);
     double led_setpoint_pa(double setpoint_pa, double dt);
     void learn_move();
+    void arm_onset(int side, double travel_deg);
+    void watch_onset(double x_meas, double x_seen);
     void check_stall(double x_meas, double x_seen, double thresh_deg);
     void raise_start(int side);  // a stall: the start voltage goes up (bounded)
     static int side_of(double u) { return u > 0.0 ? 0 : 1; }
@@ -183,6 +191,17 @@ class SpraydController final : public Controller {
     double stall_bias_from_ = 0.0;
     int stall_side_ = -1;
     double t_s_ = 0;
+    // The mount's delay per direction (0 closing, 1 opening), learnt from when the boom starts
+    // to show a move from rest against when the prediction does.
+    std::array<double, 2> delay_s_{};
+    struct Onset {
+        bool armed = false;
+        int side = -1;
+        int nozzles = -1;
+        double thresh_deg = 0.0;  // this much of the move marks its onset
+        double seen_from = 0.0, meas_from = 0.0;
+        double t_begin_s = 0.0, t_seen_s = -1.0, t_meas_s = -1.0;
+    } onset_;
     // The set-point's slope, for the lead of a moving target.
     double last_sp_pa_ = -1.0;
     double sp_rate_pa_s_ = 0.0;

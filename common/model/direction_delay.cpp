@@ -7,13 +7,21 @@
 namespace sprayd::model {
 
 DirectionDelay::DirectionDelay(double closing_s, double opening_s, double slew, double sample_dt_s)
-    : closing_s_(closing_s), opening_s_(opening_s), slew_(std::min(slew, 1.0)) {
+    : closing_s_(closing_s),
+      opening_s_(opening_s),
+      longest_s_(std::max(closing_s, opening_s)),
+      slew_(std::min(slew, 1.0)) {
     assert(sample_dt_s > 0.0);
     const double longest = std::max(closing_s, opening_s);
     // Four times the samples strictly needed: callers may step finer than they said.
     const auto n = static_cast<std::size_t>(std::ceil(longest / sample_dt_s)) * 4 + 16;
     buf_.resize(n);
     reset(0.0, 0.0);
+}
+
+void DirectionDelay::set_delays(double closing_s, double opening_s) {
+    closing_s_ = std::clamp(closing_s, 0.0, 2.0 * longest_s_);
+    opening_s_ = std::clamp(opening_s, 0.0, 2.0 * longest_s_);
 }
 
 void DirectionDelay::reset(double t_s, double x) {

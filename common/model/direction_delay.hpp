@@ -27,6 +27,11 @@ class DirectionDelay {
     void push(double t_s, double x, int direction);
 
     /// x1(t - h(t)) at the time of the last push.
+    /// New delays for the directions from now on (h moves to them at the slew rate, as on a
+    /// reversal); each at most twice the longest given to the constructor (the buffer holds four
+    /// times it).
+    void set_delays(double closing_s, double opening_s);
+
     double output() const { return out_; }
     double delay_s() const { return h_; }
     int last_direction() const { return dir_; }
@@ -40,6 +45,7 @@ class DirectionDelay {
 
     double closing_s_;
     double opening_s_;
+    double longest_s_;
     double slew_;
     std::vector<Sample> buf_;
     std::size_t count_ = 0;   // samples pushed since reset
