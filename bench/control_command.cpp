@@ -114,7 +114,7 @@ void print_population_detail(const sim::PopulationDetail& d) {
         std::printf(" err10_%g-%g", st.from_bar, st.to_bar);
     for (const auto& rp : sim::population_ramps())
         std::printf(" ramp_%g-%g@%g err10", rp.from_bar, rp.to_bar, rp.bar_per_s);
-    std::printf(" area5_pct reversals_per_s\n");
+    std::printf(" area5_pct reversals_per_s overpressure_runs field_overpressure\n");
     const std::size_t oracle = d.controllers.size() - 1;
     for (std::size_t p = 0; p < d.plants.size(); ++p) {
         const auto& pl = d.plants[p];
@@ -132,8 +132,9 @@ void print_population_detail(const sim::PopulationDetail& d) {
             for (std::size_t i = 0; i < r.ramp_error_pct.size(); ++i)
                 std::printf(" %.2f %s", r.ramp_error_pct[i],
                             error_cell(r.ramp_end_error_pct[i]).c_str());
-            std::printf(" %.1f %.2f\n", r.area_within_5_pct,
-                        r.quiet_s > 0.0 ? r.reversals / r.quiet_s : 0.0);
+            std::printf(" %.1f %.2f %d %d\n", r.area_within_5_pct,
+                        r.quiet_s > 0.0 ? r.reversals / r.quiet_s : 0.0, r.overpressure_runs,
+                        r.field_overpressure ? 1 : 0);
         }
     }
 }

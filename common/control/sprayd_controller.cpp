@@ -40,6 +40,14 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("delay_learning", p.delay_learning, 0.0, 1.0);
     t.number("delay_min_s", p.delay_min_s, 0.0, 2.0, "s");
     t.number("delay_max_s", p.delay_max_s, 0.0, 2.0, "s");
+    t.number("lag_learning", p.lag_learning, 0.0, 1.0);
+    t.number("lag_min_s", p.lag_min_s, 0.0, 2.0, "s");
+    t.number("in_flight_share", p.in_flight_share, 0.0, 0.5);
+    t.number("lag_max_s", p.lag_max_s, 0.0, 2.0, "s");
+    if (p.lag_max_s < p.lag_min_s)
+        t.problem("lag_max_s", "is " + config::format_number(p.lag_max_s) +
+                                   "; must be at least lag_min_s (" +
+                                   config::format_number(p.lag_min_s) + ")");
     t.number("valve_min_deg", p.valve_min_deg, -180.0, 180.0, "deg");
     t.number("valve_max_deg", p.valve_max_deg, -180.0, 180.0, "deg");
     if (p.valve_max_deg <= p.valve_min_deg)
@@ -83,9 +91,8 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
     const std::size_t n = std::max(ripple_.max_samples(), window_) + 1;
     ring_meas_.assign(n, 0.0);
     ring_model_.assign(n, 0.0);
-    lag_gain_ = p.hydraulic_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.hydraulic_lag_s) : 1.0;
+    set_lag(p.hydraulic_lag_s);
     motor_gain_ = p.motor_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.motor_lag_s) : 1.0;
-    quiet_needed_s_ = p.window_s + 2.0 * p.hydraulic_lag_s;
     for (auto& s : side_) {
         s.speed_scale = 1.0;
         s.stop_v = p.design.c0_v;
@@ -229,6 +236,8 @@ void SpraydController::begin_move(int nozzles_open) {
     move_volt_s_ = {0.0, 0.0};
     move_time_s_ = {0.0, 0.0};
     move_meas_from_ = mean_meas();
+    move_seen_from_ = mean_seen();
+    move_area_meas_ = move_area_seen_ = 0.0;
     move_followed_ = false;
     move_peak_pa_ = 0.0;
 }
@@ -399,6 +408,26 @@ double SpraydController::update(const ControlInput& in) {
     return u;
 }
 
+void SpraydController::set_lag(double lag_s) {
+    lag_s_ = lag_s;
+    lag_gain_ = lag_s > 0.0 ? 1.0 - std::exp(-dt_s_ / lag_s) : 1.0;
+    quiet_needed_s_ = p_.window_s + 2.0 * lag_s;
+}
+
+void SpraydController::learn_lag(double travel_meas_deg, double travel_pred_deg) {
+    // A first-order lag T behind a move of travel D leaves an area T D between what enters it
+    // and what comes out. The prediction's seen angle and the boom both went from rest to rest
+    // through the same ripple mean: per unit of travel, the boom's area short of the prediction's
+    // is the lag the boom has beyond the model's (the delays are learnt apart, from the onset).
+    if (p_.lag_learning <= 0.0) return;
+    if (std::abs(travel_meas_deg) < 0.1 || std::abs(travel_pred_deg) < 0.1 ||
+        travel_meas_deg * travel_pred_deg <= 0.0)
+        return;
+    const double t_obs =
+        lag_s_ + move_area_seen_ / travel_pred_deg - move_area_meas_ / travel_meas_deg;
+    set_lag(std::clamp(lag_s_ + p_.lag_learning * (t_obs - lag_s_), p_.lag_min_s, p_.lag_max_s));
+}
+
 void SpraydController::arm_onset(int side, double travel_deg) {
     // A move from rest: the time at which the boom shows a fifth of it, against the time at
     // which the prediction says it does, is the error of this direction's delay (plus a little
@@ -442,6 +471,10 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     Observation ob;
     ob.x_meas = mean_meas();
     ob.x_seen = mean_seen();
+    if (move_pending_) {
+        move_area_meas_ += dt * (ob.x_meas - move_meas_from_);
+        move_area_seen_ += dt * (ob.x_seen - move_seen_from_);
+    }
     // Learn the bias from what the boom shows against what the prediction says it shows.
     if (holdoff_s_ > 0.0) {
         holdoff_s_ -= dt;
@@ -449,7 +482,14 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     }
     // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it is
     // still in the delay or the lag.
-    ob.settled = std::abs(xhat_ - ob.x_seen) < p_.in_flight_deg;
+    // Or once only a small share of the move is still on its way, where the boom has shown
+    // most of it and no stall watch is waiting for it: a drive that did not move the valve
+    // must not be learnt into the bias at the fast rate.
+    const double travel = move_pending_ ? xhat_ - move_from_deg_ : 0.0;
+    const bool shown = stall_side_ < 0 && std::abs(ob.x_meas - move_meas_from_) > 0.5 * std::abs(travel);
+    const double in_flight =
+        shown ? std::max(p_.in_flight_deg, p_.in_flight_share * std::abs(travel)) : p_.in_flight_deg;
+    ob.settled = std::abs(xhat_ - ob.x_seen) < in_flight;
     // Following a moving set-point the motion never ends, and a prediction of many small drives
     // near the breakaway drifts from the valve: the in-flight rate is higher there.
     const bool ramp = move_pending_ && move_followed_ && std::abs(sp_rate_pa_s_) > kRampMinPaS &&
@@ -473,7 +513,7 @@ double SpraydController::led_setpoint_pa(double setpoint_pa, double dt) {
         sp_rate_pa_s_ += std::min(1.0, dt / p_.ramp_filter_s) * (dsp / dt - sp_rate_pa_s_);
     last_sp_pa_ = setpoint_pa;
     const double h = sp_rate_pa_s_ > 0.0 ? delay_s_[0] : delay_s_[1];
-    const double lead_s = p_.setpoint_lead * (h + p_.hydraulic_lag_s);
+    const double lead_s = p_.setpoint_lead * (h + lag_s_);
     return std::max(0.0, setpoint_pa + lead_s * sp_rate_pa_s_);
 }
 
@@ -559,6 +599,7 @@ void SpraydController::learn_move() {
         travel = bound;
     }
     if (std::abs(predicted) < p_.learn_min_deg && std::abs(travel) < p_.learn_min_deg) return;
+    if (!censored) learn_lag(mean_meas() - move_meas_from_, mean_seen() - move_seen_from_);
     ValveSide& sd = side_[i];
     if (dir * predicted > p_.learn_min_deg && dir * travel < 0.25 * dir * predicted) {
         // The boom shows less than a quarter of the predicted travel: the drive hardly broke the

@@ -73,6 +73,13 @@ struct SpraydParams {
                                   // of that direction (0: the design's delays)
     double delay_min_s = 0.04;    // the learnt delays stay within these (the longest at most
     double delay_max_s = 0.45;    // twice the design's longer delay)
+    double lag_learning = 0.5;    // share of a move's error of the hydraulic lag learnt (0: the
+                                  // design's hydraulic_lag_s)
+    double in_flight_share = 0.1; // "at rest" also once less than this share of the move is still
+                                  // in the delay and lag
+    double lag_min_s = 0.08;      // the learnt hydraulic lag stays within these (the design's
+                                  // lag is the shortest: a short one is what noise teaches)
+    double lag_max_s = 0.6;
     double valve_min_deg = 0.0;   // the ball's end stops: a valve driven from outside (a jog,
     double valve_max_deg = 90.0;  // the opening on overpressure) stops there
 };
@@ -110,6 +117,8 @@ class SpraydController final : public Controller {
     /// The ripple period in use, s.
     double window_s() const { return static_cast<double>(window_) * dt_s_; }
     double band_scale() const { return band_scale_; }
+    /// The hydraulic lag in use, s.
+    double lag_s() const { return lag_s_; }
     /// The mount's delay in use for moves closing (0) and opening (1), s.
     double delay_s(int side) const { return delay_s_[static_cast<std::size_t>(side)]; }
 
@@ -136,6 +145,8 @@ class SpraydController final : public Controller {
     double led_setpoint_pa(double setpoint_pa, double dt);
     void learn_move();
     void arm_onset(int side, double travel_deg);
+    void set_lag(double lag_s);
+    void learn_lag(double travel_meas_deg, double travel_pred_deg);
     void watch_onset(double x_meas, double x_seen);
     void check_stall(double x_meas, double x_seen, double thresh_deg);
     void raise_start(int side);  // a stall: the start voltage goes up (bounded)
@@ -165,6 +176,7 @@ class SpraydController final : public Controller {
     bool trusted_ = false;  // the bias has agreed with the boom once since the start
     double untrusted_s_ = 0.0;  // how long the bias has learnt at rest without being trusted
     double lag_gain_ = 1.0;
+    double lag_s_ = 0.0;  // the hydraulic lag in use (learnt)
     double motor_gain_ = 1.0;
     double vel_ = 0.0;  // predicted valve speed, deg/s
     std::array<ValveSide, 2> side_{};
@@ -180,6 +192,9 @@ class SpraydController final : public Controller {
     std::array<double, 2> move_volt_s_{};  // integral of |u| while driven, per side (V s)
     std::array<double, 2> move_time_s_{};  // time driven, per side
     double move_meas_from_ = 0.0;          // the boom's angle where the move began
+    double move_seen_from_ = 0.0;          // the predicted seen angle, likewise
+    double move_area_meas_ = 0.0;          // integral of (measured - where it began), deg s
+    double move_area_seen_ = 0.0;          // integral of (predicted seen - where it began), deg s
     bool move_followed_ = false;           // the target moved during the move (a ramp)
     double move_peak_pa_ = 0.0;            // the highest boom pressure during the move
     double seen_max_pa_ = 0.0;             // the highest boom pressure seen since start-up

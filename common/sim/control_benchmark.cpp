@@ -569,6 +569,19 @@ double ripple_window_s(const model::PlantParams& p) {
 
 // Motor reversals while regulating where neither the set-point nor the nozzles have changed
 // for kQuietS (a set-point that still follows the speed through its filter is a change).
+// A run whose measured boom pressure stayed above the supervisor's overpressure limit for its
+// debounce time: the supervisor drove the valve open.
+bool passed_overpressure(const Record& r) {
+    const control::SafetyParams safety{};
+    const double limit_pa = safety.overpressure_bar * kPa;
+    double above_s = 0.0;
+    for (double p : r.p) {
+        above_s = p > limit_pa ? above_s + kDt : 0.0;
+        if (above_s >= safety.debounce_s) return true;
+    }
+    return false;
+}
+
 void count_quiet_reversals(const Record& r, PopulationRun& run) {
     double last_change_t = 0.0, last_u = 0.0;
     for (std::size_t k = 0; k < r.t.size(); ++k) {
@@ -648,6 +661,7 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view n
         run.overshoot_pct.push_back(f.overshoot_pct);
         run.step_error_pct.push_back(error_after_pct(tr, kLeadS, st.to_bar * kPa));
         count_quiet_reversals(r, run);
+        run.overpressure_runs += passed_overpressure(r) ? 1 : 0;
         run.iae_bar_s += iae_bar_s(r, window_s);
         keep_trace(r, "step_" + bar_name(st.from_bar) + "-" + bar_name(st.to_bar), options, run);
     }
@@ -659,6 +673,7 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view n
         run.ramp_error_pct.push_back(tracking_error_pct(tr, kLeadS, t_end, window_s));
         run.ramp_end_error_pct.push_back(error_after_pct(tr, t_end, rp.to_bar * kPa));
         count_quiet_reversals(r, run);
+        run.overpressure_runs += passed_overpressure(r) ? 1 : 0;
         run.iae_bar_s += iae_bar_s(r, window_s);
         keep_trace(r,
                    "ramp_" + bar_name(rp.from_bar) + "-" + bar_name(rp.to_bar) + "_" +
@@ -676,6 +691,7 @@ PopulationRun run_population_plant(const PopulationPlant& pp, std::string_view n
         if (m.name == "area_within_10_pct") run.area_within_10_pct = m.value.value_or(0.0);
     }
     count_quiet_reversals(r, run);
+    run.field_overpressure = passed_overpressure(r);
     keep_trace(r, "field", options, run);
     return run;
 }
@@ -855,7 +871,7 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
         BenchmarkResult res;
         res.controller = name;
         int cells = 0, settled = 0, stuck_runs = 0, no_yardstick = 0, good_cells = 0;
-        int good_plants = 0;
+        int good_plants = 0, overpressure_runs = 0, field_overpressure = 0;
         std::vector<double> ratios, ramp_errors, reversal_rates;
         double worst_settle = 0.0, area5 = 0.0, area10 = 0.0, iae = 0.0;
         double area5_min = std::numeric_limits<double>::infinity();
@@ -897,6 +913,8 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
             area10 += r.area_within_10_pct;
             area5_min = std::min(area5_min, r.area_within_5_pct);
             iae += r.iae_bar_s;
+            overpressure_runs += r.overpressure_runs;
+            field_overpressure += r.field_overpressure ? 1 : 0;
             if (compare) {
                 double best = 0.0;
                 for (auto b : baselines)
@@ -940,6 +958,8 @@ std::vector<BenchmarkResult> summarize_population(const PopulationDetail& d,
             {"plants_area_5_at_least_best_baseline_pct",
              compare ? pct(good_plants, static_cast<int>(d.runs.size())) : std::optional<double>()},
             {"cells_without_oracle", static_cast<double>(no_yardstick)},
+            {"overpressure_runs", static_cast<double>(overpressure_runs)},
+            {"field_overpressure_plants", static_cast<double>(field_overpressure)},
         };
         out.push_back(std::move(res));
     }

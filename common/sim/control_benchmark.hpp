@@ -152,6 +152,9 @@ struct PopulationRun {
     double iae_bar_s = 0.0;          // steps and ramps
     double area_within_5_pct = 0.0;  // the field run
     double area_within_10_pct = 0.0;
+    int overpressure_runs = 0;       // steps and ramps whose boom passed the supervisor's
+                                     // overpressure limit for its debounce time
+    bool field_overpressure = false; // the field run's did (a section closing at a high rate)
     /// With BenchmarkOptions::trace_every: each run by name (step_2-3, ramp_4-1.5_1bar_s, field).
     std::vector<std::pair<std::string, std::vector<TracePoint>>> traces;
 };
