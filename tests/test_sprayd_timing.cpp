@@ -15,8 +15,8 @@ namespace {
 // what it learnt across its resets, as in the daemon.
 void work(control::SpraydController& c, const model::PlantParams& pp, int rounds) {
     for (int k = 0; k < rounds; ++k) {
-        for (auto [a, b] : {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.5, 3.5},
-                            std::pair{3.5, 2.5}}) {
+        for (auto [a, b] :
+             {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.5, 3.5}, std::pair{3.5, 2.5}}) {
             model::EvaluationModel plant{pp};
             plant.reset_steady(plant.steady_angle_deg(a * 1e5));
             c.reset(plant.measured_pressure_pa());

@@ -42,8 +42,8 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("delay_max_s", p.delay_max_s, 0.0, 2.0, "s");
     t.number("lag_learning", p.lag_learning, 0.0, 1.0);
     t.number("lag_min_s", p.lag_min_s, 0.0, 2.0, "s");
-    t.number("in_flight_share", p.in_flight_share, 0.0, 0.5);
     t.number("lag_max_s", p.lag_max_s, 0.0, 2.0, "s");
+    t.number("in_flight_share", p.in_flight_share, 0.0, 0.5);
     if (p.lag_max_s < p.lag_min_s)
         t.problem("lag_max_s", "is " + config::format_number(p.lag_max_s) +
                                    "; must be at least lag_min_s (" +
@@ -296,7 +296,8 @@ double SpraydController::update(const ControlInput& in) {
     quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt : 0.0;
     // The highest the boom has been at rest (a ripple mean, read through the live map).
     if (quiet_s_ >= quiet_needed_s_)
-        seen_max_pa_ = std::max(seen_max_pa_, std::pow(model::sqrt_pressure_of_angle(map, x_meas), 2));
+        seen_max_pa_ =
+            std::max(seen_max_pa_, std::pow(model::sqrt_pressure_of_angle(map, x_meas), 2));
     if (quiet_s_ >= quiet_needed_s_) {
         trusted_ = true;
         learn_move();
@@ -457,8 +458,8 @@ void SpraydController::watch_onset(double x_meas, double x_seen) {
     onset_.armed = false;
     const auto i = static_cast<std::size_t>(onset_.side);
     const double err_s = onset_.t_meas_s - onset_.t_seen_s;
-    delay_s_[i] = std::clamp(delay_s_[i] + p_.delay_learning * err_s, p_.delay_min_s,
-                             p_.delay_max_s);
+    delay_s_[i] =
+        std::clamp(delay_s_[i] + p_.delay_learning * err_s, p_.delay_min_s, p_.delay_max_s);
     delay_.set_delays(delay_s_[0], delay_s_[1]);
 }
 
@@ -486,9 +487,11 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     // most of it and no stall watch is waiting for it: a drive that did not move the valve
     // must not be learnt into the bias at the fast rate.
     const double travel = move_pending_ ? xhat_ - move_from_deg_ : 0.0;
-    const bool shown = stall_side_ < 0 && std::abs(ob.x_meas - move_meas_from_) > 0.5 * std::abs(travel);
-    const double in_flight =
-        shown ? std::max(p_.in_flight_deg, p_.in_flight_share * std::abs(travel)) : p_.in_flight_deg;
+    const bool shown =
+        stall_side_ < 0 && std::abs(ob.x_meas - move_meas_from_) > 0.5 * std::abs(travel);
+    const double in_flight = shown
+                                 ? std::max(p_.in_flight_deg, p_.in_flight_share * std::abs(travel))
+                                 : p_.in_flight_deg;
     ob.settled = std::abs(xhat_ - ob.x_seen) < in_flight;
     // Following a moving set-point the motion never ends, and a prediction of many small drives
     // near the breakaway drifts from the valve: the in-flight rate is higher there.

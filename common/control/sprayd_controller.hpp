@@ -65,20 +65,20 @@ struct SpraydParams {
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
     double beyond_seen_ratio = 1.5;     // a move up past the highest pressure seen, likewise
     double u_max_v = 14.0;
-    double setpoint_lead = 1.0;   // share of the mount's delay plus the lag that the target leads
-                                  // a moving set-point by (0: off)
-    double ramp_max_bar_s = 5.0;  // a set-point moving faster than this is a step, not a ramp
-    double ramp_filter_s = 0.05;  // the set-point's slope through this first-order lag
-    double delay_learning = 0.5;  // share of a move's onset error learnt into the mount's delay
-                                  // of that direction (0: the design's delays)
-    double delay_min_s = 0.04;    // the learnt delays stay within these (the longest at most
-    double delay_max_s = 0.45;    // twice the design's longer delay)
-    double lag_learning = 0.5;    // share of a move's error of the hydraulic lag learnt (0: the
-                                  // design's hydraulic_lag_s)
-    double in_flight_share = 0.1; // "at rest" also once less than this share of the move is still
-                                  // in the delay and lag
-    double lag_min_s = 0.08;      // the learnt hydraulic lag stays within these (the design's
-                                  // lag is the shortest: a short one is what noise teaches)
+    double setpoint_lead = 1.0;    // share of the mount's delay plus the lag that the target leads
+                                   // a moving set-point by (0: off)
+    double ramp_max_bar_s = 5.0;   // a set-point moving faster than this is a step, not a ramp
+    double ramp_filter_s = 0.05;   // the set-point's slope through this first-order lag
+    double delay_learning = 0.5;   // share of a move's onset error learnt into the mount's delay
+                                   // of that direction (0: the design's delays)
+    double delay_min_s = 0.04;     // the learnt delays stay within these (the longest at most
+    double delay_max_s = 0.45;     // twice the design's longer delay)
+    double lag_learning = 0.5;     // share of a move's error of the hydraulic lag learnt (0: the
+                                   // design's hydraulic_lag_s)
+    double in_flight_share = 0.1;  // "at rest" also once less than this share of the move is still
+                                   // in the delay and lag
+    double lag_min_s = 0.08;       // the learnt hydraulic lag stays within these (the design's
+                                   // lag is the shortest: a short one is what noise teaches)
     double lag_max_s = 0.6;
     double valve_min_deg = 0.0;   // the ball's end stops: a valve driven from outside (a jog,
     double valve_max_deg = 90.0;  // the opening on overpressure) stops there
@@ -173,7 +173,7 @@ class SpraydController final : public Controller {
     double quiet_s_ = 0;       // how long the bias has agreed with the boom
     double idle_s_ = 0;        // how long since the last move ended
     double quiet_needed_s_ = 0;
-    bool trusted_ = false;  // the bias has agreed with the boom once since the start
+    bool trusted_ = false;      // the bias has agreed with the boom once since the start
     double untrusted_s_ = 0.0;  // how long the bias has learnt at rest without being trusted
     double lag_gain_ = 1.0;
     double lag_s_ = 0.0;  // the hydraulic lag in use (learnt)
