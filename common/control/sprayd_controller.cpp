@@ -37,6 +37,17 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("setpoint_lead", p.setpoint_lead, 0.0, 2.0);
     t.number("ramp_max_bar_s", p.ramp_max_bar_s, 0.0, 100.0, "bar/s");
     t.number("ramp_filter_s", p.ramp_filter_s, 0.001, 1.0, "s");
+    t.number("delay_learning", p.delay_learning, 0.0, 1.0);
+    t.number("delay_min_s", p.delay_min_s, 0.0, 2.0, "s");
+    t.number("delay_max_s", p.delay_max_s, 0.0, 2.0, "s");
+    t.number("lag_learning", p.lag_learning, 0.0, 1.0);
+    t.number("lag_min_s", p.lag_min_s, 0.0, 2.0, "s");
+    t.number("lag_max_s", p.lag_max_s, 0.0, 2.0, "s");
+    t.number("in_flight_share", p.in_flight_share, 0.0, 0.5);
+    if (p.lag_max_s < p.lag_min_s)
+        t.problem("lag_max_s", "is " + config::format_number(p.lag_max_s) +
+                                   "; must be at least lag_min_s (" +
+                                   config::format_number(p.lag_min_s) + ")");
     t.number("valve_min_deg", p.valve_min_deg, -180.0, 180.0, "deg");
     t.number("valve_max_deg", p.valve_max_deg, -180.0, 180.0, "deg");
     if (p.valve_max_deg <= p.valve_min_deg)
@@ -47,6 +58,10 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
         t.problem("restart_pct", "is " + config::format_number(p.restart_pct) +
                                      "; must be at least tolerance_pct (" +
                                      config::format_number(p.tolerance_pct) + ")");
+    if (p.delay_max_s < p.delay_min_s)
+        t.problem("delay_max_s", "is " + config::format_number(p.delay_max_s) +
+                                     "; must be at least delay_min_s (" +
+                                     config::format_number(p.delay_min_s) + ")");
     if (p.ripple_max_s <= p.ripple_min_s)
         t.problem("ripple_max_s", "is " + config::format_number(p.ripple_max_s) +
                                       "; must be more than ripple_min_s (" +
@@ -76,9 +91,8 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
     const std::size_t n = std::max(ripple_.max_samples(), window_) + 1;
     ring_meas_.assign(n, 0.0);
     ring_model_.assign(n, 0.0);
-    lag_gain_ = p.hydraulic_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.hydraulic_lag_s) : 1.0;
+    set_lag(p.hydraulic_lag_s);
     motor_gain_ = p.motor_lag_s > 0.0 ? 1.0 - std::exp(-dt_s / p.motor_lag_s) : 1.0;
-    quiet_needed_s_ = p.window_s + 2.0 * p.hydraulic_lag_s;
     for (auto& s : side_) {
         s.speed_scale = 1.0;
         s.stop_v = p.design.c0_v;
@@ -86,6 +100,7 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
         s.cov = {kSpeedVar, 0.0, kStopVar};
     }
     caution_ratio_ = p.first_move_ratio;
+    delay_s_ = {p.design.delay_closing_s, p.design.delay_opening_s};
     start_at(model::angle_of_pressure(p_.design, 2.0e5));
     tracked_ = false;  // a guess, not a seat on the boom
 }
@@ -221,6 +236,8 @@ void SpraydController::begin_move(int nozzles_open) {
     move_volt_s_ = {0.0, 0.0};
     move_time_s_ = {0.0, 0.0};
     move_meas_from_ = mean_meas();
+    move_seen_from_ = mean_seen();
+    move_area_meas_ = move_area_seen_ = 0.0;
     move_followed_ = false;
     move_peak_pa_ = 0.0;
 }
@@ -279,7 +296,8 @@ double SpraydController::update(const ControlInput& in) {
     quiet_s_ = settled && std::abs(innovation) < tol ? quiet_s_ + dt : 0.0;
     // The highest the boom has been at rest (a ripple mean, read through the live map).
     if (quiet_s_ >= quiet_needed_s_)
-        seen_max_pa_ = std::max(seen_max_pa_, std::pow(model::sqrt_pressure_of_angle(map, x_meas), 2));
+        seen_max_pa_ =
+            std::max(seen_max_pa_, std::pow(model::sqrt_pressure_of_angle(map, x_meas), 2));
     if (quiet_s_ >= quiet_needed_s_) {
         trusted_ = true;
         learn_move();
@@ -306,6 +324,7 @@ double SpraydController::update(const ControlInput& in) {
     else if (stall_side_ == -1 && moving_)
         stall_side_ = -2;
     check_stall(x_meas, x_seen, 0.5 * p_.restart_pct * deg_per_pct);
+    watch_onset(x_meas, x_seen);
     idle_s_ = moving_ ? 0.0 : idle_s_ + dt;
 
     const double x_now = xhat_ + bias_;
@@ -350,9 +369,10 @@ double SpraydController::update(const ControlInput& in) {
                 if (x_now + ratio * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
             }
-            if (!move_pending_)
+            if (!move_pending_) {
                 begin_move(in.nozzles_open);
-            else if (new_target)
+                if (settled) arm_onset(s, std::abs(aim_ - x_now));
+            } else if (new_target)
                 move_followed_ = true;  // one pending move over several targets: a ramp
             // Armed: advance() starts the watch on the first drive. A watch of this direction
             // that the boom has not answered yet goes on: small drives (a slow ramp) add up.
@@ -389,6 +409,60 @@ double SpraydController::update(const ControlInput& in) {
     return u;
 }
 
+void SpraydController::set_lag(double lag_s) {
+    lag_s_ = lag_s;
+    lag_gain_ = lag_s > 0.0 ? 1.0 - std::exp(-dt_s_ / lag_s) : 1.0;
+    quiet_needed_s_ = p_.window_s + 2.0 * lag_s;
+}
+
+void SpraydController::learn_lag(double travel_meas_deg, double travel_pred_deg) {
+    // A first-order lag T behind a move of travel D leaves an area T D between what enters it
+    // and what comes out. The prediction's seen angle and the boom both went from rest to rest
+    // through the same ripple mean: per unit of travel, the boom's area short of the prediction's
+    // is the lag the boom has beyond the model's (the delays are learnt apart, from the onset).
+    if (p_.lag_learning <= 0.0) return;
+    if (std::abs(travel_meas_deg) < 0.1 || std::abs(travel_pred_deg) < 0.1 ||
+        travel_meas_deg * travel_pred_deg <= 0.0)
+        return;
+    const double t_obs =
+        lag_s_ + move_area_seen_ / travel_pred_deg - move_area_meas_ / travel_meas_deg;
+    set_lag(std::clamp(lag_s_ + p_.lag_learning * (t_obs - lag_s_), p_.lag_min_s, p_.lag_max_s));
+}
+
+void SpraydController::arm_onset(int side, double travel_deg) {
+    // A move from rest: the time at which the boom shows a fifth of it, against the time at
+    // which the prediction says it does, is the error of this direction's delay (plus a little
+    // of the hydraulic lag's). Only moves that stand well out of the ripple mean's noise.
+    onset_.armed = p_.delay_learning > 0.0 && travel_deg > 0.05;
+    onset_.side = side;
+    onset_.nozzles = last_nozzles_;
+    onset_.thresh_deg = 0.2 * travel_deg;
+    onset_.seen_from = mean_seen();
+    onset_.meas_from = mean_meas();
+    onset_.t_begin_s = t_s_;
+    onset_.t_seen_s = onset_.t_meas_s = -1.0;
+}
+
+void SpraydController::watch_onset(double x_meas, double x_seen) {
+    if (!onset_.armed) return;
+    if (onset_.nozzles != last_nozzles_ || t_s_ - onset_.t_begin_s > 1.5) {
+        onset_.armed = false;  // the map changed, or the boom never showed it: nothing to time
+        return;
+    }
+    const double dir = onset_.side == 0 ? 1.0 : -1.0;
+    if (onset_.t_seen_s < 0.0 && dir * (x_seen - onset_.seen_from) > onset_.thresh_deg)
+        onset_.t_seen_s = t_s_;
+    if (onset_.t_meas_s < 0.0 && dir * (x_meas - onset_.meas_from) > onset_.thresh_deg)
+        onset_.t_meas_s = t_s_;
+    if (onset_.t_seen_s < 0.0 || onset_.t_meas_s < 0.0) return;
+    onset_.armed = false;
+    const auto i = static_cast<std::size_t>(onset_.side);
+    const double err_s = onset_.t_meas_s - onset_.t_seen_s;
+    delay_s_[i] =
+        std::clamp(delay_s_[i] + p_.delay_learning * err_s, p_.delay_min_s, p_.delay_max_s);
+    delay_.set_delays(delay_s_[0], delay_s_[1]);
+}
+
 SpraydController::Observation SpraydController::observe(const ControlInput& in,
                                                         const model::ReducedParams& map,
                                                         double dt) {
@@ -398,6 +472,10 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     Observation ob;
     ob.x_meas = mean_meas();
     ob.x_seen = mean_seen();
+    if (move_pending_) {
+        move_area_meas_ += dt * (ob.x_meas - move_meas_from_);
+        move_area_seen_ += dt * (ob.x_seen - move_seen_from_);
+    }
     // Learn the bias from what the boom shows against what the prediction says it shows.
     if (holdoff_s_ > 0.0) {
         holdoff_s_ -= dt;
@@ -405,7 +483,16 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     }
     // Fast once the boom shows (nearly) all of the predicted motion, slow while some of it is
     // still in the delay or the lag.
-    ob.settled = std::abs(xhat_ - ob.x_seen) < p_.in_flight_deg;
+    // Or once only a small share of the move is still on its way, where the boom has shown
+    // most of it and no stall watch is waiting for it: a drive that did not move the valve
+    // must not be learnt into the bias at the fast rate.
+    const double travel = move_pending_ ? xhat_ - move_from_deg_ : 0.0;
+    const bool shown =
+        stall_side_ < 0 && std::abs(ob.x_meas - move_meas_from_) > 0.5 * std::abs(travel);
+    const double in_flight = shown
+                                 ? std::max(p_.in_flight_deg, p_.in_flight_share * std::abs(travel))
+                                 : p_.in_flight_deg;
+    ob.settled = std::abs(xhat_ - ob.x_seen) < in_flight;
     // Following a moving set-point the motion never ends, and a prediction of many small drives
     // near the breakaway drifts from the valve: the in-flight rate is higher there.
     const bool ramp = move_pending_ && move_followed_ && std::abs(sp_rate_pa_s_) > kRampMinPaS &&
@@ -428,8 +515,8 @@ double SpraydController::led_setpoint_pa(double setpoint_pa, double dt) {
     else
         sp_rate_pa_s_ += std::min(1.0, dt / p_.ramp_filter_s) * (dsp / dt - sp_rate_pa_s_);
     last_sp_pa_ = setpoint_pa;
-    const double h = sp_rate_pa_s_ > 0.0 ? p_.design.delay_closing_s : p_.design.delay_opening_s;
-    const double lead_s = p_.setpoint_lead * (h + p_.hydraulic_lag_s);
+    const double h = sp_rate_pa_s_ > 0.0 ? delay_s_[0] : delay_s_[1];
+    const double lead_s = p_.setpoint_lead * (h + lag_s_);
     return std::max(0.0, setpoint_pa + lead_s * sp_rate_pa_s_);
 }
 
@@ -477,6 +564,7 @@ void SpraydController::check_stall(double x_meas, double x_seen, double thresh_d
     }
     if (t_s_ - stall_seen_at_s_ < p_.stall_margin_s) return;
     raise_start(stall_side_);
+    onset_.armed = false;  // the valve did not start when driven: no onset to time
     bias_ = stall_bias_from_;
     reseat();
     begin_move(move_nozzles_);
@@ -514,6 +602,7 @@ void SpraydController::learn_move() {
         travel = bound;
     }
     if (std::abs(predicted) < p_.learn_min_deg && std::abs(travel) < p_.learn_min_deg) return;
+    if (!censored) learn_lag(mean_meas() - move_meas_from_, mean_seen() - move_seen_from_);
     ValveSide& sd = side_[i];
     if (dir * predicted > p_.learn_min_deg && dir * travel < 0.25 * dir * predicted) {
         // The boom shows less than a quarter of the predicted travel: the drive hardly broke the
@@ -577,6 +666,7 @@ void SpraydController::advance(double u, double dt, bool at_stops) {
             move_volt_s_[k] += mag * dt;
             move_time_s_[k] += dt;
         }
+        if (onset_.armed && onset_.side != s) onset_.armed = false;  // a reversal: not one onset
         if (stall_side_ == -2 || (stall_side_ >= 0 && stall_side_ != s)) {
             // A new drive to watch: from what the boom and the prediction show now.
             stall_side_ = s;
