@@ -17,6 +17,9 @@
 #include "export_readers.hpp"
 #include "history/schema.hpp"
 #include "history/sqlite.hpp"
+#include "record/as_applied.hpp"
+#include "record/report_stats.hpp"
+#include "record/report_svg.hpp"
 #include "record_job_fixture.hpp"
 
 using namespace sprayd;
@@ -161,4 +164,44 @@ TEST(Report, ChromiumRendersTheMapInTheRatesColours) {
         EXPECT_GT(count_colour(img, unused), 300u) << unused << " (the legend)";
         EXPECT_LT(count_colour(img, unused), 1000u) << unused;
     }
+}
+
+// A start-up strip at ten times the rate and a short one at a tenth must not squeeze the field
+// into one colour: the classes cover 90 % of the area, the end classes hold the rest and say so.
+TEST(Report, RateClassesFollowTheAreaNotTheOutliers) {
+    record::AsApplied map;
+    auto strip = [&](double rate_lha, double area_m2) {
+        record::AppliedStrip s;
+        s.applied_rate_lha = rate_lha;
+        s.target_rate_lha = 200.0;
+        s.area_m2 = area_m2;
+        map.strips.push_back(s);
+    };
+    for (int i = 0; i < 50; ++i) {
+        strip(190.0 + i % 5 * 5.0, 100.0);  // 190 to 210 L/ha over 5000 m^2
+    }
+    strip(1800.0, 20.0);  // the first metres, before the pressure came
+    strip(20.0, 10.0);
+    const auto classes = record::rate_classes(map);
+    ASSERT_FALSE(classes.empty());
+    EXPECT_LE(classes.front().from_lha, 190.0);
+    EXPECT_GE(classes.front().from_lha, 180.0);
+    EXPECT_GT(classes.back().to_lha, 210.0);
+    EXPECT_LE(classes.back().to_lha, 220.0);
+    EXPECT_TRUE(classes.front().open_below);
+    EXPECT_TRUE(classes.back().open_above);
+    EXPECT_EQ(record::class_of(classes, 1800.0), classes.size() - 1);
+    EXPECT_EQ(record::class_of(classes, 20.0), 0u);
+    const std::string legend = record::legend_svg(classes);
+    EXPECT_NE(legend.find(fmt("%g L/ha and more", classes.back().from_lha)), std::string::npos)
+        << legend;
+    EXPECT_NE(legend.find(fmt("below %g L/ha", classes.front().to_lha)), std::string::npos)
+        << legend;
+    // Without outliers, closed classes from the lowest to the highest rate.
+    map.strips.resize(50);
+    const auto plain = record::rate_classes(map);
+    EXPECT_FALSE(plain.front().open_below);
+    EXPECT_FALSE(plain.back().open_above);
+    EXPECT_EQ(plain.front().from_lha, 190.0);
+    EXPECT_EQ(record::legend_svg(plain).find("and more"), std::string::npos);
 }

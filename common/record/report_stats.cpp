@@ -86,14 +86,35 @@ Histogram error_histogram(const AsApplied& map) {
     return h;
 }
 
+namespace {
+// The rate below which `share` of the area was sprayed (rates as the exports show them).
+double rate_at_area_share(std::vector<std::pair<double, double>> rate_area, double share) {
+    std::sort(rate_area.begin(), rate_area.end());
+    double total = 0.0;
+    for (const auto& [r, a] : rate_area)
+        total += a;
+    double seen = 0.0;
+    for (const auto& [r, a] : rate_area) {
+        seen += a;
+        if (seen >= share * total) return r;
+    }
+    return rate_area.back().first;
+}
+}  // namespace
+
 std::vector<RateClass> rate_classes(const AsApplied& map) {
     if (map.strips.empty()) return {};
     // The rates as the exports show them (0.1 L/ha): a mean of 180 is not 179.99999999.
-    double lo = units::round_to(map.strips.front().applied_rate_lha, 0.1), hi = lo;
+    std::vector<std::pair<double, double>> rate_area;
+    double min_rate = units::round_to(map.strips.front().applied_rate_lha, 0.1), max_rate = min_rate;
     for (const auto& s : map.strips) {
-        lo = std::min(lo, units::round_to(s.applied_rate_lha, 0.1));
-        hi = std::max(hi, units::round_to(s.applied_rate_lha, 0.1));
+        const double r = units::round_to(s.applied_rate_lha, 0.1);
+        rate_area.emplace_back(r, std::max(s.area_m2, 0.0));
+        min_rate = std::min(min_rate, r);
+        max_rate = std::max(max_rate, r);
     }
+    double lo = rate_at_area_share(rate_area, 0.05), hi = rate_at_area_share(rate_area, 0.95);
+    if (hi < lo) std::swap(lo, hi);
     double step = 1.0;
     if (hi - lo > 1e-9) {
         const double base = std::pow(10.0, std::floor(std::log10((hi - lo) / 7.0)));
@@ -110,6 +131,8 @@ std::vector<RateClass> rate_classes(const AsApplied& map) {
         out.push_back({first + static_cast<double>(i) * step,
                        first + static_cast<double>(i + 1) * step, kRamp[c]});
     }
+    out.front().open_below = min_rate < out.front().from_lha;
+    out.back().open_above = max_rate >= out.back().to_lha;
     return out;
 }
 

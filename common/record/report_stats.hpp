@@ -33,10 +33,13 @@ Histogram error_histogram(const AsApplied& map);
 struct RateClass {
     double from_lha = 0.0, to_lha = 0.0;  // [from, to); the last class includes its end
     std::string colour;                   // "#rrggbb"
+    bool open_below = false, open_above = false;  // an end class that holds the rates beyond it
 };
 
-/// At most 7 classes of applied rate of a round width covering every strip's rate, each with
-/// its colour (a perceptually even ramp, dark blue to yellow).
+/// At most 7 classes of applied rate of a round width covering the rates of 90 % of the area
+/// (the 5th to the 95th percentile by area), each with its colour (a perceptually even ramp, dark
+/// blue to yellow); the end classes hold the rest, so that a start-up strip at ten times the
+/// rate does not squeeze the field into one colour.
 std::vector<RateClass> rate_classes(const AsApplied& map);
 /// The class of `rate_lha` (the first or last beyond them).
 std::size_t class_of(const std::vector<RateClass>& classes, double rate_lha);

@@ -132,8 +132,18 @@ std::string legend_svg(const std::vector<RateClass>& classes) {
         const double y = row * static_cast<double>(i) + 2;
         put(out,
             "<rect x=\"2\" y=\"%.0f\" width=\"30\" height=\"16\" fill=\"%s\" stroke=\"#333\" "
-            "stroke-width=\"0.5\"/><text x=\"40\" y=\"%.0f\">%g &#8211; %g L/ha</text>\n",
-            y, c.colour.c_str(), y + 13, c.from_lha, c.to_lha);
+            "stroke-width=\"0.5\"/>",
+            y, c.colour.c_str());
+        if (c.open_above && c.open_below)
+            put(out, "<text x=\"40\" y=\"%.0f\">%g &#8211; %g L/ha and beyond</text>\n", y + 13,
+                c.from_lha, c.to_lha);
+        else if (c.open_above)  // the rates beyond the classes are in the end ones
+            put(out, "<text x=\"40\" y=\"%.0f\">%g L/ha and more</text>\n", y + 13, c.from_lha);
+        else if (c.open_below)
+            put(out, "<text x=\"40\" y=\"%.0f\">below %g L/ha</text>\n", y + 13, c.to_lha);
+        else
+            put(out, "<text x=\"40\" y=\"%.0f\">%g &#8211; %g L/ha</text>\n", y + 13, c.from_lha,
+                c.to_lha);
     }
     out += "</svg>\n";
     return out;
