@@ -12,7 +12,6 @@ namespace sprayd::record {
 
 namespace {
 constexpr double kRateStep = 0.02;  // a new strip where the rate moves this much
-constexpr double kMinMove_m = 0.05;
 
 struct Open {
     AppliedStrip strip;
@@ -94,12 +93,7 @@ AsApplied as_applied(const JobData& job, double max_strip_s) {
             continue;
         }
         const Xy at = out.projection.to_local({*p.lat_deg, *p.lon_deg});
-        if (p.track_deg) {
-            heading = *p.track_deg;
-        } else if (last && std::hypot(at.x_m - last->at.x_m, at.y_m - last->at.y_m) > kMinMove_m) {
-            heading =
-                std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 / std::numbers::pi;
-        }
+        heading = heading_at(at, p.track_deg, last, heading);
         const Pose pose{at, heading};
         if (last) {
             const auto& a = ps[i - 1];  // the strip to here has the last position's sections

@@ -11,6 +11,7 @@
 #include <clipper.hpp>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <utility>
 
 namespace sprayd::record {
@@ -102,6 +103,15 @@ double ring_area_m2(const Ring& r) {
         twice += a.x_m * b.y_m - b.x_m * a.y_m;
     }
     return std::abs(0.5 * twice);
+}
+
+double heading_at(const Xy& at, const std::optional<double>& track_deg,
+                  const std::optional<Pose>& last, double heading_deg) {
+    constexpr double kMinMove_m = 0.05;
+    if (track_deg) return *track_deg;
+    if (last && std::hypot(at.x_m - last->at.x_m, at.y_m - last->at.y_m) > kMinMove_m)
+        return std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 / std::numbers::pi;
+    return heading_deg;
 }
 
 std::vector<Ring> sweep(const BoomGeometry& g, const Pose& a, const Pose& b, double from_m,

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "record/boom_geometry.hpp"
@@ -18,6 +19,11 @@ struct Pose {
     Xy at;                     // the antenna
     double heading_deg = 0.0;  // clockwise from north
 };
+
+/// The heading at `at`: the receiver's track where it gives one, else the direction of the move
+/// from `last`; a move under 5 cm keeps `heading_deg` (a heading from it would be noise).
+double heading_at(const Xy& at, const std::optional<double>& track_deg,
+                  const std::optional<Pose>& last, double heading_deg);
 
 /// A simple polygon's corners in order (not repeated at the end), either orientation.
 using Ring = std::vector<Xy>;

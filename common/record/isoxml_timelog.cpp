@@ -12,7 +12,6 @@
 namespace sprayd::record::isoxml {
 
 namespace {
-constexpr double kMinMove_m = 0.05;  // as the as-applied map: a heading from smaller moves is noise
 
 // The header's values, in the order of their index in each record: the condensed work states
 // of sections 17-32 (DDI 162) after the others, where the boom has them.
@@ -55,12 +54,7 @@ std::vector<Running> running_totals(const JobData& job, const LocalProjection& p
             continue;
         }
         const Xy at = plane.to_local({*p.lat_deg, *p.lon_deg});
-        if (p.track_deg) {
-            heading = *p.track_deg;
-        } else if (last && std::hypot(at.x_m - last->at.x_m, at.y_m - last->at.y_m) > kMinMove_m) {
-            heading =
-                std::atan2(at.x_m - last->at.x_m, at.y_m - last->at.y_m) * 180.0 / std::numbers::pi;
-        }
+        heading = heading_at(at, p.track_deg, last, heading);
         const Pose pose{at, heading};
         if (last) {
             const auto& a = job.positions[i - 1];
