@@ -32,6 +32,17 @@ inline std::string make_temp_dir() {
     return tmpl;
 }
 
+// Polls `ok` every 10 ms until it holds (true) or `limit` has passed (false).
+template <class F>
+bool wait_for(F&& ok, std::chrono::milliseconds limit) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!ok()) {
+        if (std::chrono::steady_clock::now() - t0 > limit) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return true;
+}
+
 inline int run_command(const std::vector<std::string>& argv, std::string* out = nullptr,
                        std::string* err = nullptr, const std::string& dir = "/tmp") {
     const std::string o = dir + "/cmd.out", e = dir + "/cmd.err";

@@ -21,6 +21,7 @@ using namespace sprayd::daemon;
 using namespace std::chrono_literals;
 using nlohmann::json;
 using sprayd::test::GpsFake;
+using sprayd::test::wait_for;
 
 namespace {
 // 50 deg 50' N, 4 deg 40' E, as nmea_log writes them.
@@ -32,15 +33,6 @@ std::string position_log(int fixes, int lost) {
     return sprayd::test::nmea_log(10.0, fixes, lost, true);
 }
 
-template <class F>
-bool wait_for(F&& ok, std::chrono::milliseconds limit) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!ok()) {
-        if (std::chrono::steady_clock::now() - t0 > limit) return false;
-        std::this_thread::sleep_for(20ms);
-    }
-    return true;
-}
 }  // namespace
 
 TEST(GpsdPosition, FixModeHdopAndSatellitesOnlyWithAFix) {

@@ -30,6 +30,7 @@ using namespace sprayd;
 using namespace sprayd::daemon;
 using namespace std::chrono_literals;
 using sprayd::test::GpsFake;
+using sprayd::test::wait_for;
 using sprayd::test::nmea_log;
 using nlohmann::json;
 namespace j = sprayd::can::j1939;
@@ -47,15 +48,6 @@ can_frame mss(double kmh) {
     return j::encode_speed_distance(m);
 }
 
-template <class F>
-bool wait_for(F&& ok, std::chrono::milliseconds limit) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!ok()) {
-        if (std::chrono::steady_clock::now() - t0 > limit) return false;
-        std::this_thread::sleep_for(10ms);
-    }
-    return true;
-}
 
 }  // namespace
 

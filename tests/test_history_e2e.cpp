@@ -22,6 +22,7 @@
 using namespace std::chrono_literals;
 using nlohmann::json;
 using sprayd::test::DaemonProcess;
+using sprayd::test::wait_for;
 using sprayd::tui::Client;
 namespace h = sprayd::history;
 namespace fs = std::filesystem;
@@ -56,15 +57,6 @@ bool has_alarm(const json& st, const std::string& code) {
     return false;
 }
 
-template <class F>
-bool wait_for(F&& ok, std::chrono::milliseconds limit) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!ok()) {
-        if (std::chrono::steady_clock::now() - t0 > limit) return false;
-        std::this_thread::sleep_for(20ms);
-    }
-    return true;
-}
 
 // Regulating at 3 bar in pressure mode with every section open.
 void regulate_at_3_bar(Client& c) {

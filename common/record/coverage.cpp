@@ -2,7 +2,9 @@
 
 // Boost 1.74's rescaling policy leaves a member GCC cannot prove set once inlined here.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // clang has no such warning (and warns of an unknown one)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <boost/geometry.hpp>
 #include <boost/geometry/geometries/multi_point.hpp>
 #include <boost/geometry/geometries/point_xy.hpp>
