@@ -33,6 +33,8 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
     t.number("beyond_seen_ratio", p.beyond_seen_ratio, 1.0, 10.0);
+    t.number("ripple_margin", p.ripple_margin, 0.0, 10.0);
+    t.number("ripple_forget_s", p.ripple_forget_s, 0.1, 1000.0, "s");
     t.number("u_max_v", p.u_max_v, 1.0, 48.0, "V");
     t.number("setpoint_lead", p.setpoint_lead, 0.0, 2.0);
     t.number("ramp_max_bar_s", p.ramp_max_bar_s, 0.0, 100.0, "bar/s");
@@ -77,6 +79,8 @@ constexpr double kStopVar = 4.0;
 constexpr double kStallFloorPa = 0.3e5;
 // A set-point moving slower than this (0.05 bar/s) is at rest: the faster bias of a ramp ends.
 constexpr double kRampMinPaS = 5.0e3;
+// The ripple above its mean is counted up to this share of the mean.
+constexpr double kRippleRelMax = 0.5;
 // The map (20) of any nozzles the population fits is within this of the design's: a bias
 // beyond it is not the map's error.
 constexpr double kBiasMaxDeg = 20.0;  // below this the map (20) is too flat to see a stall
@@ -364,7 +368,8 @@ double SpraydController::update(const ControlInput& in) {
             const bool unmeasured = side_[0].moves == 0;
             if (s == 0 && (unmeasured || in.setpoint_pa > 1.05 * seen_max_pa_)) {
                 const double ratio = unmeasured ? caution_ratio_ : p_.beyond_seen_ratio;
-                const double x_lim = model::angle_of_pressure(map, p_.first_move_limit_bar * 1e5);
+                const double x_lim = model::angle_of_pressure(
+                    map, p_.first_move_limit_bar * 1e5 / (1.0 + p_.ripple_margin * ripple_rel_));
                 const double room = (x_lim - x_now) / ratio;
                 if (x_now + ratio * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
@@ -493,6 +498,7 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
                                  ? std::max(p_.in_flight_deg, p_.in_flight_share * std::abs(travel))
                                  : p_.in_flight_deg;
     ob.settled = std::abs(xhat_ - ob.x_seen) < in_flight;
+    track_ripple(in.pressure_pa, map, ob, dt);
     // Following a moving set-point the motion never ends, and a prediction of many small drives
     // near the breakaway drifts from the valve: the in-flight rate is higher there.
     const bool ramp = move_pending_ && move_followed_ && std::abs(sp_rate_pa_s_) > kRampMinPaS &&
@@ -502,6 +508,20 @@ SpraydController::Observation SpraydController::observe(const ControlInput& in,
     ob.innovation = ob.x_meas - (ob.x_seen + bias_);
     bias_ = std::clamp(bias_ + std::min(1.0, dt * rate) * ob.innovation, -kBiasMaxDeg, kBiasMaxDeg);
     return ob;
+}
+
+void SpraydController::track_ripple(double pressure_pa, const model::ReducedParams& map,
+                                    const Observation& ob, double dt) {
+    // How far the boom's pressure rises above its ripple mean, as a share of the mean, where
+    // the valve is at rest and the boom reads: the pump's ripple and the noise, which the
+    // supervisor's overpressure limit sees and the mean does not. The largest excursion, forgotten
+    // over ripple_forget_s.
+    ripple_rel_ -= std::min(1.0, dt / p_.ripple_forget_s) * ripple_rel_;
+    if (!ob.settled || move_pending_) return;
+    const double sq = std::max(0.0, model::sqrt_pressure_of_angle(map, ob.x_meas));
+    const double mean_pa = sq * sq;
+    if (mean_pa < kStallFloorPa) return;
+    ripple_rel_ = std::clamp((pressure_pa - mean_pa) / mean_pa, ripple_rel_, kRippleRelMax);
 }
 
 double SpraydController::led_setpoint_pa(double setpoint_pa, double dt) {

@@ -63,7 +63,10 @@ struct SpraydParams {
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
-    double beyond_seen_ratio = 1.5;     // a move up past the highest pressure seen, likewise
+    double beyond_seen_ratio = 1.2;     // a move up past the highest pressure seen, likewise
+    double ripple_margin = 1.0;         // share of the boom's measured rise above its ripple mean
+                                        // kept under first_move_limit_bar as well (0: the mean)
+    double ripple_forget_s = 10.0;      // that rise is forgotten over this time
     double u_max_v = 14.0;
     double setpoint_lead = 1.0;    // share of the mount's delay plus the lag that the target leads
                                    // a moving set-point by (0: off)
@@ -117,6 +120,8 @@ class SpraydController final : public Controller {
     /// The ripple period in use, s.
     double window_s() const { return static_cast<double>(window_) * dt_s_; }
     double band_scale() const { return band_scale_; }
+    /// How far the boom has risen above its ripple mean at rest, as a share of the mean.
+    double ripple_share() const { return ripple_rel_; }
     /// The hydraulic lag in use, s.
     double lag_s() const { return lag_s_; }
     /// The mount's delay in use for moves closing (0) and opening (1), s.
@@ -143,6 +148,8 @@ class SpraydController final : public Controller {
     void begin_move(int nozzles_open);
     void advance(double u, double dt, bool at_stops = false);
     double led_setpoint_pa(double setpoint_pa, double dt);
+    void track_ripple(double pressure_pa, const model::ReducedParams& map, const Observation& ob,
+                      double dt);
     void learn_move();
     void arm_onset(int side, double travel_deg);
     void set_lag(double lag_s);
@@ -198,6 +205,7 @@ class SpraydController final : public Controller {
     bool move_followed_ = false;           // the target moved during the move (a ramp)
     double move_peak_pa_ = 0.0;            // the highest boom pressure during the move
     double seen_max_pa_ = 0.0;             // the highest boom pressure seen since start-up
+    double ripple_rel_ = 0.0;              // the boom's largest rise above its mean at rest, share
     double x_floor_ = 0.0;                 // the angle of kStallFloorPa on the live map
     // The stall watch of the current drive.
     double stall_meas_from_ = 0.0;
