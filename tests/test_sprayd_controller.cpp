@@ -72,14 +72,14 @@ TEST(SpraydController, FirstMoveUpToNearTheLimitIsCautious) {
     // 1 -> 5 bar on a valve it has not met: a valve three times faster than the model would pass
     // the overpressure limit on a blind move, so the first move goes part of the way and
     // measures the valve; the next one, past any pressure seen yet, is aimed as if the valve
-    // were 1.5x faster than learnt, and the third lands. Learnt, and 5 bar seen, the same step
-    // is then as fast as any.
+    // were 1.2x faster than learnt, which on this valve still lands (with 1.5x it took a third
+    // move). Learnt, and 5 bar seen, the same step is then as fast as any.
     control::SpraydController c{control::SpraydParams{}};
     const Result first = step(c, 1.0, 5.0);
     EXPECT_GT(first.settle_s, 0.8);
     EXPECT_LT(first.settle_s, 2.5);
     EXPECT_NEAR(first.error_pct, 0.0, 0.6);
-    EXPECT_EQ(c.side(0).moves, 3);
+    EXPECT_EQ(c.side(0).moves, 2);
     const Result again = step(c, 1.0, 5.0);
     EXPECT_LT(again.settle_s, 0.8);
     EXPECT_NEAR(again.error_pct, 0.0, 0.6);
