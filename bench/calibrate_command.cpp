@@ -117,6 +117,15 @@ int run_calibrate_bench(const CalibrateBenchOptions& o) {
                                  {"nozzle_flow", pp.nozzle_flow_scale}, {"noise", pp.noise_scale}}},
                     {"state", calibrate::run_state_name(run.state)},
                     {"reason", calibrate::abort_text(run.reason)}};
+        // The angle reference's approach: how many drives, and the highest pressure it reached.
+        int approach_drives = 0;
+        double approach_peak_bar = 0.0;
+        for (const auto& d : run.drives)
+            if (d.move.phase == calibrate::Phase::approach) {
+                ++approach_drives;
+                approach_peak_bar = std::max(approach_peak_bar, d.extreme_bar);
+            }
+        row["approach"] = {{"drives", approach_drives}, {"peak_bar", approach_peak_bar}};
         std::string line = "| " + std::to_string(i) + " | " +
                            std::string(calibrate::run_state_name(run.state)) + " |";
         bool all = run.state == calibrate::RunState::done;

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "config/toml_reader.hpp"
+#include "control/registry.hpp"
 #include "history/schema.hpp"
 #include "log.hpp"
 #include "protocol/protocol.hpp"
@@ -39,10 +40,17 @@ json stored_json(const calibrate::Stored& s) {
     return {{"when", s.when}, {"by", s.by}, {"values", calibrate::to_json(s.result)}};
 }
 
-void set_all_designs(DaemonConfig& cfg, const model::ReducedParams& d) {
-    auto& c = cfg.model.controllers;
+void set_all_designs(control::ControllerSettings& c, const model::ReducedParams& d) {
     c.paper_smc.design = c.paper_smc_tuned.design = c.pid.design = c.valvecal.design =
         c.sprayd.design = d;
+}
+
+json design_json(const model::ReducedParams& d) {
+    return {{"km_deg_per_vs", d.km_deg_per_vs}, {"c0_v", d.c0_v},
+            {"c1_v", d.c1_v},                   {"alpha", d.alpha},
+            {"beta", d.beta},                   {"gamma_deg", d.gamma_deg},
+            {"delay_closing_s", d.delay_closing_s},
+            {"delay_opening_s", d.delay_opening_s}};
 }
 
 }  // namespace
@@ -60,9 +68,10 @@ std::string apply_stored_calibration(DaemonConfig& cfg) {
     if (!std::filesystem::exists(path, ec)) return "";
     try {
         const calibrate::Stored s = calibrate::load_stored(path);
-        const model::ReducedParams d =
-            calibrate::design_from(s.result, cfg.model.controllers.paper_smc.design);
-        set_all_designs(cfg, d);
+        const model::ReducedParams configured = cfg.model.controllers.paper_smc.design;
+        const model::ReducedParams d = calibrate::design_from(s.result, configured);
+        cfg.design_configured = configured;
+        set_all_designs(cfg.model.controllers, d);
         return "calibration of " + s.when + " by " + s.by + " (" + path +
                ") used over [design]: K_m " + config::format_number(d.km_deg_per_vs) +
                " deg/(V s), c0 " + config::format_number(d.c0_v) + " V, c1 " +
@@ -77,7 +86,12 @@ std::string apply_stored_calibration(DaemonConfig& cfg) {
 
 Calibration::Calibration(const DaemonConfig& cfg, RtLoop& rt, HistoryBridge& history,
                          Intent& intent)
-    : cfg_(cfg), rt_(rt), history_(history), intent_(intent), seq_(rt.calibration()) {
+    : cfg_(cfg),
+      rt_(rt),
+      history_(history),
+      intent_(intent),
+      seq_(rt.calibration()),
+      in_use_design_(cfg.model.controllers.paper_smc.design) {
     const std::string path = calibration_path(cfg);
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) return;
@@ -205,9 +219,10 @@ json Calibration::handle(const std::string& user, const json& req, const json& i
         note("confirmed", user, summary(s.result), t_s);
         log::info("calibration confirmed by " + user + ", stored in " + path + ": " +
                   summary(s.result));
+        apply_live(s.when, calibrate::design_from(s.result, configured_design()), user);
         return with_id({{"ok", true},
                         {"stored", path},
-                        {"takes_effect", "at the next start of sprayd"},
+                        {"takes_effect", in_use_text()},
                         {"calibration", stored_json(s)}},
                        id);
     }
@@ -226,10 +241,8 @@ json Calibration::handle(const std::string& user, const json& req, const json& i
         stored_.reset();
         stored_problem_.clear();
         if (had) note("forgotten", user, std::nullopt, t_s);
-        return with_id({{"ok", true},
-                        {"forgotten", had},
-                        {"takes_effect", "at the next start of sprayd: [design] again"}},
-                       id);
+        if (!in_use_when_.empty() || offer_) apply_live("", configured_design(), user);
+        return with_id({{"ok", true}, {"forgotten", had}, {"takes_effect", in_use_text()}}, id);
     }
     return protocol::error(id, Error::bad_value,
                            "action \"" + action + "\" is not one of " + actions);
@@ -243,6 +256,16 @@ void Calibration::abort_for(const std::string& request, const std::string& user,
 }
 
 void Calibration::poll(double t_s) {
+    rt_.free_retired_controllers();
+    if (offer_ && rt_.controllers_taken() == offer_->number) {
+        in_use_when_ = offer_->when;
+        in_use_design_ = offer_->design;
+        const std::string what =
+            in_use_when_.empty() ? "[design]" : "the calibration of " + in_use_when_;
+        note("applied", offer_->by, "the controllers run on " + what, t_s);
+        log::info("the controllers run on " + what + " from now");
+        offer_.reset();
+    }
     if (fitting_ && fitting_->wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
         pending_ = fitting_->get();
         fitting_.reset();
@@ -269,7 +292,7 @@ void Calibration::poll(double t_s) {
         intent_.mode = control::Mode::off;
         outcome_ = "fitting";
         const calibrate::Sequence* seq = seq_;
-        const model::ReducedParams design = cfg_.model.controllers.paper_smc.design;
+        const model::ReducedParams design = configured_design();
         // The fit takes tens of milliseconds: off the io thread. The record stays untouched
         // until the next start, which waits for it.
         fitting_ = std::async(std::launch::async,
@@ -297,13 +320,41 @@ json Calibration::status_json() const {
         j["stored"] = s;
     }
     if (!stored_problem_.empty()) j["stored_problem"] = stored_problem_;
-    const auto& d = cfg_.model.controllers.paper_smc.design;  // what the controllers run on
-    j["design"] = {{"km_deg_per_vs", d.km_deg_per_vs}, {"c0_v", d.c0_v},
-                   {"c1_v", d.c1_v},                   {"alpha", d.alpha},
-                   {"beta", d.beta},                   {"gamma_deg", d.gamma_deg},
-                   {"delay_closing_s", d.delay_closing_s},
-                   {"delay_opening_s", d.delay_opening_s}};
+    j["design"] = design_json(in_use_design_);  // what the controllers run on
+    j["design_in_use"] =
+        in_use_when_.empty() ? "[design]" : "calibration of " + in_use_when_;
+    if (offer_)
+        j["applying"] = {
+            {"design", offer_->when.empty() ? "[design]" : "calibration of " + offer_->when},
+            {"when", "the mode is off"}};
     return j;
+}
+
+model::ReducedParams Calibration::configured_design() const {
+    return cfg_.design_configured.value_or(cfg_.model.controllers.paper_smc.design);
+}
+
+std::string Calibration::in_use_text() const {
+    if (!offer_) return "now";
+    if (intent_.mode == control::Mode::off) return "now: the mode is off";
+    return "when the mode is next off (it is " + std::string(control::mode_name(intent_.mode)) +
+           "): the controller in charge is not changed under way";
+}
+
+void Calibration::apply_live(const std::string& when, const model::ReducedParams& design,
+                             const std::string& user) {
+    // The same controllers as at start-up (main.cpp), on the new design, with the operator's
+    // gains; built here, off the loop.
+    control::ControllerSettings settings = cfg_.model.controllers;
+    set_all_designs(settings, design);
+    std::vector<std::unique_ptr<control::Controller>> set;
+    for (auto n : control::controller_names())
+        set.push_back(control::make_controller(n, settings, cfg_.period_s));
+    for (auto& c : set)
+        c->set_gains({intent_.E, intent_.a, intent_.hhat_s});
+    const std::uint64_t number = rt_.offer_controllers(std::move(set));
+    offer_ = Offer{when, design, number, user};
+    intent_.ud = settings.paper_smc.u_d();  // (29) on the new design
 }
 
 }  // namespace sprayd::daemon

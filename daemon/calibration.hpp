@@ -47,6 +47,13 @@ class Calibration {
     void note(const std::string& what, const std::string& user, std::optional<std::string> text,
               double t_s);
 
+    // A confirmed (or forgotten) calibration applied while sprayd runs: the controllers are
+    // built on the new design here and taken over by the loop with the mode off.
+    void apply_live(const std::string& when, const model::ReducedParams& design,
+                    const std::string& user);
+    model::ReducedParams configured_design() const;
+    std::string in_use_text() const;
+
     const DaemonConfig& cfg_;
     RtLoop& rt_;
     HistoryBridge& history_;
@@ -60,7 +67,15 @@ class Calibration {
     std::string outcome_;  // how the last run ended
     std::optional<calibrate::Stored> stored_;
     std::string stored_problem_;
-    std::string in_use_when_;  // the stored calibration the controllers were built with
+    std::string in_use_when_;  // the stored calibration the controllers run on ("": [design])
+    model::ReducedParams in_use_design_;  // what they run on
+    struct Offer {
+        std::string when;  // "" for [design]
+        model::ReducedParams design;
+        std::uint64_t number = 0;  // the loop's number of the offer
+        std::string by;
+    };
+    std::optional<Offer> offer_;  // built, waiting for the mode to be off
 };
 
 }  // namespace sprayd::daemon

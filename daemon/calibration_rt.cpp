@@ -36,6 +36,7 @@ void RtLoop::calibration_command(const RtCommand& c) {
 }
 
 void RtLoop::calibration_cycle(const PlantReading& r) {
+    take_offered_controllers();
     if (!calibrating_) return;
     if (sup_.mode() != control::Mode::pressure)
         calib_->abort(calibrate::AbortReason::mode_change);
@@ -57,6 +58,39 @@ void RtLoop::end_calibration() {
     sup_.set_pressure_setpoint(saved_setpoint_bar_);
     sup_.set_controller(controllers_[active_].get());
     calibrating_ = false;
+}
+
+// A confirmed calibration while sprayd runs: the io thread builds the controllers on the new
+// design and offers them; the loop swaps them in (no allocation, no freeing: the vectors swap
+// their buffers) only with the mode off, where no controller drives the valve, so that the next
+// regulation starts on the new design from its bumpless start, as after a restart.
+std::uint64_t RtLoop::offer_controllers(std::vector<std::unique_ptr<control::Controller>> set) {
+    auto* s = new ControllerSet{std::move(set), ++sets_offered_};
+    delete offered_.exchange(s, std::memory_order_acq_rel);  // an offer the loop did not take
+    return s->number;
+}
+
+void RtLoop::free_retired_controllers() {
+    delete retired_.exchange(nullptr, std::memory_order_acq_rel);
+}
+
+void RtLoop::take_offered_controllers() {
+    if (offered_.load(std::memory_order_relaxed) == nullptr) return;
+    if (calibrating_ || sup_.mode() != control::Mode::off) return;
+    if (retired_.load(std::memory_order_acquire) != nullptr) return;  // not freed yet
+    ControllerSet* s = offered_.exchange(nullptr, std::memory_order_acq_rel);
+    if (s == nullptr) return;
+    if (s->all.size() != controllers_.size()) {  // not the running set's names: refuse it
+        retired_.store(s, std::memory_order_release);
+        return;
+    }
+    if (gains_told_)
+        for (auto& ctl : s->all)
+            ctl->set_gains(gains_);
+    std::swap(controllers_, s->all);
+    sup_.set_controller(controllers_[active_].get());
+    set_taken_.store(s->number, std::memory_order_release);
+    retired_.store(s, std::memory_order_release);  // the old set, for the io thread to free
 }
 
 }  // namespace sprayd::daemon

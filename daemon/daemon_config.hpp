@@ -74,6 +74,9 @@ struct DaemonConfig {
     double status_period_s = 1.0;        // STATUS= to systemd
     double slow_client_timeout_s = 5.0;  // a client that reads no telemetry this long is dropped
     calibrate::CalibrateParams calibrate;  // [calibrate]: the commissioning sequence's limits
+    // [design] as configured, where a stored calibration replaced it at start-up
+    // (daemon/calibration.cpp): what a calibration applied later builds on.
+    std::optional<model::ReducedParams> design_configured;
 };
 
 /// The bound E must stay below for the configured delay (and dead-zone uncertainty), and a

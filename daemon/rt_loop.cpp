@@ -98,6 +98,8 @@ RtLoop::RtLoop(const RtOptions& o, PlantIo& io, control::Supervisor& sup,
 
 RtLoop::~RtLoop() {
     stop();
+    delete offered_.exchange(nullptr);
+    delete retired_.exchange(nullptr);
 }
 
 std::string RtLoop::startup_warnings() const {
@@ -192,6 +194,8 @@ void RtLoop::apply(const RtCommand& c, double t_s) {
             // Every controller that takes the operator's gains gets them, active or not.
             for (auto& ctl : controllers_)
                 ctl->set_gains({c.a, c.b, c.c});
+            gains_ = {c.a, c.b, c.c};  // for a set of controllers taken over later
+            gains_told_ = true;
             break;
         case K::acknowledge:
             sup_.acknowledge();

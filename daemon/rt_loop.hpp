@@ -186,6 +186,19 @@ class RtLoop {
     void set_calibration(calibrate::Sequence* s) { calib_ = s; }
     calibrate::Sequence* calibration() const { return calib_; }
 
+    /// From the io thread: a new set of controllers (the names and order of the running one)
+    /// built on a new design, which the loop takes over in the first period the mode is off and
+    /// no calibration runs; an offer not yet taken is replaced (and freed here). The operator's
+    /// gains the loop was given go to the new set. Returns the offer's number (from 1).
+    /// daemon/calibration_rt.cpp.
+    std::uint64_t offer_controllers(std::vector<std::unique_ptr<control::Controller>> set);
+    /// The number of the last offered set the loop has taken over (0: none).
+    std::uint64_t controllers_taken() const {
+        return set_taken_.load(std::memory_order_acquire);
+    }
+    /// From the io thread: frees the set the loop gave back (never freed on the loop).
+    void free_retired_controllers();
+
   private:
     void run();
     void cycle(double t_s, double dt_s);
@@ -234,6 +247,18 @@ class RtLoop {
     bool calibrating_ = false;
     std::uint32_t saved_sections_ = 0;
     double saved_setpoint_bar_ = 0.0;
+
+    // A calibration applied while sprayd runs (daemon/calibration_rt.cpp).
+    struct ControllerSet {
+        std::vector<std::unique_ptr<control::Controller>> all;
+        std::uint64_t number = 0;
+    };
+    void take_offered_controllers();
+    std::atomic<ControllerSet*> offered_{nullptr}, retired_{nullptr};
+    std::atomic<std::uint64_t> set_taken_{0};
+    std::uint64_t sets_offered_ = 0;  // the io thread's
+    control::Gains gains_{};  // the last set_gains the loop applied
+    bool gains_told_ = false;
 };
 
 }  // namespace sprayd::daemon

@@ -2,6 +2,8 @@
 # calibrate against the real daemon (docs/CALIBRATE.md).
 sprayd_test(test_calibrate_fit)
 sprayd_test(test_calibrate_sequence)
+# A calibration applied while sprayd runs: the loop's side.
+sprayd_daemon_test(test_calibrate_live)
 # A calibration takes a minute of real time: its own timeout.
 add_executable(test_calibrate_e2e test_calibrate_e2e.cpp)
 target_link_libraries(test_calibrate_e2e PRIVATE sprayd_daemon sprayd_common GTest::gtest GTest::gtest_main sprayd_warnings)

@@ -1,5 +1,6 @@
 // sprayctl calibrate against the real sprayd on a simulated sprayer whose valve is not the
-// [design] one: the estimates, the confirmation, the restart that loads it; and the ways a
+// [design] one: the estimates, the confirmation (the controllers take it with the mode off, and
+// [design] again once forgotten), the restart that loads it; and the ways a
 // calibration is aborted (another write request, Ctrl-C).
 #include <gtest/gtest.h>
 
@@ -98,10 +99,50 @@ TEST(CalibrateE2E, SprayctlMeasuresAPerturbedValveAndTheRestartUsesIt) {
         EXPECT_TRUE(r.contains("e_max"));
         EXPECT_TRUE(r["suggested"].contains("E"));
         EXPECT_TRUE(std::filesystem::exists(dir + "/calibration.toml"));
-        const json st = status(d.socket());
+        // The mode is off after the run: the controllers take it at once.
+        json st;
+        for (int i = 0; i < 100; ++i) {
+            st = status(d.socket());
+            if (st["calibration"]["stored"].value("in_use", false)) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
         EXPECT_EQ(st["mode"], "off");
-        EXPECT_FALSE(st["calibration"]["stored"]["in_use"].get<bool>());
+        EXPECT_TRUE(st["calibration"]["stored"]["in_use"].get<bool>()) << st.dump();
+        EXPECT_EQ(st["calibration"]["design_in_use"],
+                  "calibration of " + st["calibration"]["stored"]["when"].get<std::string>());
+        EXPECT_NEAR(st["calibration"]["design"]["km_deg_per_vs"].get<double>(), 1.25 * 1.71,
+                    0.05 * 1.25 * 1.71);
         EXPECT_NE(d.log().find("calibration confirmed by"), std::string::npos) << d.log();
+        EXPECT_NE(d.log().find("the controllers run on the calibration of"), std::string::npos)
+            << d.log();
+        // Forgotten in pressure mode: [design] again, but only once the mode is off.
+        std::filesystem::copy_file(dir + "/calibration.toml", dir + "/kept.toml");
+        sprayd::test::Raw raw(d.socket());
+        raw.line();
+        ASSERT_TRUE(raw.reply("{\"class\":\"set_mode\",\"mode\":\"pressure\"}\n")
+                        .value("ok", false));
+        const json f = raw.reply("{\"class\":\"calibrate\",\"action\":\"forget\"}\n");
+        EXPECT_NE(f.value("takes_effect", "").find("when the mode is next off"),
+                  std::string::npos)
+            << f.dump();
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        st = status(d.socket());
+        EXPECT_EQ(st["mode"], "pressure");
+        EXPECT_EQ(st["calibration"]["applying"]["design"], "[design]") << st.dump();
+        EXPECT_NEAR(st["calibration"]["design"]["km_deg_per_vs"].get<double>(), 1.25 * 1.71,
+                    0.05 * 1.25 * 1.71);
+        ASSERT_TRUE(
+            raw.reply("{\"class\":\"set_mode\",\"mode\":\"off\"}\n").value("ok", false));
+        for (int i = 0; i < 100; ++i) {
+            st = status(d.socket());
+            if (st["calibration"].value("design_in_use", "") == "[design]") break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        EXPECT_EQ(st["calibration"]["design_in_use"], "[design]") << st.dump();
+        EXPECT_FALSE(st["calibration"].contains("applying"));
+        EXPECT_DOUBLE_EQ(st["calibration"]["design"]["km_deg_per_vs"].get<double>(), 1.71);
+        // Stored again, for the restart below.
+        std::filesystem::copy_file(dir + "/kept.toml", dir + "/calibration.toml");
     }
     {
         DaemonProcess d(config, {}, {}, db);

@@ -210,6 +210,20 @@ TEST(CalibrateSequence, FastStickyValvesKeepWithinTheLimits) {
             EXPECT_LE(d.extreme_bar, p.max_bar) << "a closing probe of " << d.move.voltage_v << " V";
         }
     EXPECT_EQ(probes, p.probes);
+    // It then left them in the angle reference's approach: closing from the open stop at
+    // c1 + 0.3 V, 5 V above c0, the pressure came some 7 degrees late, above 5.3 bar. The
+    // approach is now pulsed at voltage_max_v, as slow on average as the range's slope asks.
+    EXPECT_EQ(run.state, calibrate::RunState::done)
+        << calibrate::abort_text(run.reason) << " in " << calibrate::phase_name(run.phase);
+    int approach = 0;
+    for (const auto& d : run.drives)
+        if (d.move.phase == calibrate::Phase::approach) {
+            ++approach;
+            EXPECT_LE(d.extreme_bar, 0.5 * (p.min_bar + p.max_bar)) << "the approach's peak";
+            EXPECT_DOUBLE_EQ(d.move.voltage_v, p.voltage_max_v);
+        }
+    EXPECT_GT(approach, 10);
+    EXPECT_TRUE(run.result.angle_reference);
 }
 
 // The evaluation model's mean pressure held at (20)'s angle for `bar`, relative to `bar`.

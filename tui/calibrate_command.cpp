@@ -87,7 +87,7 @@ json calibrate(Client& c, const std::string& action, json extra = json::object()
 
 bool ask_keep() {
     if (!::isatty(0)) return false;
-    std::printf("Keep this calibration (sprayd uses it from its next start)? [y/N] ");
+    std::printf("Keep this calibration (the controllers take it with the mode off)? [y/N] ");
     std::fflush(stdout);
     std::string line;
     if (!std::getline(std::cin, line)) return false;
@@ -135,7 +135,7 @@ void add_calibrate_command(CLI::App& app, CalibrateOptions& opt) {
     c->add_flag("--dry-run", opt.dry_run, "Check that it can start and show the plan; move nothing");
     c->add_flag("--yes", opt.yes, "Keep the result without asking");
     c->add_flag("--show", opt.show, "Show the stored calibration (and a result waiting)");
-    c->add_flag("--forget", opt.forget, "Remove the stored calibration ([design] from the next start)");
+    c->add_flag("--forget", opt.forget, "Remove the stored calibration (the controllers take [design] with the mode off)");
     c->add_flag("--discard", opt.discard, "Drop a result waiting for confirmation");
     c->fallthrough();
 }
@@ -156,7 +156,7 @@ int run_calibrate(const CalibrateOptions& opt, const std::string& socket, bool a
                 std::printf("stored calibration of %s by %s%s\n", s.value("when", "").c_str(),
                             s.value("by", "").c_str(),
                             s.value("in_use", false) ? " (in use)"
-                                                     : " (in use from the next start)");
+                                                     : " (in use once the mode is off)");
                 print_result(s.value("values", json::object()), design);
             } else {
                 std::printf("no stored calibration: the controllers use [design]\n");
@@ -209,8 +209,8 @@ int run_calibrate(const CalibrateOptions& opt, const std::string& socket, bool a
             out["confirmed"] = true;
             out["stored"] = r.value("stored", "");
             if (!as_json)
-                std::printf("stored in %s; sprayd uses it from its next start\n",
-                            r.value("stored", "").c_str());
+                std::printf("stored in %s; the controllers take it %s\n",
+                            r.value("stored", "").c_str(), r.value("takes_effect", "").c_str());
         } else if (!as_json) {
             std::printf("not kept: the result waits (sprayctl calibrate --show); a new run or "
                         "--discard drops it\n");

@@ -170,6 +170,8 @@ Steady steady_points(const Record& rec, const std::vector<MoveFit>& fits,
         if (k == stop) continue;
         if (m.kind == MoveKind::approach) {
             if (!out.reference) break;
+            // A pulsed approach: the steady point after its last pulse.
+            if (k + 1 < moves.size() && moves[k + 1].kind == MoveKind::approach) continue;
             const std::size_t next = k + 1 < moves.size() ? moves[k + 1].start : rec.samples;
             const Estimate e = level_after(s, m.end, next, W);
             if (e.ok()) out.points.push_back({e.value, e.sd, 1, k + 1});

@@ -16,6 +16,8 @@ constexpr int kSettleMaxWaits = 10;   // ... a quarter of the threshold over thi
 constexpr double kProbeMoveBar = 0.25;  // the most a coarse breakaway probe should move
 constexpr double kRoomShare = 0.5;      // a drive may take at most this share of the room left
 constexpr double kShortestProbeS = 0.005;
+constexpr double kApproachPeriodS = 0.15;  // a pulsed approach: a pulse at least every ...
+constexpr double kApproachPulseS = 0.04;   // ... of at least this (the pulses' own lags)
 int side(int dir) {
     return dir > 0 ? 0 : 1;
 }
@@ -366,6 +368,7 @@ void Sequence::enter(Phase ph, std::size_t i) {
     hi_v_ = p_.voltage_max_v;
     low_seen_ = false;
     going_ = 1;
+    approach_pulsed_ = approach_ended_ = false;
 }
 
 bool Sequence::settle_first(std::size_t i) {
@@ -587,22 +590,45 @@ bool Sequence::plan_stop(std::size_t i) {
 }
 
 bool Sequence::plan_approach(std::size_t i) {
-    if (count_++ > 0) return false;
-    // Slow enough that the pressure, seen one delay late, cannot overshoot far: with the slope of
-    // sqrt(p) per volt-second measured in the range, the run past the onset is bounded.
-    const double c0 = c0_guess(1);
-    const Rate& r = rate_[0];
-    const double a = r.last_u > c0 + 0.05 ? r.last_y / (r.last_u - c0) : 0.0;
-    double u = p_.voltage_max_v;
-    if (a > 0.0) {
-        const double reach_s = 0.45 + static_cast<double>(rec_.window) * dt_s_;
-        const double budget_bar = std::max(0.5, 0.5 * (p_.min_bar + p_.max_bar) - kStopLowBar);
-        u = c0 + budget_bar / (a * std::sqrt(0.5 * (p_.min_bar + p_.max_bar)) * reach_s);
+    if (count_ == 0) {
+        // Slow enough that the pressure, seen one delay late, cannot overshoot far: with the
+        // slope of sqrt(p) per volt-second measured in the range, the run past the onset is
+        // bounded.
+        const double c0 = c0_guess(1);
+        const Rate& r = rate_[0];
+        const double a = r.last_u > c0 + 0.05 ? r.last_y / (r.last_u - c0) : 0.0;
+        double u = p_.voltage_max_v;
+        if (a > 0.0) {
+            const double reach_s = 0.45 + static_cast<double>(rec_.window) * dt_s_;
+            const double budget_bar = std::max(0.5, 0.5 * (p_.min_bar + p_.max_bar) - kStopLowBar);
+            u = c0 + budget_bar / (a * std::sqrt(0.5 * (p_.min_bar + p_.max_bar)) * reach_s);
+        }
+        approach_pulsed_ = u < c1_v_[0] + 0.3;
+        if (!approach_pulsed_) {
+            ++count_;
+            begin(std::min(u, p_.voltage_max_v), 1, 0, MoveKind::approach);
+            open_ended_ = true;
+            return true;
+        }
+        // A sticky valve does not run that slowly: it starts only at c1, well above c0. Pulses
+        // at voltage_max_v instead, as far apart that their mean run is that of u, each short
+        // against the delay: the run past the onset is bounded the same way, and every pulse
+        // runs far above c0, so that its travel is told by c0 as well as the map's pulses are.
+        const double duty = std::clamp((u - c0) / (p_.voltage_max_v - c0), 0.02, 1.0);
+        approach_on_s_ = std::max(kApproachPulseS, duty * kApproachPeriodS);
+        approach_off_s_ = approach_on_s_ * (1.0 / duty - 1.0);
     }
-    u = std::clamp(u, c1_v_[0] + 0.3, p_.voltage_max_v);
-    begin(u, 1, 0, MoveKind::approach);
-    open_ended_ = true;
-    (void)i;
+    if (!approach_pulsed_) return count_++ > 0 ? false : true;
+    if (approach_ended_) return false;
+    if (count_ > 0 && mean_bar(i) > stop_level_bar_ + kStopLowBar) {
+        // The pressure came: hold for the steady point.
+        approach_ended_ = true;
+        begin(0.0, 0, samples_for(p_.pulse_hold_s), MoveKind::approach);
+        return true;
+    }
+    ++count_;
+    begin(p_.voltage_max_v, samples_for(approach_on_s_), samples_for(approach_off_s_),
+          MoveKind::approach);
     return true;
 }
 

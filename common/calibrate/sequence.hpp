@@ -179,6 +179,9 @@ class Sequence final : public control::Controller {
     std::size_t low_since_ = 0;  // open stop: when the pressure went
     bool low_seen_ = false;
     double stop_level_bar_ = 0.0;
+    bool approach_pulsed_ = false;  // approach: pulses at voltage_max_v (a sticky valve)
+    bool approach_ended_ = false;
+    double approach_on_s_ = 0.0, approach_off_s_ = 0.0;
 
     // What the run has learnt so far, to size its next moves.
     double c1_v_[2] = {0.0, 0.0};  // [closing, opening]

@@ -142,7 +142,7 @@ void idle(Area& a, const json& cal, const CalibrateUi& c) {
         const json& s = cal["stored"];
         results(a, s.value("values", json::object()), design,
                 format("stored %s by %s%s", str(s, "when").c_str(), str(s, "by").c_str(),
-                       s.value("in_use", false) ? ", in use" : ", used from the next start"));
+                       s.value("in_use", false) ? ", in use" : ", in use once the mode is off"));
     } else {
         a.line("no calibration is stored: the controllers run on [design]", Role::dim);
     }
