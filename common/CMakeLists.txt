@@ -23,6 +23,7 @@ add_library(sprayd_common STATIC
   calibrate/sim_run.cpp
   calibrate/result_io.cpp
   control/supervisor.cpp
+  control/boom_switch.cpp
   rate/rate.cpp
   protocol/protocol.cpp
   can/plant_frames.cpp

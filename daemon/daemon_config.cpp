@@ -160,6 +160,14 @@ void read_safety(config::TableReader& root, DaemonConfig& c) {
     t.number("off_target_pct", s.off_target_pct, 1.0, 100.0, "%");
     t.number("off_target_s", s.off_target_s, 0.0, 600.0, "s");
     t.number("debounce_s", s.debounce_s, 0.0, 0.04, "s (alarms must come within 50 ms)");
+    t.number("switch_limit_bar", s.switch_limit_bar, 0.0, 20.0, "bar (0 = off)");
+    t.number("switch_max_wait_s", s.switch_max_wait_s, 0.0, 5.0, "s");
+    t.number("pump_flow_lpm", s.pump_flow_lpm, 1.0, 5000.0, "L/min");
+    if (s.switch_limit_bar > s.overpressure_bar)
+        t.problem("switch_limit_bar", "is " + config::format_number(s.switch_limit_bar) +
+                                          "; must be at most overpressure_bar (" +
+                                          config::format_number(s.overpressure_bar) +
+                                          "), or 0 to switch the sections at once");
     if (s.signal_timeout_s + s.debounce_s > 0.04)
         t.problem("signal_timeout_s", "plus debounce_s is " +
                                           config::format_number(s.signal_timeout_s + s.debounce_s) +
@@ -170,6 +178,13 @@ void read_safety(config::TableReader& root, DaemonConfig& c) {
                                                 config::format_number(s.overpressure_clear_bar) +
                                                 "; must be below overpressure_bar (" +
                                                 config::format_number(s.overpressure_bar) + ")");
+    const double pump_lpm = c.model.plant.pump.mean_flow_lpm;
+    if (c.backend == "sim" && s.pump_flow_lpm > pump_lpm * (1.0 + 1e-9))
+        t.problem("pump_flow_lpm", "is " + config::format_number(s.pump_flow_lpm) +
+                                       "; must be at most the simulated pump's flow ([plant.pump] "
+                                       "mean_flow_lpm = " +
+                                       config::format_number(pump_lpm) +
+                                       "): a higher figure predicts the closed boom too low");
     const double relief = c.model.plant.check_valve.crack_bar;
     if (c.backend == "sim" && s.overpressure_bar >= relief)
         t.problem("overpressure_bar", "is " + config::format_number(s.overpressure_bar) +

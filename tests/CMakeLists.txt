@@ -157,6 +157,10 @@ sprayd_daemon_test(test_field_alarms_e2e SERIAL)
 target_link_libraries(test_field_alarms_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_field_alarms_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_field_alarms_e2e sprayd sprayctl)
+# End to end: the boom switched off from a high pressure closes without overpressure.
+sprayd_daemon_test(test_boom_switch_e2e SERIAL)
+target_compile_definitions(test_boom_switch_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_boom_switch_e2e sprayd)
 # Every program answers --version, and a usage error exits 2 (not CLI11's own 105-109).
 foreach(prog sprayd sprayctl spraytop spraybench)
   add_test(NAME cli.${prog}_version COMMAND $<TARGET_FILE:${prog}> --version)

@@ -40,6 +40,8 @@ set_tests_properties(cli.sim_bad_pulse PROPERTIES PASS_REGULAR_EXPRESSION "V:MS"
 
 # The ways sprayd's controller once failed, through the supervisor as the daemon runs it.
 sprayd_test(test_sprayd_regressions)
+# Sections closing at a high pressure on plants of the population: under the limit.
+sprayd_test(test_boom_switch)
 sprayd_test(test_sprayd_timing)
 sprayd_test(test_ripple_period)
 # The daemon in rate mode on a valve that is not the design's.

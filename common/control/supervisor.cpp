@@ -88,7 +88,12 @@ std::string_view alarm_message(Alarm a) {
 
 Supervisor::Supervisor(const SafetyParams& s, const RegulationParams& r,
                        const rate::NozzleRating& n)
-    : safe_(s), reg_(r), nozzle_(n) {}
+    : safe_(s),
+      reg_(r),
+      nozzle_(n),
+      boom_(BoomSwitchParams{s.switch_limit_bar, s.switch_max_wait_s, s.pump_flow_lpm,
+                             design_open_speed(s.open_voltage_v)},
+            n) {}
 
 void Supervisor::set_mode(Mode m) {
     mode_ = m;
@@ -241,16 +246,26 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
         raise(Alarm::too_slow, false, t);
     }
 
+    // The section valves: a closure that would pass the switching limit waits while the valve
+    // opens (boom_switch.hpp); what they do this period is the boom the controller is told of.
+    const BoomSwitch::Decision sw =
+        boom_.step(t, bar, signal && in.plant_ok, out.sections, in.nozzles_for_sections,
+                   want_regulation ? out.setpoint_pa * 1e-5 : 0.0);
+    out.sections = sw.sections;
+    out.switch_waiting = sw.waiting;
+
     double u = 0.0;
     ControlInput ci;
     ci.t_s = t;
     ci.dt_s = in.dt_s;
     ci.pressure_pa = in.pressure_pa;
     ci.setpoint_pa = out.setpoint_pa;
-    ci.nozzles_open = out.sections != 0 ? in.nozzles_for_sections : 0;  // the boom as it is
+    ci.nozzles_open = sw.nozzles;  // the boom as it is
     ci.nozzles_total = in.nozzles_total;
     if (alarm(Alarm::overpressure)) {
         u = -safe_.open_voltage_v;  // drive open
+    } else if (sw.waiting) {
+        u = sw.open_valve ? -safe_.open_voltage_v : 0.0;  // open before the sections close
     } else if (!signal || !in.plant_ok) {
         u = 0.0;  // regulation stops, the valve holds
     } else if (want_regulation && controller_ != nullptr) {
@@ -281,13 +296,13 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     out.voltage_v = u;
 
     // What goes on the ground: from the measured pressure, the open nozzles and the speed.
-    if (out.sections != 0 && in.nozzles_for_sections > 0 && signal) {
+    if (sw.nozzles > 0 && signal) {
         const double p_bar = std::max(0.0, in.pressure_pa * 1e-5);
         const double q_lpm =
             nozzle_.flow_lpm * std::pow(p_bar / nozzle_.pressure_bar, nozzle_.exponent);
-        volume_l_ += in.nozzles_for_sections * q_lpm * in.dt_s / 60.0;
+        volume_l_ += sw.nozzles * q_lpm * in.dt_s / 60.0;
         if (in.speed_valid && in.speed_kmh > 0.0) {
-            area_m2_ += in.speed_kmh / 3.6 * in.nozzles_for_sections * nozzle_.spacing_m * in.dt_s;
+            area_m2_ += in.speed_kmh / 3.6 * sw.nozzles * nozzle_.spacing_m * in.dt_s;
             out.actual_rate_lha = rate::rate_for_pressure_lha(nozzle_, p_bar, in.speed_kmh);
         }
     }

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string_view>
 
+#include "control/boom_switch.hpp"
 #include "control/controller.hpp"
 #include "rate/rate.hpp"
 
@@ -52,6 +53,12 @@ struct SafetyParams {
     // controller cannot fix (blocked nozzles, a worn pump, a seized valve). 0 s: off.
     double off_target_pct = 10.0;
     double off_target_s = 5.0;
+    // Sections that close (or the boom, in off) wait, while the valve is driven open, until the
+    // boom can close without passing switch_limit_bar (0: off), at most switch_max_wait_s. The
+    // pump's flow predicts the closed boom's pressure (docs/CONTROL.md: switching the boom).
+    double switch_limit_bar = 6.0;
+    double switch_max_wait_s = 1.5;
+    double pump_flow_lpm = 220.0;
 };
 
 struct RegulationParams {
@@ -87,6 +94,8 @@ struct SupervisorOutput {
     double actual_rate_lha = 0.0;  // what the measured pressure puts on the ground now
     double area_ha = 0.0;          // sprayed since start (the job)
     double volume_l = 0.0;
+    bool switch_waiting = false;   // a closing section waits for the valve to open (sections:
+                                   // still the old boom)
 };
 
 class Supervisor {
@@ -122,6 +131,8 @@ class Supervisor {
     /// When each active alarm was raised (loop time).
     double alarm_since(Alarm a) const { return since_[static_cast<std::size_t>(a)]; }
     const RegulationParams& regulation() const { return reg_; }
+    /// A closure waits for the regulating valve: the reading it waits for, 0 when none waits.
+    double switch_gate_bar() const { return boom_.gate_bar(); }
 
   private:
     void raise(Alarm a, bool on, double t);
@@ -131,6 +142,7 @@ class Supervisor {
     RegulationParams reg_;
     rate::NozzleRating nozzle_;
     Controller* controller_ = nullptr;
+    BoomSwitch boom_;
     Mode mode_ = Mode::off;
     double setpoint_bar_ = 2.0;
     double rate_lha_ = 200.0;
