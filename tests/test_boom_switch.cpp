@@ -175,3 +175,57 @@ TEST(BoomSwitch, WithTheSectionsSwitchingAtOnceTheSamePlantsPassTheLimit) {
         EXPECT_GT(r.peak_bar, safety.overpressure_bar) << c.name;
     }
 }
+
+TEST(BoomSwitch, AClosureWaitsWithTheValveDrivenOpenAnOpeningSwitchesAtOnce) {
+    // The supervisor alone, the reading given: at 4.5 bar, six sections to two waits; the old
+    // boom stays open and the valve is driven open until the boom reads under the gate.
+    const rate::NozzleRating rating;
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{}, rating);
+    control::SpraydController ctl{control::SpraydParams{}, kDt};
+    sup.set_controller(&ctl);
+    sup.set_sections(0x3F);
+    sup.set_pressure_setpoint(4.5);
+    sup.set_mode(control::Mode::pressure);
+    double t = 0.0;
+    auto step = [&](double bar) {
+        control::SupervisorInput in;
+        in.t_s = t;
+        in.dt_s = kDt;
+        in.pressure_pa = bar * 1e5;
+        in.nozzles_total = 48;
+        in.nozzles_for_sections = nozzles_for(sup.sections(), 48);
+        t += kDt;
+        return sup.step(in);
+    };
+    for (int k = 0; k < 200; ++k)
+        step(4.5);
+    sup.set_sections(0b001100);
+    const double gate = control::closing_gate_bar(6.0, 32, 220.0, rating);
+    EXPECT_NEAR(gate, 3.42, 0.01);
+    control::SupervisorOutput out = step(4.5);
+    EXPECT_EQ(out.sections, 0x3Fu);
+    EXPECT_TRUE(out.switch_waiting);
+    EXPECT_EQ(out.voltage_v, -12.0);
+    EXPECT_FALSE(out.regulating);
+    EXPECT_GT(sup.switch_gate_bar(), 0.0);
+    // A reading under the gate for less than the 80 ms peak window: still waiting.
+    for (int k = 0; k < 50; ++k)
+        out = step(gate - 0.2);
+    EXPECT_EQ(out.sections, 0x3Fu);
+    for (int k = 0; k < 40; ++k)
+        out = step(gate - 0.2);
+    EXPECT_EQ(out.sections, 0b001100u);
+    EXPECT_FALSE(out.switch_waiting);
+    EXPECT_TRUE(out.regulating);
+    // Opening switches at once.
+    sup.set_sections(0x3F);
+    out = step(gate - 0.2);
+    EXPECT_EQ(out.sections, 0x3Fu);
+    // A closure whose prediction stays under the limit switches at once: 3 bar, six to four.
+    for (int k = 0; k < 200; ++k)
+        step(3.0);
+    sup.set_sections(0b011110);
+    out = step(3.0);
+    EXPECT_EQ(out.sections, 0b011110u);
+    EXPECT_FALSE(out.switch_waiting);
+}

@@ -79,7 +79,18 @@ BoomSwitch::Window BoomSwitch::window(double t_s, double pressure_bar) {
         }
     }
     w.mean_bar = n > 0 ? sum / n : pressure_bar;
+    mean_[(next_ + kSamples - 1) % kSamples] = w.mean_bar;
     return w;
+}
+
+double BoomSwitch::mean_ago(double t_s, double ago_s) const {
+    std::size_t best = (next_ + kSamples - 1) % kSamples;
+    for (std::size_t k = 1; k <= count_; ++k) {
+        const std::size_t i = (next_ + kSamples - k) % kSamples;
+        best = i;
+        if (t_s - t_[i] >= ago_s) break;
+    }
+    return mean_[best];
 }
 
 void BoomSwitch::start_drive(double t_s, double f_now) {
@@ -102,10 +113,13 @@ bool BoomSwitch::drive(double t_s, double f_seen, double f_aim) {
         shown_s_ = t_s;
         shown_f_ = f_seen;
     }
-    // The boom's mean fall since it first showed the drive, over at least two ripple periods
-    // (low while the hydraulic lag takes up the move: the drive then stops late, the safe side).
-    if (shown_s_ >= 0.0 && t_s - shown_s_ >= 2.0 * kSlopeWindowS)
-        drive_speed_ = std::max(0.0, (shown_f_ - f_seen) / (t_s - shown_s_));
+    // The boom's fastest fall over a ripple period (of ripple-period means) since it showed the
+    // drive: the valve's speed once the hydraulic lag has taken up the start of the move.
+    if (shown_s_ >= 0.0 && t_s - shown_s_ >= kSlopeWindowS) {
+        const double f_before = return_resistance(mean_ago(t_s, kSlopeWindowS),
+                                                  applied_nozzles_, p_.pump_flow_lpm, nozzle_);
+        drive_speed_ = std::max(drive_speed_, (f_before - f_seen) / kSlopeWindowS);
+    }
     if (driving_) {
         // Learnt from a closure before; else as this drive shows it; else the design's.
         const double v = learnt_ || drive_speed_ <= 0.0 ? speed_ : drive_speed_;

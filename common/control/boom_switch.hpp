@@ -76,6 +76,8 @@ class BoomSwitch {
         double mean_bar;  // the mean reading of the same period
     };
     Window window(double t_s, double pressure_bar);
+    /// The window's mean `ago_s` before the newest reading (the oldest kept if none is as old).
+    double mean_ago(double t_s, double ago_s) const;
     void start_drive(double t_s, double f_now);
     bool drive(double t_s, double f_seen, double f_aim);
     void apply(std::uint32_t target, int target_nozzles);
@@ -104,6 +106,7 @@ class BoomSwitch {
     static constexpr std::size_t kSamples = 256;
     std::array<double, kSamples> t_{};
     std::array<double, kSamples> bar_{};
+    std::array<double, kSamples> mean_{};  // the window's mean at each reading
     std::size_t next_ = 0;
     std::size_t count_ = 0;
 };
