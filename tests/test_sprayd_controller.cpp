@@ -6,6 +6,7 @@
 
 #include "control/paper_smc.hpp"
 #include "control/sprayd_controller.hpp"
+#include "controller_steps.hpp"
 #include "model/evaluation_model.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/metrics.hpp"
@@ -91,18 +92,7 @@ TEST(SpraydController, LearnsTheDeadZonePerDirectionApartFromTheSpeed) {
     // bounds.
     control::SpraydController c{control::SpraydParams{}};
     const model::PlantParams pp = model::perturbed(model::PlantParams{}, 0.7, 1.3);
-    for (int k = 0; k < 3; ++k) {
-        for (auto [a, b] :
-             {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.0, 2.1}, std::pair{2.1, 2.0}}) {
-            model::EvaluationModel plant{pp};
-            plant.reset_steady(plant.steady_angle_deg(a * 1e5));
-            c.reset(plant.measured_pressure_pa());
-            sim::Profile prof;
-            prof.duration_s = 3.0;
-            prof.setpoint_pa = [=](double t) { return (t < 0.5 ? a : b) * 1e5; };
-            sim::run(plant, &c, prof, [](const sim::Sample&) {});
-        }
-    }
+    test::run_steps(c, pp, {{2.0, 3.0}, {3.0, 2.0}, {2.0, 2.1}, {2.1, 2.0}}, 3);
     for (int i : {0, 1}) {
         EXPECT_NEAR(c.side(i).speed_scale, 0.7, 0.12) << i;
         EXPECT_NEAR(c.side(i).stop_v, 1.3 * 2.72, 0.6) << i;

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "control/sprayd_controller.hpp"
+#include "controller_steps.hpp"
 #include "model/evaluation_model.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -16,16 +17,7 @@ namespace {
 // Steps between 1.5 and 3.5 bar (each run from rest, 3 s), as a sprayer's first minute: the
 // controller keeps what it learnt across its resets, as in the daemon.
 void work(control::SpraydController& c, const model::PlantParams& pp) {
-    for (auto [a, b] :
-         {std::pair{2.5, 3.5}, std::pair{3.5, 1.5}, std::pair{1.5, 3.0}, std::pair{3.0, 2.5}}) {
-        model::EvaluationModel plant{pp};
-        plant.reset_steady(plant.steady_angle_deg(a * 1e5));
-        c.reset(plant.measured_pressure_pa());
-        sim::Profile prof;
-        prof.duration_s = 3.0;
-        prof.setpoint_pa = [=](double t) { return (t < 0.5 ? a : b) * 1e5; };
-        sim::run(plant, &c, prof, [](const sim::Sample&) {});
-    }
+    test::run_steps(c, pp, {{2.5, 3.5}, {3.5, 1.5}, {1.5, 3.0}, {3.0, 2.5}});
 }
 
 // The highest pressure the boom reaches in a step from `from_bar` to `to_bar` after the work.

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "control/sprayd_controller.hpp"
+#include "controller_steps.hpp"
 #include "model/evaluation_model.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -14,18 +15,7 @@ namespace {
 // Steps up and down on `pp` (each run from rest, 3 s), `rounds` times over: the controller keeps
 // what it learnt across its resets, as in the daemon.
 void work(control::SpraydController& c, const model::PlantParams& pp, int rounds) {
-    for (int k = 0; k < rounds; ++k) {
-        for (auto [a, b] :
-             {std::pair{2.0, 3.0}, std::pair{3.0, 2.0}, std::pair{2.5, 3.5}, std::pair{3.5, 2.5}}) {
-            model::EvaluationModel plant{pp};
-            plant.reset_steady(plant.steady_angle_deg(a * 1e5));
-            c.reset(plant.measured_pressure_pa());
-            sim::Profile prof;
-            prof.duration_s = 3.0;
-            prof.setpoint_pa = [=](double t) { return (t < 0.5 ? a : b) * 1e5; };
-            sim::run(plant, &c, prof, [](const sim::Sample&) {});
-        }
-    }
+    test::run_steps(c, pp, {{2.0, 3.0}, {3.0, 2.0}, {2.5, 3.5}, {3.5, 2.5}}, rounds);
 }
 }  // namespace
 
