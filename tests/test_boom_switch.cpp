@@ -13,6 +13,7 @@
 #include "control/sprayd_controller.hpp"
 #include "control/supervisor.hpp"
 #include "model/evaluation_model.hpp"
+#include "population_factors.hpp"
 #include "sim/control_benchmark.hpp"
 
 using namespace sprayd;
@@ -103,15 +104,8 @@ struct Case {
 std::vector<Case> cases() {
     auto plant = [](double km, double coulomb, double stiction, double closing_s, double opening_s,
                     double gas_l, double flow) {
-        sim::PopulationPlant p;
-        p.km_scale = km;
-        p.coulomb_scale = coulomb;
-        p.stiction_ratio = stiction;
-        p.delay_closing_s = closing_s;
-        p.delay_opening_s = opening_s;
-        p.gas_volume_l = gas_l;
-        p.nozzle_flow_scale = flow;
-        return p;
+        return test::population_factors(km, coulomb, stiction, closing_s, opening_s, gas_l,
+                                        sim::PopulationPlant{}.pump_rpm, flow);
     };
     return {
         {"fast valve, short mount, small accumulator, large nozzles",

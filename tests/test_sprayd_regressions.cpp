@@ -8,6 +8,7 @@
 #include "control/sprayd_controller.hpp"
 #include "control/supervisor.hpp"
 #include "model/evaluation_model.hpp"
+#include "population_factors.hpp"
 #include "sim/control_benchmark.hpp"
 #include "sim/metrics.hpp"
 
@@ -82,17 +83,9 @@ Outcome step(const model::PlantParams& pp, double from_bar, double to_bar, doubl
 model::PlantParams population_plant(double km, double coulomb, double stiction, double closing_s,
                                     double opening_s, double gas_l, double rpm, double flow,
                                     double noise) {
-    sim::PopulationPlant p;
-    p.km_scale = km;
-    p.coulomb_scale = coulomb;
-    p.stiction_ratio = stiction;
-    p.delay_closing_s = closing_s;
-    p.delay_opening_s = opening_s;
-    p.gas_volume_l = gas_l;
-    p.pump_rpm = rpm;
-    p.nozzle_flow_scale = flow;
-    p.noise_scale = noise;
-    return sim::population_params(p, model::PlantParams{});
+    return sim::population_params(
+        test::population_factors(km, coulomb, stiction, closing_s, opening_s, gas_l, rpm, flow, noise),
+        model::PlantParams{});
 }
 }  // namespace
 
