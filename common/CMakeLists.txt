@@ -20,6 +20,7 @@ add_library(sprayd_common STATIC
   calibrate/sequence.cpp
   calibrate/identify.cpp
   calibrate/map_fit.cpp
+  calibrate/ripple_mean.cpp
   calibrate/sim_run.cpp
   calibrate/result_io.cpp
   control/supervisor.cpp

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <utility>
 
+#include "calibrate/ripple_mean.hpp"
 #include "calibrate/sim_run.hpp"
 #include "model/evaluation_model.hpp"
 #include "sim/control_benchmark.hpp"
@@ -261,5 +262,30 @@ TEST(CalibrateSequence, OnASmallChargeAndASlowPumpTheCircuitItselfDepartsFromThe
         plant.pump.ripple = 0.0;
         for (const double bar : {3.0, 4.0, 5.0})
             EXPECT_LT(std::abs(steady_error(plant, bar)), 1e-4) << bar << " bar";
+    }
+}
+
+TEST(CalibrateSequence, TheRippleMeanModelPredictsTheCircuitsHeldMean) {
+    // What the map fit now counts (ripple_mean.hpp): the node simulated over the pump's periods
+    // with the plant's own ripple frequency, lag and alpha gives the evaluation model's held
+    // mean at (20)'s angles within 0.3 % of the pressure, where it departs by up to 5 %.
+    const auto plant_of = [](std::int64_t seed, int index) {
+        const auto plants = sim::population_plants(index + 1, seed);
+        return sim::population_params(plants[static_cast<std::size_t>(index)], {});
+    };
+    for (const auto& [seed, index] : {std::pair{2027, 14}, std::pair{31, 8}, std::pair{1, 0}}) {
+        const model::PlantParams plant = plant_of(seed, index);
+        const model::ReducedParams red = model::reduce(plant, plant.nozzle.count);
+        for (const double bar : {1.0, 2.0, 3.0, 4.0, 5.0}) {
+            calibrate::RippleCircuit c;
+            const calibrate::Result truth = calibrate::truth_of(plant, bar);
+            c.ripple_hz = truth.ripple_hz.value;
+            c.lag_s = truth.lag_s.value;
+            c.lag_at_bar = bar;
+            c.alpha_sqrt_bar = red.alpha / std::sqrt(1e5);
+            const double r = calibrate::ripple_mean_ratio(std::sqrt(bar), c);
+            const double circuit = steady_error(plant, bar);
+            EXPECT_NEAR(r * r - 1.0, circuit, 0.003) << seed << "/" << index << " at " << bar;
+        }
     }
 }

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "calibrate/map_fit.hpp"
+#include "calibrate/ripple_mean.hpp"
 #include "control/stability.hpp"
 
 namespace sprayd::calibrate {
@@ -188,6 +189,47 @@ Steady steady_points(const Record& rec, const std::vector<MoveFit>& fits,
     return out;
 }
 
+// The trailing mean the fits see the record through: one period of the measured ripple, which
+// takes out every harmonic of it (the sequence's own window, at least 60 ms, can be two periods,
+// longer than a small accumulator's lag); the sequence's window where no ripple was measured.
+std::size_t fit_window(const Record& rec, const Estimate& ripple_hz) {
+    if (!ripple_hz.ok() || !(ripple_hz.value > 0.0)) return std::max<std::size_t>(1, rec.window);
+    const auto period = static_cast<std::size_t>(std::lround(1.0 / (ripple_hz.value * rec.dt_s)));
+    return std::clamp<std::size_t>(period, 1, std::max<std::size_t>(1, rec.window));
+}
+
+// The circuit the pump's ripple runs through, as measured: the ripple's frequency, the lag, the
+// hose's section (the median of the pulses'), (20)'s alpha `a` in sqrt(bar).
+RippleCircuit ripple_circuit(const Result& out, const std::vector<MoveFit>& fits, double a) {
+    RippleCircuit c;
+    if (!out.ripple_hz.ok() || !out.lag_s.ok()) return c;
+    std::vector<double> hz, damping;
+    for (const auto& f : fits)
+        if (f.used) hz.push_back(f.r.hose_hz), damping.push_back(f.r.hose_damping);
+    if (hz.empty()) return c;
+    auto median = [](std::vector<double>& v) {
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    };
+    c.ripple_hz = out.ripple_hz.value;
+    c.lag_s = out.lag_s.value;
+    c.lag_at_bar = out.lag_at_bar;
+    c.hose_hz = median(hz);
+    c.hose_damping = median(damping);
+    c.alpha_sqrt_bar = a;
+    return c;
+}
+
+// Each steady point's held mean against (20)'s level there (ripple_mean.hpp): found from the
+// held level itself, then once more from the level (20) would have.
+void set_ripple_ratios(const RippleCircuit& c, std::vector<SteadyPoint>& points) {
+    for (auto& pt : points) {
+        double r = ripple_mean_ratio(pt.s, c);
+        r = ripple_mean_ratio(pt.s / r, c);
+        pt.ripple_ratio = r;
+    }
+}
+
 // K_m, c0, alpha, beta, gamma from the map fit, or the reason it could not tell them.
 void map_estimates(const MapFit& map, const model::ReducedParams& design, Result& out) {
     const NlsResult& fit = map.fit;
@@ -286,7 +328,7 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
         p_bar[i] = rec.pressure_pa[i] * 1e-5;
     out.ripple_hz = ripple_of(rec, p_bar);
 
-    const std::size_t W = std::max<std::size_t>(1, rec.window);
+    const std::size_t W = fit_window(rec, out.ripple_hz);
     const std::vector<double> f = moving_mean(p_bar, W);
     std::vector<double> s(n);
     for (std::size_t i = 0; i < n; ++i)
@@ -297,14 +339,21 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
     const double design_a = design.alpha / kSqrtPaPerSqrtBar;
     const std::vector<MoveFit> fits = fit_responses(rec, s, W, design_a);
     delays_and_lag(rec, fits, out);
-    const Steady steady = steady_points(rec, fits, s, W);
+    Steady steady = steady_points(rec, fits, s, W);
     const double c1c = 0.5 * (rec.c1_bracket_close[0] + rec.c1_bracket_close[1]);
     const double c1o = 0.5 * (rec.c1_bracket_open[0] + rec.c1_bracket_open[1]);
-    const MapFit map =
+    set_ripple_ratios(ripple_circuit(out, fits, design_a), steady.points);
+    MapFit map =
         fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
+    if (map.fit.ok && std::abs(map.fit.theta(1) / design_a - 1.0) > kRefitAlpha) {
+        // Again with the measured alpha: the pulses' nozzle share, then the ripple's.
+        const double a = map.fit.theta(1);
+        const std::vector<MoveFit> refit = fit_responses(rec, s, W, a, &fits);
+        delays_and_lag(rec, refit, out);
+        set_ripple_ratios(ripple_circuit(out, refit, a), steady.points);
+        map = fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
+    }
     map_estimates(map, design, out);
-    if (map.fit.ok && std::abs(map.fit.theta(1) / design_a - 1.0) > kRefitAlpha)
-        delays_and_lag(rec, fit_responses(rec, s, W, map.fit.theta(1), &fits), out);
     out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);
     out.c1_open = breakaway(rec, s, map, rec.c1_bracket_open, out.c0_open, out.km_open, -1);
     add_model_allowance(out);

@@ -78,7 +78,8 @@ struct Problem {
         for (std::size_t j = 0; j < points.size(); ++j) {
             const double x = position(th, points[j]);
             const double den = x + th(2);
-            const double model = den > 0.5 ? th(1) * (x - x_zero) / den : 1e3;  // (20)
+            const double model =
+                den > 0.5 ? th(1) * (x - x_zero) / den * points[j].ripple_ratio : 1e3;  // (20)
             r(static_cast<Eigen::Index>(j)) = (model - points[j].s) / std::max(points[j].sd, 2e-3);
         }
     }

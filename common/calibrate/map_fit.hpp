@@ -19,6 +19,9 @@ struct SteadyPoint {
     double sd = 0.0;
     int segment = 0;             // 0: before the angle reference, 1: after it
     std::size_t moves_upto = 0;  // the angle sums the moves [segment start, moves_upto)
+    // The held mean against (20)'s steady-flow level there, with the pump's ripple
+    // (ripple_mean.hpp): the fit compares s with (20) times this.
+    double ripple_ratio = 1.0;
 };
 
 struct MapFit {
