@@ -328,22 +328,30 @@ config::ModelSettings daemon_model_defaults() {
     return m;
 }
 
-GainBound gain_bound(const DaemonConfig& c) {
+GainBound gain_bound(const DaemonConfig& c, const model::ReducedParams& design,
+                     const std::string& design_name) {
     const double h = c.gains.h_max_s;
-    GainBound b{control::e_max_theorem2(h), "Theorem 2, E < pi/(2 h_max) with gains.h_max_s = " +
-                                                config::format_number(h) + " s"};
+    GainBound b{control::e_max_theorem2(h),
+                "Theorem 2, E < pi/(2 h_max) with gains.h_max_s = " + config::format_number(h) +
+                    " s",
+                design_name};
     if (c.gains.delta_max_v > 0.0) {
-        const auto& d = c.model.controllers.paper_smc.design;
-        if (auto t4 = control::e_max_theorem4(h, d.c0_v, d.c1_v, c.gains.delta_max_v);
+        if (auto t4 = control::e_max_theorem4(h, design.c0_v, design.c1_v, c.gains.delta_max_v);
             t4 && *t4 < b.e_max) {
-            b = {*t4,
-                 "Theorem 4, E < pi (c1 - c0) / (2 h_max (c1 - c0 + delta_max)) with "
-                 "h_max = " +
-                     config::format_number(h) +
-                     " s, delta_max = " + config::format_number(c.gains.delta_max_v) + " V"};
+            b.e_max = *t4;
+            b.why = "Theorem 4, E < pi (c1 - c0) / (2 h_max (c1 - c0 + delta_max)) with h_max = " +
+                    config::format_number(h) +
+                    " s, delta_max = " + config::format_number(c.gains.delta_max_v) +
+                    " V, c0 = " + config::format_number(design.c0_v) +
+                    " V, c1 = " + config::format_number(design.c1_v) + " V of " + design_name;
         }
     }
     return b;
+}
+
+GainBound gain_bound(const DaemonConfig& c) {
+    return gain_bound(c, c.model.controllers.paper_smc.design,
+                      c.design_configured ? "the stored calibration" : "[design]");
 }
 
 DaemonConfig parse_daemon_config(std::string_view text, std::string_view source) {

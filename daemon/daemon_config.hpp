@@ -79,12 +79,19 @@ struct DaemonConfig {
     std::optional<model::ReducedParams> design_configured;
 };
 
-/// The bound E must stay below for the configured delay (and dead-zone uncertainty), and a
-/// sentence saying which theorem gives it.
+/// The bound E must stay below for the configured delay (and dead-zone uncertainty), a
+/// sentence saying which theorem gives it, and the design whose dead zone (c0, c1) it used.
 struct GainBound {
     double e_max;
     std::string why;
+    std::string design;  // "[design]", or the calibration the controllers run on
 };
+/// On the design the controllers run on: `design`, named `design_name` ("[design]", or
+/// "calibration of <when>").
+GainBound gain_bound(const DaemonConfig& c, const model::ReducedParams& design,
+                     const std::string& design_name);
+/// On the configuration's design: [design], or the stored calibration that replaced it at
+/// start-up (design_configured is then set).
 GainBound gain_bound(const DaemonConfig& c);
 
 /// Reads every table of sprayd.toml over the defaults. Throws config::ConfigError listing every

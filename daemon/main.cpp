@@ -385,11 +385,19 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     const SpeedOptions so = speed_options(o);
     DaemonConfig cfg = load_config(o);
     put_replay_first(cfg, so);
+    // A stored calibration first: the gains restored from the history are judged by the bound on
+    // the design the controllers will run on.
+    if (const std::string cal = apply_stored_calibration(cfg); !cal.empty()) log::info(cal);
+    if (const GainBound b = gain_bound(cfg);
+        cfg.design_configured && cfg.model.controllers.paper_smc.E >= b.e_max)
+        log::warning("controller.paper-smc.E = " +
+                     config::format_number(cfg.model.controllers.paper_smc.E) +
+                     " is not below the bound " + config::format_number(b.e_max) + " (" + b.why +
+                     "): lower it with set_gains before running paper-smc");
     std::vector<std::string> restored;
     const std::unique_ptr<history::Writer> hist = open_history(cfg, restored);
     const std::unique_ptr<PlantIo> io = open_plant_io(cfg);
     drop_silent_sim_speed(cfg, *io);
-    if (const std::string cal = apply_stored_calibration(cfg); !cal.empty()) log::info(cal);
     Controllers ctl = build_controllers(cfg);
     calibrate::Sequence calibration(cfg.calibrate, cfg.period_s);
     control::Supervisor sup(cfg.safety, cfg.regulation, cfg.boom.nozzle);

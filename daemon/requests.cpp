@@ -77,6 +77,23 @@ json limits_json(const DaemonConfig& cfg) {
             {"nudge_pct", r.nudge_pct}};
 }
 
+// The gain bound on the design the controllers run on (status.calibration.design: [design], or
+// a calibration applied at start-up or since), as status shows it and set_gains and
+// set_controller judge by.
+GainBound bound_in_use(const RequestContext& c) {
+    const json cal = c.calibration.status_json();
+    const json d = cal.value("design", json::object());
+    if (!d.contains("c0_v") || !d.contains("c1_v")) return gain_bound(c.cfg);
+    model::ReducedParams design = c.cfg.model.controllers.paper_smc.design;
+    design.c0_v = d["c0_v"].get<double>();
+    design.c1_v = d["c1_v"].get<double>();
+    return gain_bound(c.cfg, design, cal.value("design_in_use", "[design]"));
+}
+
+json gain_bound_json(const GainBound& b) {
+    return {{"E_max", units::round_to(b.e_max, 1e-4)}, {"why", b.why}, {"design", b.design}};
+}
+
 json sections_array(std::uint32_t mask, int n_sections) {
     json sec = json::array();
     for (int i = 0; i < n_sections; ++i)
@@ -91,6 +108,7 @@ json on_status(RequestContext& c, Session&, const json&, const json& id) {
     // operator's request in "sections".
     st["sections_open"] = sections_array(c.telemetry.latest().sections_applied, c.cfg.boom.sections);
     if (json cal = c.calibration.status_json(); !cal.empty()) st["calibration"] = std::move(cal);
+    st["gain_bound"] = gain_bound_json(bound_in_use(c));
     return with_id(std::move(st), id);
 }
 
@@ -287,7 +305,7 @@ json on_set_gains(RequestContext& c, Session& s, const json& req, const json& id
                                "give at least one of \"E\", \"a\", \"hhat\"");
     bool force = false;
     if (!optional_flag(req, "force", force, err, id)) return err;
-    const GainBound b = gain_bound(c.cfg);
+    const GainBound b = bound_in_use(c);
     const bool unstable = E >= b.e_max;
     const std::string beyond =
         "the stability bound E_max = " + config::format_number(b.e_max) + " (" + b.why + ")";
@@ -331,7 +349,7 @@ json on_set_controller(RequestContext& c, Session& s, const json& req, const jso
     const auto idx = static_cast<std::size_t>(it - names.begin());
     bool force = false;
     if (!optional_flag(req, "force", force, err, id)) return err;
-    const GainBound bound = gain_bound(c.cfg);
+    const GainBound bound = bound_in_use(c);
     const double E = c.intent.E;
     const bool unstable = name == "paper-smc" && E >= bound.e_max;
     if (unstable && !force)

@@ -170,7 +170,6 @@ json Telemetry::status_json(std::size_t clients) const {
     for (int i = 0; i < cfg_.boom.sections; ++i)
         sections.push_back(((s.sections_requested >> i) & 1u) != 0);
     const auto lat = rt_.latency().summary();
-    const GainBound b = gain_bound(cfg_);
     const Intent& g = intent_;
     json j = {
         {"time", clock_.iso(s.t_s)},
@@ -191,7 +190,6 @@ json Telemetry::status_json(std::size_t clients) const {
         {"controller", controller_names_.at(s.controller)},
         {"controllers", controller_names_},
         {"gains", {{"E", g.E}, {"a", g.a}, {"hhat", g.hhat_s}, {"ud", g.ud}}},
-        {"gain_bound", {{"E_max", round_to(b.e_max, 1e-4)}, {"why", b.why}}},
         {"valve_deg_est", round_to(s.valve_deg_est, 1e-4)},
         {"voltage_v", round_to(s.voltage_v, 1e-3)},
         {"sections", sections},

@@ -161,6 +161,10 @@ add_dependencies(test_field_alarms_e2e sprayd sprayctl)
 sprayd_daemon_test(test_boom_switch_e2e SERIAL)
 target_compile_definitions(test_boom_switch_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_boom_switch_e2e sprayd)
+# End to end: the gain bound on the design in use (a stored calibration, then forgotten).
+sprayd_daemon_test(test_gain_bound_e2e)
+target_compile_definitions(test_gain_bound_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_gain_bound_e2e sprayd)
 # Every program answers --version, and a usage error exits 2 (not CLI11's own 105-109).
 foreach(prog sprayd sprayctl spraytop spraybench)
   add_test(NAME cli.${prog}_version COMMAND $<TARGET_FILE:${prog}> --version)

@@ -1,0 +1,130 @@
+// The Theorem 4 gain bound follows the design the controllers run on (docs/PROTOCOL.md: status,
+// set_gains): the real daemon with a stored calibration whose dead zone (c0, c1) differs from
+// [design] shows the calibration's bound in status and judges set_gains by it; once the
+// calibration is forgotten, [design]'s bound is back.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "calibrate/result_io.hpp"
+#include "daemon_process.hpp"
+#include "raw_client.hpp"
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using sprayd::test::DaemonProcess;
+using sprayd::test::Raw;
+
+namespace {
+
+// [design] with a dead zone of c0 2.2 V, c1 3.2 V, and Theorem 4 on (delta_max 0.5 V).
+constexpr double kDesignC0 = 2.2, kDesignC1 = 3.2, kDeltaMax = 0.5, kHmax = 0.23;
+// The calibration's: a narrower gap, so a lower bound.
+constexpr double kCalC0 = 2.6, kCalC1 = 3.1;
+
+double theorem4(double c0, double c1) {
+    return std::numbers::pi * (c1 - c0) / (2.0 * kHmax * (c1 - c0 + kDeltaMax));  // (47)
+}
+
+std::string config_text() {
+    std::ifstream in(SPRAYD_SOURCE_DIR "/etc/sprayd.toml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    auto replace = [&text](const std::string& from, const std::string& to) {
+        const auto at = text.find(from);
+        if (at == std::string::npos) return false;
+        text.replace(at, from.size(), to);
+        return true;
+    };
+    const bool ok = replace("delta_max_v = 0.0", "delta_max_v = 0.5") &&
+                    replace("c0_v = 2.72", "c0_v = 2.2") && replace("c1_v = 2.72", "c1_v = 3.2");
+    return ok ? text : "";
+}
+
+// A stored calibration as `sprayctl calibrate` confirms it, with only the dead zone measured.
+void write_calibration(const std::string& dir) {
+    sprayd::calibrate::Stored s;
+    s.when = "2026-12-01T10:00:00.000Z";
+    s.by = "technician";
+    s.result.c0_open = s.result.c0_close = {kCalC0, 0.01, {}};
+    s.result.c1_open = s.result.c1_close = {kCalC1, 0.01, {}};
+    std::ofstream(dir + "/calibration.toml") << sprayd::calibrate::to_toml(s);
+}
+
+struct StateDir {
+    StateDir() : path(sprayd::test::make_temp_dir()) {}
+    ~StateDir() {
+        std::error_code ec;
+        std::filesystem::remove_all(path, ec);
+    }
+    std::string path;
+};
+
+json request(Raw& c, const std::string& line) {
+    return c.reply(line + "\n");
+}
+
+}  // namespace
+
+TEST(GainBoundE2E, AStoredCalibrationGivesTheBoundAndForgettingItGivesDesignsBack) {
+    const std::string cfg = config_text();
+    ASSERT_FALSE(cfg.empty()) << "etc/sprayd.toml lacks delta_max_v = 0.0 or c0_v/c1_v = 2.72";
+    const double e_design = theorem4(kDesignC0, kDesignC1);  // 4.55
+    const double e_cal = theorem4(kCalC0, kCalC1);           // 3.41
+    const double between = 0.5 * (e_design + e_cal);
+    ASSERT_LT(e_cal, between);
+
+    StateDir state;
+    write_calibration(state.path);
+    DaemonProcess d(cfg, {}, {}, state.path + "/history.db");
+    Raw c(d.socket());
+    ASSERT_TRUE(c.ok);
+    (void)c.line();  // the banner
+    const json st = request(c, R"({"class":"status"})");
+    ASSERT_TRUE(st.contains("gain_bound")) << st.dump();
+    EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), e_cal, 1e-3) << st.dump();
+    EXPECT_EQ(st["gain_bound"].value("design", ""), "calibration of 2026-12-01T10:00:00.000Z");
+    EXPECT_NE(st["gain_bound"].value("why", "").find("c0 = 2.6 V, c1 = 3.1 V"),
+              std::string::npos)
+        << st["gain_bound"].dump();
+    // Between the two bounds: beyond the calibration's, refused.
+    const std::string gains = R"({"class":"set_gains","E":)" + std::to_string(between) + "}";
+    const json refused = request(c, gains);
+    EXPECT_EQ(refused.value("code", ""), "unstable_gains") << refused.dump();
+
+    // Forgotten with the mode off: the controllers run on [design] again, and so does the bound.
+    const json f = request(c, R"({"class":"calibrate","action":"forget"})");
+    EXPECT_TRUE(f.value("ok", false)) << f.dump();
+    json after;
+    EXPECT_TRUE(sprayd::test::wait_for(
+        [&] {
+            after = request(c, R"({"class":"status"})");
+            return after["gain_bound"].value("design", "") == "[design]";
+        },
+        5000ms))
+        << after.dump();
+    EXPECT_NEAR(after["gain_bound"]["E_max"].get<double>(), e_design, 1e-3) << after.dump();
+    const json accepted = request(c, gains);
+    EXPECT_TRUE(accepted.value("ok", false)) << accepted.dump();
+}
+
+// Without a calibration the bound is [design]'s from the start: the test above's first figure
+// is the calibration's doing, not the configuration's.
+TEST(GainBoundE2E, WithoutACalibrationTheBoundIsDesigns) {
+    const std::string cfg = config_text();
+    ASSERT_FALSE(cfg.empty());
+    DaemonProcess d(cfg);
+    Raw c(d.socket());
+    ASSERT_TRUE(c.ok);
+    (void)c.line();
+    const json st = request(c, R"({"class":"status"})");
+    EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), theorem4(kDesignC0, kDesignC1), 1e-3)
+        << st.dump();
+    EXPECT_EQ(st["gain_bound"].value("design", ""), "[design]");
+}
