@@ -401,6 +401,8 @@ int serve(asio::io_context& ioc, Lifecycle& life, Options& o) {
     Controllers ctl = build_controllers(cfg);
     calibrate::Sequence calibration(cfg.calibrate, cfg.period_s);
     control::Supervisor sup(cfg.safety, cfg.regulation, cfg.boom.nozzle);
+    sup.set_design(cfg.model.controllers.sprayd.design,
+                   cfg.boom.sections * cfg.boom.nozzles_per_section);
     sup.set_pressure_setpoint(cfg.initial_setpoint_bar);
     sup.set_rate(cfg.initial_rate_lha);
     sup.set_mode(control::Mode::off);  // start-up is always in off

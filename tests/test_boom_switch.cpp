@@ -223,3 +223,61 @@ TEST(BoomSwitch, AClosureWaitsWithTheValveDrivenOpenAnOpeningSwitchesAtOnce) {
     EXPECT_EQ(out.sections, 0b011110u);
     EXPECT_FALSE(out.switch_waiting);
 }
+
+TEST(BoomSwitch, TheOpeningSpeedStartsFromTheDesignInUse) {
+    // Table II on its 48 nozzles: what the supervisor starts from without a design.
+    const rate::NozzleRating rating;
+    model::ReducedParams table2;
+    const double v2 = control::design_open_speed(12.0, table2, 48, rating);
+    EXPECT_DOUBLE_EQ(v2, control::design_open_speed(12.0));
+    EXPECT_GT(v2, 0.0);
+    // K_m (16) and the drive beyond c0 (17) scale it; a boom of twice the nozzles halves R_n.
+    model::ReducedParams cal = table2;
+    cal.km_deg_per_vs = 2.0 * table2.km_deg_per_vs;
+    cal.c0_v = 12.0 - 0.5 * (12.0 - table2.c0_v);
+    EXPECT_NEAR(control::design_open_speed(12.0, cal, 48, rating), v2, 1e-12 * v2);
+    cal.c0_v = table2.c0_v;
+    EXPECT_NEAR(control::design_open_speed(12.0, cal, 48, rating), 2.0 * v2, 1e-12 * v2);
+    EXPECT_NEAR(control::design_open_speed(12.0, table2, 96, rating), 0.5 * v2, 1e-12 * v2);
+
+    // The supervisor takes the design it is told (a calibration), not Table II's.
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{}, rating);
+    EXPECT_DOUBLE_EQ(sup.switch_open_speed(), v2);
+    sup.set_design(cal, 48);
+    EXPECT_NEAR(sup.switch_open_speed(), 2.0 * v2, 1e-12 * v2);
+    EXPECT_FALSE(sup.switch_speed_learnt());
+}
+
+TEST(BoomSwitch, WhatAClosureShowedOfTheValveOutlivesANewDesign) {
+    // A closure on the simulated design valve: the boom shows its speed, which is kept when a
+    // design is applied afterwards (the valve is the same valve).
+    const model::PlantParams pp;
+    model::EvaluationModel plant(pp);
+    plant.set_nozzles_open(48);
+    plant.reset_steady(plant.steady_angle_deg(4.5e5));
+    const rate::NozzleRating rating = rating_of(pp);
+    control::SpraydController ctl{control::SpraydParams{}, kDt};
+    control::Supervisor sup(control::SafetyParams{}, control::RegulationParams{}, rating);
+    sup.set_controller(&ctl);
+    sup.set_sections(0x3F);
+    sup.set_pressure_setpoint(4.5);
+    sup.set_mode(control::Mode::pressure);
+    for (long k = 0; k < 6000; ++k) {
+        if (k == 3000) sup.set_sections(0b001100);
+        control::SupervisorInput in;
+        in.t_s = static_cast<double>(k) * kDt;
+        in.dt_s = kDt;
+        in.pressure_pa = plant.measured_pressure_pa();
+        in.nozzles_total = 48;
+        in.nozzles_for_sections = nozzles_for(sup.sections(), 48);
+        const control::SupervisorOutput out = sup.step(in);
+        plant.set_nozzles_open(nozzles_for(out.sections, 48));
+        plant.step(out.voltage_v, kDt);
+    }
+    ASSERT_TRUE(sup.switch_speed_learnt());
+    const double shown = sup.switch_open_speed();
+    model::ReducedParams cal;
+    cal.km_deg_per_vs *= 3.0;
+    sup.set_design(cal, 48);
+    EXPECT_DOUBLE_EQ(sup.switch_open_speed(), shown);
+}

@@ -49,14 +49,20 @@ double return_resistance(double pressure_bar, int open, double pump_flow_lpm,
     return return_lpm > 0.0 ? s / return_lpm : std::numeric_limits<double>::infinity();
 }
 
-double design_open_speed(double voltage_v) {
-    const model::ReducedParams d;
-    const rate::NozzleRating design_nozzle;
-    constexpr int kDesignNozzles = 48;
-    const double rn = 1.0 / (kDesignNozzles * nozzle_conductance(design_nozzle));
-    const double deg_per_rn = d.gamma_deg - d.beta / d.alpha;  // R_n / b_return, deg
-    const double deg_s = d.km_deg_per_vs * std::max(0.0, std::abs(voltage_v) - d.c0_v);
+double design_open_speed(double voltage_v, const model::ReducedParams& d, int nozzles,
+                         const rate::NozzleRating& n) {
+    const double k = nozzle_conductance(n);
+    if (nozzles <= 0 || k <= 0.0 || d.alpha == 0.0) return 0.0;
+    const double rn = 1.0 / (nozzles * k);
+    const double deg_per_rn = d.gamma_deg - d.beta / d.alpha;  // R_n / b_return, deg (20)
+    const double deg_s = d.km_deg_per_vs * std::max(0.0, std::abs(voltage_v) - d.c0_v);  // (16)
     return deg_per_rn > 0.0 ? rn / deg_per_rn * deg_s : 0.0;
+}
+
+double design_open_speed(double voltage_v) {
+    constexpr int kDesignNozzles = 48;  // Table II's boom
+    return design_open_speed(voltage_v, model::ReducedParams{}, kDesignNozzles,
+                             rate::NozzleRating{});
 }
 
 BoomSwitch::BoomSwitch(const BoomSwitchParams& p, const rate::NozzleRating& n)

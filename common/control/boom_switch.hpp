@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 
+#include "model/plant_params.hpp"
 #include "rate/rate.hpp"
 
 namespace sprayd::control {
@@ -26,9 +27,13 @@ struct BoomSwitchParams {
     double prior_speed = 0.0;
 };
 
-/// The design's opening speed of the return's resistance at `voltage_v`: K_m (u - c0) (16)-(17)
+/// A design's opening speed of the return's resistance at `voltage_v`: K_m (u - c0) (16)-(17)
 /// through (19), whose slope per degree is R_n / (gamma - beta/alpha) of the map (20) (Table I)
-/// for the nozzles the design was reduced at (Table II: 48 of the default rating).
+/// for the nozzles the design was reduced at: `nozzles` of rating `n`, the whole boom (Table II:
+/// 48 of the default rating; a calibration's map is measured with the whole boom open).
+double design_open_speed(double voltage_v, const model::ReducedParams& design, int nozzles,
+                         const rate::NozzleRating& n);
+/// Table II's (the built-in design on 48 nozzles of the default rating).
 double design_open_speed(double voltage_v);
 
 /// The pressure the boom reaches, at the same valve angle, when `closing` nozzles of a boom
@@ -67,8 +72,15 @@ class BoomSwitch {
     /// The reading the waiting closure is waiting for (0 when none waits).
     double gate_bar() const { return waiting_ ? gate_bar_ : 0.0; }
     /// The valve's speed as the boom showed it, in resistance per second while driven open
-    /// (0 until a closure has shown it).
+    /// (the prior until a closure has shown it).
     double learnt_speed() const { return speed_; }
+    bool learnt() const { return learnt_; }
+    /// A new prior (the design in use changed): taken where no closure has shown the valve yet;
+    /// what the boom showed of this valve is kept.
+    void set_prior_speed(double speed) {
+        p_.prior_speed = speed;
+        if (!learnt_) speed_ = speed;
+    }
 
   private:
     struct Window {

@@ -106,6 +106,10 @@ void Supervisor::jog(int dir, double ms, double now_s) {
     jog_until_s_ = now_s + ms * 1e-3;
 }
 
+void Supervisor::set_design(const model::ReducedParams& design, int nozzles) {
+    boom_.set_prior_speed(design_open_speed(safe_.open_voltage_v, design, nozzles, nozzle_));
+}
+
 void Supervisor::set_controller(Controller* c) {
     controller_ = c;
     was_regulating_ = false;  // the next regulating period starts it afresh: bumpless

@@ -110,6 +110,9 @@ class Supervisor {
     /// Manual mode: drive open (dir < 0) or closed (dir > 0) for `ms`.
     void jog(int dir, double ms, double now_s);
     void set_controller(Controller* c);
+    /// The design the controllers run on ([design] or a calibration), reduced at `nozzles`
+    /// (the whole boom): the boom switching's opening speed until a closure has shown it.
+    void set_design(const model::ReducedParams& design, int nozzles);
 
     SupervisorOutput step(const SupervisorInput& in);
 
@@ -133,6 +136,9 @@ class Supervisor {
     const RegulationParams& regulation() const { return reg_; }
     /// A closure waits for the regulating valve: the reading it waits for, 0 when none waits.
     double switch_gate_bar() const { return boom_.gate_bar(); }
+    /// The boom switching's opening speed of the valve (the design's until a closure showed it).
+    double switch_open_speed() const { return boom_.learnt_speed(); }
+    bool switch_speed_learnt() const { return boom_.learnt(); }
 
   private:
     void raise(Alarm a, bool on, double t);
