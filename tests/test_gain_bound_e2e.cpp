@@ -31,7 +31,7 @@ double theorem4(double c0, double c1) {
     return std::numbers::pi * (c1 - c0) / (2.0 * kHmax * (c1 - c0 + kDeltaMax));  // (47)
 }
 
-std::string config_text() {
+std::string config_text(const std::string& h_max_line = "h_max_s = 0.23") {
     std::ifstream in(SPRAYD_SOURCE_DIR "/etc/sprayd.toml");
     std::stringstream ss;
     ss << in.rdbuf();
@@ -42,18 +42,23 @@ std::string config_text() {
         text.replace(at, from.size(), to);
         return true;
     };
-    const bool ok = replace("delta_max_v = 0.0", "delta_max_v = 0.5") &&
+    const bool ok = replace("h_max_s = 0.23", h_max_line) &&
+                    replace("delta_max_v = 0.0", "delta_max_v = 0.5") &&
                     replace("c0_v = 2.72", "c0_v = 2.2") && replace("c1_v = 2.72", "c1_v = 3.2");
     return ok ? text : "";
 }
 
 // A stored calibration as `sprayctl calibrate` confirms it, with only the dead zone measured.
-void write_calibration(const std::string& dir) {
+void write_calibration(const std::string& dir, double c0 = kCalC0, double c1 = kCalC1) {
     sprayd::calibrate::Stored s;
     s.when = "2026-12-01T10:00:00.000Z";
     s.by = "technician";
-    s.result.c0_open = s.result.c0_close = {kCalC0, 0.01, {}};
-    s.result.c1_open = s.result.c1_close = {kCalC1, 0.01, {}};
+    auto& r = s.result;
+    for (auto* e : {&r.km_open, &r.km_close, &r.delay_open_s, &r.delay_close_s, &r.lag_s, &r.alpha,
+                    &r.beta, &r.gamma, &r.ripple_hz})
+        *e = sprayd::calibrate::Estimate::refuse("not measured");  // [design]'s is kept
+    r.c0_open = r.c0_close = {c0, 0.01, {}};
+    r.c1_open = r.c1_close = {c1, 0.01, {}};
     std::ofstream(dir + "/calibration.toml") << sprayd::calibrate::to_toml(s);
 }
 
@@ -127,4 +132,27 @@ TEST(GainBoundE2E, WithoutACalibrationTheBoundIsDesigns) {
     EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), theorem4(kDesignC0, kDesignC1), 1e-3)
         << st.dump();
     EXPECT_EQ(st["gain_bound"].value("design", ""), "[design]");
+}
+
+// A calibration whose dead zone puts the configured E (1.6) beyond the bound: start-up says so
+// (the configuration's check was against [design]), and status shows the lower bound. With
+// h_max 0.5 s: [design]'s bound is pi / (2 0.5) x 1/1.5 = 2.09, the calibration's (a 0.5 V gap)
+// pi / (2 0.5) x 0.5/1.0 = 1.57.
+TEST(GainBoundE2E, StartUpWarnsWhereTheCalibrationPutsTheConfiguredGainBeyondTheBound) {
+    const std::string cfg = config_text("h_max_s = 0.5");
+    ASSERT_FALSE(cfg.empty());
+    StateDir state;
+    write_calibration(state.path, kCalC0, kCalC1);
+    DaemonProcess d(cfg, {}, {}, state.path + "/history.db");
+    Raw c(d.socket());
+    ASSERT_TRUE(c.ok);
+    (void)c.line();
+    const json st = request(c, R"({"class":"status"})");
+    const double bound = std::numbers::pi * (kCalC1 - kCalC0) /
+                         (2.0 * 0.5 * (kCalC1 - kCalC0 + kDeltaMax));  // (47)
+    EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), bound, 1e-3) << st.dump();
+    EXPECT_LT(st["gain_bound"]["E_max"].get<double>(), st["gains"]["E"].get<double>());
+    EXPECT_NE(d.log().find("controller.paper-smc.E = 1.6 is not below the bound"),
+              std::string::npos)
+        << d.log();
 }
