@@ -95,8 +95,7 @@ TEST(GainBoundE2E, AStoredCalibrationGivesTheBoundAndForgettingItGivesDesignsBac
     ASSERT_TRUE(st.contains("gain_bound")) << st.dump();
     EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), e_cal, 1e-3) << st.dump();
     EXPECT_EQ(st["gain_bound"].value("design", ""), "calibration of 2026-12-01T10:00:00.000Z");
-    EXPECT_NE(st["gain_bound"].value("why", "").find("c0 = 2.6 V, c1 = 3.1 V"),
-              std::string::npos)
+    EXPECT_NE(st["gain_bound"].value("why", "").find("c0 = 2.6 V, c1 = 3.1 V"), std::string::npos)
         << st["gain_bound"].dump();
     // Between the two bounds: beyond the calibration's, refused.
     const std::string gains = R"({"class":"set_gains","E":)" + std::to_string(between) + "}";
@@ -148,8 +147,8 @@ TEST(GainBoundE2E, StartUpWarnsWhereTheCalibrationPutsTheConfiguredGainBeyondThe
     ASSERT_TRUE(c.ok);
     (void)c.line();
     const json st = request(c, R"({"class":"status"})");
-    const double bound = std::numbers::pi * (kCalC1 - kCalC0) /
-                         (2.0 * 0.5 * (kCalC1 - kCalC0 + kDeltaMax));  // (47)
+    const double bound =
+        std::numbers::pi * (kCalC1 - kCalC0) / (2.0 * 0.5 * (kCalC1 - kCalC0 + kDeltaMax));  // (47)
     EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), bound, 1e-3) << st.dump();
     EXPECT_LT(st["gain_bound"]["E_max"].get<double>(), st["gains"]["E"].get<double>());
     EXPECT_NE(d.log().find("controller.paper-smc.E = 1.6 is not below the bound"),
