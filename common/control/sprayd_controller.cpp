@@ -32,6 +32,8 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("idle_guard_s", p.idle_guard_s, 0.1, 60.0, "s");
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
+    t.number("first_move_km_max_deg_per_vs", p.first_move_km_max_deg_per_vs, 0.0, 100.0,
+             "deg/(V s)");
     t.number("beyond_seen_ratio", p.beyond_seen_ratio, 1.0, 10.0);
     t.number("ripple_margin", p.ripple_margin, 0.0, 10.0);
     t.number("ripple_forget_s", p.ripple_forget_s, 0.1, 1000.0, "s");
@@ -84,6 +86,19 @@ constexpr double kRippleRelMax = 0.5;
 // The map (20) of any nozzles the population fits is within this of the design's: a bias
 // beyond it is not the map's error.
 constexpr double kBiasMaxDeg = 20.0;  // below this the map (20) is too flat to see a stall
+
+// How much faster than the design's K_m (16) the first move up on an unmeasured valve is aimed
+// for. The danger is an absolute one, the fastest valve that may be fitted
+// (first_move_km_max_deg_per_vs); first_move_ratio is the most caution there is (a design that
+// may be off by x0.5-2, Table II's), and beyond_seen_ratio the least (a design that knows its
+// valve: a commissioning's K_m). A design that knows its valve is fast is no more cautious than
+// one that does not know it: with Table II's K_m a fast valve's first move goes as far.
+double first_caution(const SpraydParams& p) {
+    const double km = p.design.km_deg_per_vs;
+    if (p.first_move_km_max_deg_per_vs <= 0.0 || km <= 0.0) return p.first_move_ratio;
+    return std::clamp(p.first_move_km_max_deg_per_vs / km,
+                      std::min(p.beyond_seen_ratio, p.first_move_ratio), p.first_move_ratio);
+}
 }  // namespace
 
 SpraydController::SpraydController(const SpraydParams& p, double dt_s)
@@ -103,7 +118,8 @@ SpraydController::SpraydController(const SpraydParams& p, double dt_s)
         s.start_v = p.design.c1_v;
         s.cov = {kSpeedVar, 0.0, kStopVar};
     }
-    caution_ratio_ = p.first_move_ratio;
+    caution_base_ = first_caution(p);
+    caution_ratio_ = caution_base_;
     delay_s_ = {p.design.delay_closing_s, p.design.delay_opening_s};
     start_at(model::angle_of_pressure(p_.design, 2.0e5));
     tracked_ = false;  // a guess, not a seat on the boom
@@ -193,7 +209,7 @@ void SpraydController::reset(double pressure_pa) {
         // (bounded). A reset after a move that stayed under the limit (a mode change, a pause,
         // a new run on the same valve) keeps what was learnt.
         side_[0].moves = 0;
-        caution_ratio_ = std::min(4.0 * p_.first_move_ratio, 2.0 * caution_ratio_);
+        caution_ratio_ = std::min(4.0 * caution_base_, 2.0 * caution_ratio_);
     }
     // The first update() seats the prediction on the boom, or goes on from the one that
     // followed the valve (follow()).
@@ -360,7 +376,7 @@ double SpraydController::update(const ControlInput& in) {
             moving_ = true;
             aim_ = x_d_;
             // First move up on a valve not yet measured: aimed so that a valve caution_ratio_
-            // (first_move_ratio, more after an overpressure) times faster than predicted stops
+            // (first_caution(), more after an overpressure) times faster than predicted stops
             // under the limit. A measured valve moving up past the highest pressure it has shown
             // at rest: the learnt speed and bias hold where they were learnt, but the map (20)
             // of nozzles that are not the design's is steeper further up; aimed likewise as if

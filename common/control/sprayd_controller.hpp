@@ -63,6 +63,8 @@ struct SpraydParams {
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
+    double first_move_km_max_deg_per_vs = 5.13;  // ... but no faster than the fastest valve it
+                                                  // guards against (0: first_move_ratio alone)
     double beyond_seen_ratio = 1.2;     // a move up past the highest pressure seen, likewise
     double ripple_margin = 1.0;         // share of the boom's measured rise above its ripple mean
                                         // kept under first_move_limit_bar as well (0: the mean)
@@ -188,7 +190,8 @@ class SpraydController final : public Controller {
     double vel_ = 0.0;  // predicted valve speed, deg/s
     std::array<ValveSide, 2> side_{};
     double band_scale_ = 1.0;
-    double caution_ratio_ = 1.0;     // first_move_ratio, raised by moves cut short from outside
+    double caution_base_ = 1.0;      // the first move's ratio on the design's K_m (first_caution())
+    double caution_ratio_ = 1.0;     // caution_base_, raised by moves cut short from outside
     int last_correction_side_ = -1;  // the side of the last correction (not a new target)
     int alternations_ = 0;           // corrections in a row that reversed the one before
     // The move whose outcome the boom has not shown yet.
