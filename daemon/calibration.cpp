@@ -352,7 +352,8 @@ void Calibration::apply_live(const std::string& when, const model::ReducedParams
         set.push_back(control::make_controller(n, settings, cfg_.period_s));
     for (auto& c : set)
         c->set_gains({intent_.E, intent_.a, intent_.hhat_s});
-    const std::uint64_t number = rt_.offer_controllers(std::move(set));
+    const std::uint64_t number = rt_.offer_controllers(
+        std::move(set), design, cfg_.boom.sections * cfg_.boom.nozzles_per_section);
     offer_ = Offer{when, design, number, user};
     intent_.ud = settings.paper_smc.u_d();  // (29) on the new design
 }

@@ -64,8 +64,9 @@ void RtLoop::end_calibration() {
 // design and offers them; the loop swaps them in (no allocation, no freeing: the vectors swap
 // their buffers) only with the mode off, where no controller drives the valve, so that the next
 // regulation starts on the new design from its bumpless start, as after a restart.
-std::uint64_t RtLoop::offer_controllers(std::vector<std::unique_ptr<control::Controller>> set) {
-    auto* s = new ControllerSet{std::move(set), ++sets_offered_};
+std::uint64_t RtLoop::offer_controllers(std::vector<std::unique_ptr<control::Controller>> set,
+                                        const model::ReducedParams& design, int nozzles) {
+    auto* s = new ControllerSet{std::move(set), ++sets_offered_, design, nozzles};
     delete offered_.exchange(s, std::memory_order_acq_rel);  // an offer the loop did not take
     return s->number;
 }
@@ -89,6 +90,7 @@ void RtLoop::take_offered_controllers() {
             ctl->set_gains(gains_);
     std::swap(controllers_, s->all);
     sup_.set_controller(controllers_[active_].get());
+    sup_.set_design(s->design, s->nozzles);  // the boom switching's prior; a learnt speed stays
     set_taken_.store(s->number, std::memory_order_release);
     retired_.store(s, std::memory_order_release);  // the old set, for the io thread to free
 }

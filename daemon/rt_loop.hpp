@@ -189,9 +189,11 @@ class RtLoop {
     /// From the io thread: a new set of controllers (the names and order of the running one)
     /// built on a new design, which the loop takes over in the first period the mode is off and
     /// no calibration runs; an offer not yet taken is replaced (and freed here). The operator's
-    /// gains the loop was given go to the new set. Returns the offer's number (from 1).
-    /// daemon/calibration_rt.cpp.
-    std::uint64_t offer_controllers(std::vector<std::unique_ptr<control::Controller>> set);
+    /// gains the loop was given go to the new set, and the design (reduced at `nozzles`, the
+    /// whole boom) to the supervisor's boom switching when the set is taken. Returns the offer's
+    /// number (from 1). daemon/calibration_rt.cpp.
+    std::uint64_t offer_controllers(std::vector<std::unique_ptr<control::Controller>> set,
+                                    const model::ReducedParams& design, int nozzles);
     /// The number of the last offered set the loop has taken over (0: none).
     std::uint64_t controllers_taken() const {
         return set_taken_.load(std::memory_order_acquire);
@@ -252,6 +254,8 @@ class RtLoop {
     struct ControllerSet {
         std::vector<std::unique_ptr<control::Controller>> all;
         std::uint64_t number = 0;
+        model::ReducedParams design;  // what `all` runs on, for Supervisor::set_design
+        int nozzles = 0;
     };
     void take_offered_controllers();
     std::atomic<ControllerSet*> offered_{nullptr}, retired_{nullptr};

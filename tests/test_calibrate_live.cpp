@@ -25,6 +25,13 @@ std::vector<std::unique_ptr<control::Controller>> controllers_on(double km_deg_p
     return cs;
 }
 
+// The set on a design with this K_m, offered for the whole boom of the rig (6 x 8 nozzles).
+std::uint64_t offer_on(RtLoop& rt, double km_deg_per_vs) {
+    model::ReducedParams design;
+    design.km_deg_per_vs = km_deg_per_vs;
+    return rt.offer_controllers(controllers_on(km_deg_per_vs), design, 48);
+}
+
 const control::PaperSmc* paper_smc(const RtLoop& rt) {
     for (const auto& c : rt.controllers())
         if (c->name() == "paper-smc") return dynamic_cast<const control::PaperSmc*>(c.get());
@@ -61,11 +68,14 @@ TEST(CalibrateLive, TheLoopTakesANewDesignOnlyWithTheModeOff) {
     for (int k = 0; k < 100; ++k)
         r.rt->step_once();
     const control::Controller* before = r.rt->controllers().front().get();
-    const std::uint64_t offer = r.rt->offer_controllers(controllers_on(2.5));
+    r.sup.set_design(model::ReducedParams{}, 48);
+    const double open_speed_before = r.sup.switch_open_speed();
+    const std::uint64_t offer = offer_on(*r.rt, 2.5);
     EXPECT_GT(offer, 0u);
     for (int k = 0; k < 200; ++k)
         r.rt->step_once();
     EXPECT_EQ(r.rt->controllers_taken(), 0u) << "taken while regulating";
+    EXPECT_DOUBLE_EQ(r.sup.switch_open_speed(), open_speed_before);
     EXPECT_EQ(r.rt->controllers().front().get(), before);
     EXPECT_DOUBLE_EQ(paper_smc(*r.rt)->params().design.km_deg_per_vs, 1.71);
     // The operator's gains, given after the set was built, reach the new set too.
@@ -77,6 +87,10 @@ TEST(CalibrateLive, TheLoopTakesANewDesignOnlyWithTheModeOff) {
     EXPECT_DOUBLE_EQ(paper_smc(*r.rt)->params().design.km_deg_per_vs, 2.5);
     EXPECT_DOUBLE_EQ(paper_smc(*r.rt)->params().E, 3.0);
     EXPECT_DOUBLE_EQ(paper_smc(*r.rt)->params().hhat_s, 0.05);
+    // The boom switching's opening speed starts from the new design too (no closure shown yet):
+    // a faster valve opens the boom sooner.
+    EXPECT_FALSE(r.sup.switch_speed_learnt());
+    EXPECT_GT(r.sup.switch_open_speed(), open_speed_before * 1.2);
     // The next regulation runs on the new set: the old one (not freed yet) is left as it was.
     const control::ControllerTelemetry old_before = before->telemetry();
     r.mode(control::Mode::pressure);
@@ -98,8 +112,8 @@ TEST(CalibrateLive, ALaterOfferReplacesOneNotTakenYet) {
     Rig r;
     r.mode(control::Mode::manual);
     r.rt->step_once();
-    r.rt->offer_controllers(controllers_on(2.0));
-    const std::uint64_t second = r.rt->offer_controllers(controllers_on(3.0));
+    offer_on(*r.rt, 2.0);
+    const std::uint64_t second = offer_on(*r.rt, 3.0);
     r.rt->step_once();
     EXPECT_EQ(r.rt->controllers_taken(), 0u);
     r.mode(control::Mode::off);
@@ -107,7 +121,7 @@ TEST(CalibrateLive, ALaterOfferReplacesOneNotTakenYet) {
     EXPECT_EQ(r.rt->controllers_taken(), second);
     EXPECT_DOUBLE_EQ(paper_smc(*r.rt)->params().design.km_deg_per_vs, 3.0);
     // The old set waits to be freed: a further offer is taken only once it is.
-    const std::uint64_t third = r.rt->offer_controllers(controllers_on(1.0));
+    const std::uint64_t third = offer_on(*r.rt, 1.0);
     r.rt->step_once();
     EXPECT_EQ(r.rt->controllers_taken(), second);
     r.rt->free_retired_controllers();
