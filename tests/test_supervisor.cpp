@@ -234,6 +234,24 @@ TEST(Supervisor, JogOnlyInManualAndOnlyForItsTime) {
     EXPECT_EQ(on, 20);
 }
 
+// A jog closed that takes the boom past the limit ends there: once the opening drive has
+// brought the pressure back, the rest of the jog does not close the valve into it again.
+TEST(Supervisor, AJogIntoOverpressureEndsThere) {
+    Rig r;
+    r.sup.set_mode(Mode::manual);
+    r.sup.jog(+1, 5000, r.t);
+    EXPECT_EQ(r.step(5.0).voltage_v, RegulationParams{}.jog_voltage_v);
+    for (int k = 0; k < 10; ++k)
+        r.step(6.8);
+    EXPECT_TRUE(r.sup.alarm(Alarm::overpressure));
+    for (int k = 0; k < 150; ++k)
+        r.step(5.5);
+    ASSERT_FALSE(r.sup.alarm(Alarm::overpressure));
+    EXPECT_EQ(r.step(5.5).voltage_v, 0.0) << "the jog went on closing the valve";
+    r.sup.jog(+1, 100, r.t);  // the operator jogs again: it is a new jog
+    EXPECT_EQ(r.step(5.5).voltage_v, RegulationParams{}.jog_voltage_v);
+}
+
 TEST(Supervisor, NoRateAlarmsWithTheBoomClosed) {
     Rig r;
     r.sup.set_mode(Mode::rate);

@@ -268,6 +268,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) {
     ci.nozzles_total = in.nozzles_total;
     if (alarm(Alarm::overpressure)) {
         u = -safe_.open_voltage_v;  // drive open
+        jog_until_s_ = -1.0;  // a jog into overpressure ends here: it does not close it again
     } else if (sw.waiting) {
         u = sw.open_valve ? -safe_.open_voltage_v : 0.0;  // open before the sections close
     } else if (!signal || !in.plant_ok) {
