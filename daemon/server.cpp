@@ -209,6 +209,7 @@ void Server::record_startup(const std::vector<std::string>& restored) {
 }
 
 void Server::record_shutdown() {
+    telemetry_.drain();  // the loop's last samples and events, so the record ends where it stopped
     history_.record_shutdown(telemetry_.latest().mode, telemetry_.latest().t_s);
 }
 

@@ -134,6 +134,16 @@ TEST(Signals, TermAndIntStopSafelyWithStatusZero) {
     }
 }
 
+// A stop that comes right after a mode change records the mode the loop was in, not the one of
+// the last sample the io thread had taken (the loop's last samples are taken before the record).
+TEST(Signals, AStopRightAfterAModeChangeRecordsTheNewMode) {
+    for (int k = 0; k < 3; ++k) {
+        DaemonProcess d;
+        open_the_boom(d.socket());
+        expect_safe_stop(d, SIGTERM, 0);
+    }
+}
+
 TEST(Signals, UnexpectedSignalsStopSafelyWithAFailureStatus) {
     for (int sig : {SIGUSR1, SIGUSR2, SIGALRM, SIGQUIT}) {
         DaemonProcess d;
