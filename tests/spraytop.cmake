@@ -24,3 +24,6 @@ spraytop_test(test_spraytop_e2e SERIAL)
 target_link_libraries(test_spraytop_e2e PRIVATE sprayd_client)
 target_compile_definitions(test_spraytop_e2e PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_spraytop_e2e sprayd spraytop)
+
+# spraytop as an operator uses it: keys typed ahead of replies, a restarted daemon, units.
+spraytop_test(test_walk_spraytop)

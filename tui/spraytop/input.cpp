@@ -36,6 +36,30 @@ std::string key_name(int key) {
     return format("code %d", key);
 }
 
+// The mode the next key acts on: the one a mode key asked for while its reply is on the way,
+// else sprayd's.
+const std::string& mode_for_keys(const Ui& ui, const Model& model) {
+    return ui.mode_asked.empty() ? model.mode : ui.mode_asked;
+}
+
+json ask_mode(Ui& ui, const char* mode) {
+    ui.mode_asked = mode;
+    return json{{"class", "set_mode"}, {"mode", mode}};
+}
+
+// The mode key's reply (or its failure to be sent) has come: sprayd's mode counts again.
+void mode_answered(Ui& ui, const json& request) {
+    if (str(request, "class") == "set_mode" && str(request, "mode") == ui.mode_asked)
+        ui.mode_asked.clear();
+}
+
+// The daemon's refusal tells a script to send "force":true; here the next line asks y or n.
+std::string without_force_hint(std::string message) {
+    if (const auto at = message.find("; send \"force\":true"); at != std::string::npos)
+        message.erase(at);
+    return message;
+}
+
 void open_gains_editor(Ui& ui, const Model& model) {
     auto& g = ui.gains;
     g = GainsEditor{};
@@ -308,15 +332,15 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
             ui.help = true;
             return {};
         case 'p':
-            return {json{{"class", "set_mode"}, {"mode", "pressure"}}};
+            return {ask_mode(ui, "pressure")};
         case 'r':
-            return {json{{"class", "set_mode"}, {"mode", "rate"}}};
+            return {ask_mode(ui, "rate")};
         case 'm':
-            return {json{{"class", "set_mode"}, {"mode", "manual"}}};
+            return {ask_mode(ui, "manual")};
         case 'o':
-            return {json{{"class", "set_mode"}, {"mode", "off"}}};
+            return {ask_mode(ui, "off")};
         case 's':
-            if (model.mode == "rate") {
+            if (mode_for_keys(ui, model) == "rate") {
                 // The same refusal as the daemon gives sprayctl: the set-point would not be used.
                 say(ui, Tone::error,
                     "in rate mode the pressure follows the speed and the target rate: press t "
@@ -343,10 +367,11 @@ std::vector<json> handle_key(Ui& ui, Model& model, int key, const Now& now) {
             return {json{{"class", "set_section"}, {"section", "all"}, {"on", false}}};
         case key::up:
         case key::down: {
-            if (model.mode != "manual") {
+            const std::string& mode = mode_for_keys(ui, model);
+            if (mode != "manual") {
                 say(ui, Tone::error,
                     "the arrow keys jog the valve in manual mode only (press m); the mode is " +
-                        (model.mode.empty() ? std::string("not known yet") : model.mode),
+                        (mode.empty() ? std::string("not known yet") : mode),
                     now_s);
                 return {};
             }
@@ -426,6 +451,7 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
     const std::string cls = str(request, "class");
     const std::string what = describe(request, ui.units);
     if (cls == "calibrate") return calibrate_reply(ui, model, request, reply, now);
+    mode_answered(ui, request);
     if (str(reply, "class") == "error") {
         const std::string code = str(reply, "code");
         // In the words sprayctl shows: "pressure 9 bar is outside ...", not the JSON field.
@@ -436,7 +462,7 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
             ui.gains.waiting = false;
             if (code == "unstable_gains" && !request.value("force", false)) {
                 ui.gains.confirm_force = true;
-                ui.gains.refusal = message;
+                ui.gains.refusal = without_force_hint(message);
                 ui.gains.refused_request = request;
             } else {
                 ui.gains.problem = "refused: " + message;
@@ -508,6 +534,7 @@ void handle_reply(Ui& ui, Model& model, const json& request, const json& reply, 
 }
 
 void handle_not_sent(Ui& ui, const json& request, const std::string& why, double now_s) {
+    mode_answered(ui, request);
     if (str(request, "class") == "set_gains") ui.gains.waiting = false;
     if (str(request, "class") == "calibrate") {
         ui.calibrate.waiting = false;

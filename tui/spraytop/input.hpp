@@ -65,6 +65,8 @@ struct Ui {
     double job_stop_asked_s = -1e9;  // when j asked to confirm stopping the running job
     bool ascii = false;              // the terminal has no UTF-8: ASCII digits and plot marks
     bool field = false;              // the field view (f): the job's record and coverage map
+    std::string mode_asked;  // the last mode key's mode, until sprayd answers it: keys typed
+                             // right after it (p s 3 Enter) act on the mode asked for
 };
 
 /// What a request asks for, in the operator's words and units: "set-point 3.00 bar".

@@ -211,6 +211,7 @@ void on_connected(Model& model, const json& banner, const Now& now) {
     model.writable = boolean(banner, "writable", false);
     model.refused_as_read_only = false;
     model.have_sample_offset = false;  // a restarted daemon counts `t` from 0 again
+    model.rt.recent.clear();           // ... and its missed periods: the last minute starts anew
     model.history_state = HistoryState::unknown;
 }
 

@@ -577,14 +577,17 @@ void machine_rows(Column& c, const Model& m, bool live) {
 void technician_rows(Column& c, const Model& m, int rows) {
     if (c.row < rows) {
         c.label("gains");
-        c.value(format("E %g  a %g  hhat %g", m.gain_E, m.gain_a, m.gain_hhat),
+        c.value(format("E %g  a %g  hhat %g s", m.gain_E, m.gain_a, m.gain_hhat),
                 m.controller == "paper-smc" ? Role::value : Role::dim);
         ++c.row;
     }
     if (c.row < rows) {
         c.label("bound");
         const double margin = m.gain_E_max - m.gain_E;
-        c.after(c.value(format("E < %.3g", m.gain_E_max)), format("margin %.2f", margin),
+        const std::string bound = format("E < %.3g", m.gain_E_max);
+        std::string after = format("margin %.2f 1/s", margin);
+        if (columns(bound) + 1 + columns(after) > c.room()) after.resize(after.size() - 4);
+        c.after(c.value(bound), after,
                 margin <= 0                   ? Role::alarm
                 : margin < 0.1 * m.gain_E_max ? Role::warn
                                               : Role::good);
@@ -753,7 +756,8 @@ void gains_editor(Frame& f, const Model& m, const Ui& ui, int x, int y, int w, i
     if (E) {
         const double margin = m.gain_E_max - *E;
         if (margin <= 0)
-            line(format("E = %g is BEYOND the bound by %.2f: the loop may oscillate", *E, -margin),
+            line(format("E = %g is BEYOND the bound by %.2f 1/s: the loop may oscillate", *E,
+                        -margin),
                  Role::alarm);
         else
             line(format("margin %.2f 1/s (E is %.0f %% of the bound)", margin,
@@ -792,6 +796,7 @@ void help_screen(Frame& f, int top, int bottom_row) {
         {"", ""},
         {"pressure", "at the nozzles (mean of 50 ms); set-point: what sprayd aims at"},
         {"plot", "pressure solid (* in ASCII), set-point dotted (-); bar or psi"},
+        {"gains", "paper-smc's E and a in 1/s, hhat (its delay estimate) in s"},
         {"bound", "gain E must stay below E_max (Theorem 2) or the loop may hunt"},
         {"RT", "the 1 kHz control loop: periods missed, wake-up latency"},
         {"alarms", "red until acknowledged, yellow after, gone when they clear"},
