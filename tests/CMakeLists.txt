@@ -187,3 +187,8 @@ add_test(NAME install.maintainer_scripts
 set_tests_properties(install.maintainer_scripts PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
 include(${CMAKE_CURRENT_SOURCE_DIR}/calibrate.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/record.cmake)
+
+# sprayctl as a new user types it (a socket path that is not a socket, missing words, units).
+sprayd_daemon_test(test_walk_sprayctl SERIAL)
+target_compile_definitions(test_walk_sprayctl PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_walk_sprayctl sprayd sprayctl)

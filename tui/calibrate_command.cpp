@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "client.hpp"
+#include "local_time.hpp"
 
 namespace sprayd::tui {
 
@@ -74,7 +75,7 @@ void print_result(const json& r, const json& design) {
 
 bool refused(const json& r) {
     if (r.value("class", "") != "error") return false;
-    std::fprintf(stderr, "sprayctl: %s: %s\n", r.value("code", "error").c_str(),
+    std::fprintf(stderr, "sprayctl calibrate: %s: %s\n", r.value("code", "error").c_str(),
                  r.value("message", "").c_str());
     return true;
 }
@@ -109,14 +110,17 @@ json follow(Client& c, bool as_json) {
         if (refused(st)) return st;
         const std::string state = st.value("state", "idle");
         if (state == "running") {
-            char line[256];
-            std::snprintf(line, sizeof line, "[%5.1f%%] %6.1f s  %-16s %s",
-                          st.value("percent", 0.0), st.value("elapsed_s", 0.0),
-                          st.value("phase", "").c_str(), st.value("measuring", "").c_str());
-            if (line != last) {
-                std::fprintf(as_json ? stderr : stdout, "%s\n", line);
+            // A line when the phase or the whole percent moves on, not every 250 ms: a
+            // two-minute run stays readable in a log.
+            const double percent = st.value("percent", 0.0);
+            const std::string phase = st.value("phase", "");
+            const std::string step = phase + " " + std::to_string(static_cast<int>(percent));
+            if (step != last) {
+                std::fprintf(as_json ? stderr : stdout, "[%5.1f%%] %6.1f s  %-20s %s\n", percent,
+                             st.value("elapsed_s", 0.0), phase.c_str(),
+                             st.value("measuring", "").c_str());
                 std::fflush(as_json ? stderr : stdout);
-                last = line;
+                last = step;
             }
             continue;
         }
@@ -153,7 +157,8 @@ int run_calibrate(const CalibrateOptions& opt, const std::string& socket, bool a
             const json design = r.value("design", json::object());
             if (r.contains("stored")) {
                 const json s = r["stored"];
-                std::printf("stored calibration of %s by %s%s\n", s.value("when", "").c_str(),
+                std::printf("stored calibration of %s by %s%s\n",
+                            local_time_text(s.value("when", "")).c_str(),
                             s.value("by", "").c_str(),
                             s.value("in_use", false) ? " (in use)"
                                                      : " (in use once the mode is off)");
@@ -181,7 +186,7 @@ int run_calibrate(const CalibrateOptions& opt, const std::string& socket, bool a
                         p.value("max_bar", 0.0), p.value("max_s", 0.0),
                         p.value("voltage_max_v", 0.0));
             for (const auto& ph : p.value("phases", json::array()))
-                std::printf("  %-16s %s\n", ph.value("phase", "").c_str(),
+                std::printf("  %-20s %s\n", ph.value("phase", "").c_str(),
                             ph.value("measuring", "").c_str());
             if (opt.dry_run) return 0;
         }

@@ -2,6 +2,7 @@
 
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -32,13 +33,24 @@ Client::Client(const std::string& path, double timeout_s) : timeout_s_(timeout_s
         const int e = errno;
         ::close(fd_);
         fd_ = -1;
-        std::string hint;
-        if (e == ENOENT || e == ECONNREFUSED)
+        std::string why = std::strerror(e), hint;
+        struct stat st {};
+        const bool exists = ::stat(path.c_str(), &st) == 0;
+        if (exists && S_ISDIR(st.st_mode)) {
+            why = "it is a directory, not sprayd's socket";
+            hint = ": give the socket's own path (for example --socket " + path +
+                   "/sprayd.sock), or set $SPRAYD_SOCKET to it";
+        } else if (exists && !S_ISSOCK(st.st_mode)) {
+            why = "it is a file, not sprayd's socket";
+            hint = ": give the path sprayd serves (its --socket; by default " +
+                   std::string(protocol::kDefaultSocket) + ")";
+        } else if (e == ENOENT || e == ECONNREFUSED) {
             hint =
                 " (is sprayd running? `systemctl status sprayd`, or set --socket / $SPRAYD_SOCKET)";
-        else if (e == EACCES)
+        } else if (e == EACCES) {
             hint = " (the socket directory admits root and group sprayd)";
-        throw ConnectError("cannot connect to " + path + ": " + std::strerror(e) + hint);
+        }
+        throw ConnectError("cannot connect to " + path + ": " + why + hint);
     }
     auto line = read_line(timeout_s_);
     if (!line) throw ConnectError("sprayd at " + path + " sent no banner");

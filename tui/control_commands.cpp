@@ -1,5 +1,7 @@
 #include "control_commands.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +27,52 @@ double parse_number(const std::string& s, const std::string& what) {
     if (!v)
         throw Usage(what + ": \"" + s +
                     "\" is not a number (digits with a decimal point or comma: 3.5 or 3,5)");
+    return *v;
+}
+
+// What `set` takes: the unit its number is in, the spellings of it that may follow the
+// number ("3bar", "3 bar"), and other units a user may type, with the factor to this one.
+struct Quantity {
+    const char* what;
+    const char* unit;
+    std::vector<std::string> spellings;
+    std::vector<std::pair<std::string, double>> others;
+};
+
+const Quantity kPressure{"pressure", "bar", {"bar"}, {{"psi", 1.0 / 14.503774}, {"kpa", 0.01}}};
+const Quantity kRate{"rate", "L/ha", {"l/ha", "lha"}, {{"gal/ac", 9.353958}}};
+const Quantity kSpeed{"speed", "km/h", {"km/h", "kmh", "kph"}, {{"mph", 1.609344}, {"m/s", 3.6}}};
+
+std::string lower(std::string s) {
+    for (char& c : s)
+        c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+// The number of `set`, with or without its unit; another unit is refused with the conversion.
+double parse_quantity(const std::string& typed, const Quantity& q) {
+    const auto end = typed.find_first_not_of("0123456789.,-");
+    const std::string digits = typed.substr(0, end);
+    std::string unit = end == std::string::npos ? "" : lower(typed.substr(end));
+    unit.erase(0, unit.find_first_not_of(' '));
+    const bool ours = unit.empty() ||
+                      std::find(q.spellings.begin(), q.spellings.end(), unit) != q.spellings.end();
+    const auto v = parse_decimal(digits);
+    if (v && !ours) {
+        for (const auto& [other, factor] : q.others) {
+            if (unit != other) continue;
+            char b[256];
+            std::snprintf(b, sizeof b,
+                          "%s: \"%s\" is in %s; sprayctl takes the %s in %s (%g %s = %.4g %s): "
+                          "type that number alone",
+                          q.what, typed.c_str(), other.c_str(), q.what, q.unit, *v, other.c_str(),
+                          *v * factor, q.unit);
+            throw Usage(b);
+        }
+    }
+    if (!v || !ours)
+        throw Usage(std::string(q.what) + ": \"" + typed + "\" is not a number in " + q.unit +
+                    " (digits with a decimal point or comma: 3.5 or 3,5; the unit may follow)");
     return *v;
 }
 
@@ -150,7 +198,8 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
         "sprayd's control socket (default $SPRAYD_SOCKET, then /run/sprayd/sprayd.sock)");
     app.add_flag("--json", opt.json, "Print the daemon's replies as JSON (one object per line)");
     auto words = [&](CLI::App* sub, const char* help) {
-        sub->add_option("args", opt.args, help)->required();
+        // Not required here: run_control says what the command takes when words are missing.
+        sub->add_option("args", opt.args, help);
     };
     auto* wait = app.add_subcommand(
         "wait", "Wait until sprayd answers on its socket (after starting it): exit 0 then, 2 "
@@ -201,14 +250,15 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         // Check the words before connecting: a usage error needs no daemon.
         json req;
         if (cmd == "set") {
-            if (a.size() != 2)
+            if (a.size() != 2 && a.size() != 3)
                 throw Usage("usage: sprayctl set pressure BAR | set rate LHA | set speed KMH");
+            const std::string typed = a.size() == 3 ? a[1] + " " + a[2] : a[1];  // "3 bar"
             if (a[0] == "pressure")
-                req = {{"class", "set_pressure"}, {"bar", parse_number(a[1], "pressure")}};
+                req = {{"class", "set_pressure"}, {"bar", parse_quantity(typed, kPressure)}};
             else if (a[0] == "rate")
-                req = {{"class", "set_rate"}, {"lha", parse_number(a[1], "rate")}};
+                req = {{"class", "set_rate"}, {"lha", parse_quantity(typed, kRate)}};
             else if (a[0] == "speed")
-                req = {{"class", "set_speed"}, {"kmh", parse_number(a[1], "speed")}};
+                req = {{"class", "set_speed"}, {"kmh", parse_quantity(typed, kSpeed)}};
             else
                 throw Usage("set: \"" + a[0] + "\" is not pressure, rate or speed");
         } else if (cmd == "mode") {
@@ -217,6 +267,10 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
                 throw Usage("mode: \"" + a[0] + "\" is not off, manual, pressure or rate");
             req = {{"class", "set_mode"}, {"mode", a[0]}};
         } else if (cmd == "gains") {
+            if (a.empty())
+                throw Usage(
+                    "usage: sprayctl gains E=VALUE a=VALUE hhat=VALUE (any of them; E and "
+                    "a in 1/s, hhat in s) [--force]");
             req = {{"class", "set_gains"}};
             for (const auto& w : a) {
                 const auto eq = w.find('=');
@@ -248,7 +302,10 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         } else if (cmd == "ack") {
             req = {{"class", "ack"}};
         } else if (cmd == "controller") {
-            if (a.size() != 1) throw Usage("usage: sprayctl controller NAME");
+            if (a.size() != 1)
+                throw Usage(
+                    "usage: sprayctl controller NAME [--force] (`sprayctl status --json` "
+                    "lists them under \"controllers\")");
             req = {{"class", "set_controller"}, {"name", a[0]}};
             if (opt.force) req["force"] = true;
         }
