@@ -192,3 +192,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/record.cmake)
 sprayd_daemon_test(test_walk_sprayctl SERIAL)
 target_compile_definitions(test_walk_sprayctl PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_walk_sprayctl sprayd sprayctl)
+
+# sprayd.toml's mistakes as --check-config names them (file, line, key, value, allowed).
+sprayd_test(test_walk_config)
+target_compile_definitions(test_walk_config PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_walk_config sprayd)

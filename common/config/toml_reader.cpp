@@ -27,6 +27,34 @@ std::string exact(double v) {
 std::string exact(const std::string& s) {
     return "\"" + s + "\"";
 }
+// What the file gives where something else was expected, in its own words.
+std::string found(const toml::node& n) {
+    if (auto s = n.value_exact<std::string>()) return "is \"" + *s + "\" (text)";
+    if (auto b = n.value_exact<bool>()) return *b ? "is true" : "is false";
+    if (auto i = n.value_exact<int64_t>()) return "is " + std::to_string(*i);
+    if (auto d = n.value_exact<double>()) return "is " + format_number(*d);
+    if (n.is_array()) return "is a list";
+    if (n.is_table()) return "is a table";
+    return "is a date or time";
+}
+
+// Levenshtein distance: the edits (insert, delete, change) from a to b.
+std::size_t edits(std::string_view a, std::string_view b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j)
+        row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+            diagonal = up;
+        }
+    }
+    return row[b.size()];
+}
+
 std::string exact(const std::vector<std::string>& v) {
     std::string out = "[";
     for (const auto& s : v)
@@ -52,7 +80,10 @@ std::string TableReader::full(std::string_view key) const {
 }
 
 void TableReader::problem(std::string_view key, std::string message) {
-    problems_->push_back({full(key), std::move(message)});
+    int line = 0;
+    if (table_ != nullptr)
+        if (const toml::node* n = table_->get(key)) line = static_cast<int>(n->source().begin.line);
+    problems_->push_back({full(key), std::move(message), line});
 }
 
 const toml::node* TableReader::get(std::string_view key) {
@@ -73,7 +104,7 @@ void TableReader::number(std::string_view key, double& out, double min, double m
     } else if (auto d = n->value_exact<double>()) {
         v = *d;
     } else {
-        problem(key, "must be a number " + range);
+        problem(key, found(*n) + "; must be a number " + range);
         return;
     }
     if (!std::isfinite(v) || v < min || v > max) {
@@ -90,7 +121,7 @@ void TableReader::integer(std::string_view key, int& out, int min, int max) {
     std::string range = "a whole number from " + std::to_string(min) + " to " + std::to_string(max);
     auto i = n->value_exact<int64_t>();
     if (!i) {
-        problem(key, "must be " + range);
+        problem(key, found(*n) + "; must be " + range);
         return;
     }
     if (*i < min || *i > max) {
@@ -107,7 +138,7 @@ void TableReader::boolean(std::string_view key, bool& out) {
     if (n == nullptr) return;
     auto b = n->value_exact<bool>();
     if (!b) {
-        problem(key, "must be true or false");
+        problem(key, found(*n) + "; must be true or false");
         return;
     }
     if (t_reads) t_reads->push_back({full(key), out ? "true" : "false", *b ? "true" : "false"});
@@ -119,7 +150,7 @@ void TableReader::text(std::string_view key, std::string& out) {
     if (n == nullptr) return;
     auto s = n->value_exact<std::string>();
     if (!s) {
-        problem(key, "must be a string");
+        problem(key, found(*n) + "; must be text in quotes");
         return;
     }
     if (t_reads) t_reads->push_back({full(key), exact(out), exact(*s)});
@@ -135,7 +166,7 @@ void TableReader::choice(std::string_view key, std::string& out,
         list += (list.empty() ? "\"" : ", \"") + std::string(a) + "\"";
     auto s = n->value_exact<std::string>();
     if (!s) {
-        problem(key, "must be one of " + list);
+        problem(key, found(*n) + "; must be one of " + list);
         return;
     }
     if (std::find(allowed.begin(), allowed.end(), *s) == allowed.end()) {
@@ -154,7 +185,7 @@ void TableReader::strings(std::string_view key, std::vector<std::string>& out,
     for (auto a : allowed)
         list += (list.empty() ? "\"" : ", \"") + std::string(a) + "\"";
     if (!n->is_array()) {
-        problem(key, "must be a list of " + list);
+        problem(key, found(*n) + "; must be a list of " + list);
         return;
     }
     std::vector<std::string> v;
@@ -179,7 +210,7 @@ TableReader TableReader::table(std::string_view key) {
     const toml::node* n = get(key);
     if (n == nullptr) return TableReader(nullptr, full(key), *problems_);
     if (!n->is_table()) {
-        problem(key, "must be a table ([" + full(key) + "])");
+        problem(key, found(*n) + "; must be a table ([" + full(key) + "])");
         return TableReader(nullptr, full(key), *problems_);
     }
     return TableReader(n->as_table(), full(key), *problems_);
@@ -193,7 +224,15 @@ void TableReader::finish() {
     for (const auto& [k, v] : *table_) {
         (void)v;
         if (std::find(seen_.begin(), seen_.end(), k.str()) == seen_.end()) {
-            problem(k.str(), "is not a known key here (known: " + known + ")");
+            std::string near;
+            std::size_t near_edits = 3;  // a typo: two edits at most
+            for (const auto& s : seen_)
+                if (const std::size_t e = edits(k.str(), s); e < near_edits) {
+                    near = s;
+                    near_edits = e;
+                }
+            const std::string hint = near.empty() ? "" : "; did you mean " + near + "?";
+            problem(k.str(), "is not a known key here" + hint + " (known: " + known + ")");
         }
     }
 }
@@ -202,8 +241,11 @@ void throw_if_any(const std::vector<Problem>& problems, std::string_view source)
     if (problems.empty()) return;
     std::ostringstream os;
     os << source << ": " << problems.size() << (problems.size() == 1 ? " problem" : " problems");
-    for (const auto& p : problems)
-        os << "\n  " << p.key << " " << p.message;
+    for (const auto& p : problems) {
+        os << "\n  ";
+        if (p.line > 0) os << source << ":" << p.line << ": ";
+        os << p.key << " " << p.message;
+    }
     throw ConfigError(os.str(), problems);
 }
 

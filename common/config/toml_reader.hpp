@@ -18,6 +18,7 @@ namespace sprayd::config {
 struct Problem {
     std::string key;      // full dotted path, e.g. "plant.motor.resistance_ohm"
     std::string message;  // what is wrong and what is allowed
+    int line = 0;         // where the key is in the file; 0 when it is not in it
 };
 
 /// Thrown by `throw_if_any` with one line per problem.
