@@ -115,6 +115,17 @@ TEST_F(Walk, TheGainsRowsCarryTheirUnits) {
         << screen(120, 40);
 }
 
+TEST_F(Walk, WhatWasSprayedFollowsTheUnits) {
+    EXPECT_NE(row_with(screen(), "sprayed").find("1.23 ha, 246 L in all"), std::string::npos)
+        << screen();
+    ui.units = Units(UnitSystem::us);  // 1.2345 ha, 245.5 L
+    EXPECT_NE(row_with(screen(), "sprayed").find("3.05 ac, 65 US gal"), std::string::npos)
+        << screen();
+    ui.units = Units(UnitSystem::imperial);
+    EXPECT_NE(row_with(screen(), "sprayed").find("3.05 ac, 54 UK gal"), std::string::npos)
+        << screen();
+}
+
 TEST_F(Walk, AGainRefusalAsksYesOrNoWithoutTheProtocolsWords) {
     press("g");
     press("7");

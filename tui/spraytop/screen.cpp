@@ -519,7 +519,7 @@ void operator_rows(Column& c, const Model& m, const Units& u, bool live) {
 }
 
 // The job, what was sprayed, the valve, the controller and the loop's health.
-void machine_rows(Column& c, const Model& m, bool live) {
+void machine_rows(Column& c, const Model& m, const Units& u, bool live) {
     c.label("job");
     if (live)
         c.value(m.job ? m.job->name : std::string("none (j starts one)"),
@@ -531,7 +531,7 @@ void machine_rows(Column& c, const Model& m, bool live) {
     if (live) {
         const double ha = m.job ? m.job->area_ha : m.area_ha;
         const double l = m.job ? m.job->volume_l : m.volume_l;
-        c.value(fit({format("%.2f ha,", ha), format("%.0f L", l), m.job ? "" : "in all"}, c.room()));
+        c.value(fit({u.area_text(ha) + ",", u.volume_text(l), m.job ? "" : "in all"}, c.room()));
     } else {
         c.value("--");
     }
@@ -614,7 +614,7 @@ void left_column(Frame& f, const Model& m, const Ui& ui, int top, int rows, int 
     Column c{f, top, width - 1};
     pressure_rows(c, m, ui, live, rows);
     operator_rows(c, m, ui.units, live);
-    machine_rows(c, m, live);
+    machine_rows(c, m, ui.units, live);
     if (live) technician_rows(c, m, rows);
 }
 

@@ -12,6 +12,8 @@ constexpr double kKmhPerMph = 1.609344;
 // 0.40468564224 ha.
 constexpr double kLhaPerUsGalAc = 3.785411784 / 0.40468564224;
 constexpr double kLhaPerUkGalAc = 4.54609 / 0.40468564224;
+constexpr double kHaPerAcre = 0.40468564224;
+constexpr double kLitresPerUsGal = 3.785411784, kLitresPerUkGal = 4.54609;
 }  // namespace
 
 const char* unit_system_name(UnitSystem system) {
@@ -98,6 +100,15 @@ std::string Units::speed_text(double kmh) const {
 }
 std::string Units::rate_text(double lha) const {
     return format("%.*f %s", rate_decimals(), rate_from_lha(lha), rate_unit());
+}
+std::string Units::area_text(double ha) const {
+    return system_ == UnitSystem::metric ? format("%.2f ha", ha)
+                                         : format("%.2f ac", ha / kHaPerAcre);
+}
+std::string Units::volume_text(double litres) const {
+    return system_ == UnitSystem::metric ? format("%.0f L", litres)
+           : system_ == UnitSystem::us   ? format("%.0f US gal", litres / kLitresPerUsGal)
+                                         : format("%.0f UK gal", litres / kLitresPerUkGal);
 }
 
 }  // namespace sprayd::spraytop

@@ -38,6 +38,9 @@ class Units {
     std::string pressure_text(double bar) const;
     std::string speed_text(double kmh) const;
     std::string rate_text(double lha) const;
+    /// What was sprayed: "1.23 ha", "3.05 ac"; "245 L", "65 US gal", "54 UK gal"
+    std::string area_text(double ha) const;
+    std::string volume_text(double litres) const;
 
   private:
     double lha_per_unit() const;
