@@ -81,8 +81,9 @@ class Progress {
     void done(std::int64_t rows, const std::string& where) {
         if (shown_) std::fprintf(stderr, "\n");
         if (on_ || !where.empty())
-            std::fprintf(stderr, "sprayctl export: %lld rows%s%s in %.2f s\n",
-                         static_cast<long long>(rows), where.empty() ? "" : " to ", where.c_str(),
+            std::fprintf(stderr, "sprayctl export: %lld %s%s%s in %.2f s\n",
+                         static_cast<long long>(rows), rows == 1 ? "row" : "rows",
+                         where.empty() ? "" : " to ", where.c_str(),
                          std::chrono::duration<double>(clock::now() - t0_).count());
     }
 
