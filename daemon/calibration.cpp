@@ -19,6 +19,9 @@ using protocol::Error;
 
 namespace {
 
+// A start the loop has not armed by then was lost (the loop takes commands every period).
+constexpr double kStartWait_s = 2.0;
+
 std::string now_iso() {
     return history::iso_ms(TimeBase::system_clock_ms());
 }
@@ -160,6 +163,8 @@ json Calibration::start(const std::string& user, bool dry_run, const json& id, d
     if (!rt_.push_command({RtCommand::Kind::calibrate_start, all, 0, 0, 0}))
         return protocol::error(id, Error::busy, "the control loop is busy; try again");
     running_ = true;
+    awaited_run_ = seq_->runs_armed() + 1;  // the loop is not calibrating: nothing arms meanwhile
+    start_sent_t_s_ = t_s;
     started_by_ = user;
     last_phase_ = calibrate::Phase::idle;
     pending_.reset();
@@ -274,6 +279,16 @@ void Calibration::poll(double t_s) {
         log::info("calibration measured: " + summary(*pending_));
     }
     if (!running_) return;
+    if (seq_->runs_armed() < awaited_run_) {  // the loop has not begun it: state() is the last run's
+        if (t_s - start_sent_t_s_ > kStartWait_s) {
+            running_ = false;
+            intent_.mode = control::Mode::off;
+            outcome_ = "not started: the control loop did not take it up; try again";
+            note("aborted", started_by_, outcome_, t_s);
+            log::warning("calibration " + outcome_);
+        }
+        return;
+    }
     const calibrate::RunState st = seq_->state();
     const calibrate::Phase ph = seq_->phase();
     if (st == calibrate::RunState::running && ph != last_phase_) {

@@ -60,6 +60,8 @@ class Calibration {
     Intent& intent_;
     calibrate::Sequence* seq_;
     bool running_ = false;
+    std::uint64_t awaited_run_ = 0;  // the sequence's run this start asked for
+    double start_sent_t_s_ = 0.0;
     std::string started_by_;
     calibrate::Phase last_phase_ = calibrate::Phase::idle;
     std::optional<std::future<calibrate::Result>> fitting_;

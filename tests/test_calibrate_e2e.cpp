@@ -214,3 +214,30 @@ TEST(CalibrateE2E, CtrlCInSprayctlAbortsIt) {
     EXPECT_EQ(st["mode"], "off");
     EXPECT_EQ(st["calibration"]["state"], "idle");
 }
+
+// A start right after an aborted run: until the loop arms the sequence, the sequence still shows
+// the last run's end, which must not be taken for this run's (that left a run going that status
+// called idle and that no abort could reach).
+TEST(CalibrateE2E, AStartRightAfterAnAbortIsTheNewRunsAndCanBeAborted) {
+    DaemonProcess d;
+    wait_for_pressure(d.socket());
+    sprayd::test::Raw r(d.socket());
+    r.line();
+    for (int k = 0; k < 25; ++k) {
+        const json start = r.reply("{\"class\":\"calibrate\",\"action\":\"start\"}\n");
+        ASSERT_EQ(start.value("ok", false), true) << "start " << k << ": " << start.dump();
+        std::this_thread::sleep_for(std::chrono::milliseconds(60));
+        const json st = r.reply("{\"class\":\"status\"}\n");
+        ASSERT_EQ(st["calibration"]["state"], "running") << "start " << k << ": " << st.dump();
+        const json ab = r.reply("{\"class\":\"calibrate\",\"action\":\"abort\"}\n");
+        ASSERT_EQ(ab.value("ok", false), true) << "abort " << k << ": " << ab.dump();
+        json after;
+        for (int i = 0; i < 50; ++i) {
+            after = r.reply("{\"class\":\"status\"}\n");
+            if (after["calibration"]["state"] == "idle") break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        ASSERT_EQ(after["calibration"]["state"], "idle") << after.dump();
+        ASSERT_EQ(after["mode"], "off");
+    }
+}

@@ -146,6 +146,7 @@ void Sequence::arm() {
     reason_.store(AbortReason::none, std::memory_order_relaxed);
     percent_.store(0.0, std::memory_order_relaxed);
     phase_.store(Phase::idle, std::memory_order_relaxed);
+    armed_runs_.fetch_add(1, std::memory_order_release);  // after the state it makes visible
 }
 
 void Sequence::reset(double) {

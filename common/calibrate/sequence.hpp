@@ -108,6 +108,9 @@ class Sequence final : public control::Controller {
     void abort(AbortReason r);
 
     RunState state() const { return state_.load(std::memory_order_acquire); }
+    /// How many runs arm() has begun: until it counts the one asked for, state() is the last
+    /// run's (another thread's view).
+    std::uint64_t runs_armed() const { return armed_runs_.load(std::memory_order_acquire); }
     Phase phase() const { return phase_.load(std::memory_order_relaxed); }
     double percent() const { return percent_.load(std::memory_order_relaxed); }
     double elapsed_s() const;
@@ -156,6 +159,7 @@ class Sequence final : public control::Controller {
     std::atomic<double> percent_{0.0};
     std::atomic<AbortReason> reason_{AbortReason::none};
     std::atomic<std::size_t> n_{0};
+    std::atomic<std::uint64_t> armed_runs_{0};
     bool armed_ = false;
     int settle_waits_ = 0;        // holds added before the next probe, until the pressure is still
     double last_u_ = 0.0;         // the voltage held since the last update
