@@ -29,6 +29,9 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("deadzone_scale_min", p.deadzone_scale_min, 0.0, 1.0);
     t.number("deadzone_scale_max", p.deadzone_scale_max, 1.0, 20.0);
     t.number("stall_margin_s", p.stall_margin_s, 0.0, 2.0, "s");
+    t.number("creep_ratio", p.creep_ratio, 0.0, 1.0);
+    t.number("creep_drive_v", p.creep_drive_v, 0.0, 14.0, "V");
+    t.number("creep_window_s", p.creep_window_s, 0.01, 5.0, "s");
     t.number("idle_guard_s", p.idle_guard_s, 0.1, 60.0, "s");
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
@@ -198,6 +201,7 @@ void SpraydController::restart_run() {
     untrusted_s_ = 0.0;
     move_pending_ = false;
     stall_side_ = -1;
+    creep_.side = -1;
     last_correction_side_ = -1;
 }
 
@@ -426,8 +430,66 @@ double SpraydController::update(const ControlInput& in) {
             u = e > 0.0 ? mag : -mag;
         }
     }
+    watch_creep(u, x_meas, x_seen, restart, dt);
     advance(u, dt);
     return u;
+}
+
+void SpraydController::restart_creep(int side) {
+    creep_.side = side;
+    creep_.meas_from = mean_meas();
+    creep_.seen_from = mean_seen();
+    creep_.volt_s = creep_.time_s = 0.0;
+}
+
+void SpraydController::watch_creep(double u, double x_meas, double x_seen, double band_deg,
+                                   double dt) {
+    // A weak drive near the target (the law's output within creep_drive_v of the start voltage)
+    // that goes on: once the boom shows this drive alone (one mount delay and three lags after it
+    // began), the boom's travel over each window against the predicted seen travel is the
+    // valve's speed at this drive against (16)'s. Much slower is a creep: the valve's stop voltage
+    // is above the one learnt. By (16), K_m s (u - c0') = r K_m s (u - c0) at the share r shown:
+    // c0' = u - r (u - c0), between the stop voltage learnt and the drive itself (bounded). The
+    // prediction then moves as the boom shows, so the law sees the error the boom shows and
+    // drives harder; what the prediction ran ahead meanwhile goes into the bias at once.
+    const int s = u != 0.0 ? side_of(u) : -1;
+    if (p_.creep_ratio <= 0.0 || s < 0 || holdoff_s_ > 0.0 || x_meas < x_floor_) {
+        creep_.side = -1;
+        return;
+    }
+    ValveSide& sd = side_[static_cast<std::size_t>(s)];
+    if (std::abs(u) > sd.start_v + p_.creep_drive_v) {
+        creep_.side = -1;
+        return;
+    }
+    if (s != creep_.side) {
+        restart_creep(s);
+        creep_.t_begin_s = t_s_;
+        return;
+    }
+    if (t_s_ - creep_.t_begin_s < delay_s_[static_cast<std::size_t>(s)] + 3.0 * lag_s_) {
+        restart_creep(s);  // the boom still shows what came before this drive
+        return;
+    }
+    creep_.volt_s += std::abs(u) * dt;
+    creep_.time_s += dt;
+    if (creep_.time_s < p_.creep_window_s) return;
+    const double dir = s == 0 ? 1.0 : -1.0;
+    const double seen_deg = dir * (x_seen - creep_.seen_from);
+    const double meas_deg = dir * (x_meas - creep_.meas_from);
+    const double u_mean_v = creep_.volt_s / creep_.time_s;
+    restart_creep(s);
+    if (seen_deg <= 0.5 * band_deg) return;  // too little predicted to judge
+    if (meas_deg < p_.creep_ratio * seen_deg) {
+        const double r = std::clamp(meas_deg / seen_deg, 0.0, 1.0);
+        const double cap = std::min(p_.u_max_v - 1.0, p_.deadzone_scale_max * p_.design.c1_v);
+        sd.stop_v = std::clamp(u_mean_v - r * (u_mean_v - sd.stop_v), sd.stop_v, cap);
+        sd.start_v = std::max(sd.start_v, sd.stop_v);
+        ++sd.creeps;
+    }
+    const double innovation = x_meas - (x_seen + bias_);
+    if (std::abs(innovation) > band_deg)
+        bias_ = std::clamp(bias_ + innovation, -kBiasMaxDeg, kBiasMaxDeg);
 }
 
 void SpraydController::set_lag(double lag_s) {

@@ -17,6 +17,9 @@
 //   - learns the valve per direction: its speed and the voltage at which it stops (a least-squares
 //     fit over finished moves) and the voltage at which it starts (raised when a drive shows
 //     nothing at the boom: a stall), every one of them bounded; kept across reset();
+//   - watches a weak drive near the target (a creep): where the boom shows the valve moving much
+//     slower than predicted, the stop voltage of that direction goes up to what the boom showed
+//     (bounded by the drive itself) and the bias takes what the boom shows at once;
 //   - drives x-hat + b to the target with the dead-zone inverse c1 sign(e) + k_p e, and stops
 //     inside a small band (with hysteresis) so that at the set-point the motor is quiet; the
 //     band widens (bounded) when corrections hunt;
@@ -60,6 +63,10 @@ struct SpraydParams {
     double deadzone_scale_min = 0.3;    // the learnt stop and start voltages stay within these
     double deadzone_scale_max = 4.5;    // factors of the model's c1 (17) (and under u_max - 1 V)
     double stall_margin_s = 0.2;        // a drive unseen this long after the boom should show it
+    double creep_ratio = 2.0 / 3.0;     // a weak drive the boom shows moving the valve less than this
+                                        // share of the predicted speed is a creep (0: off) ...
+    double creep_drive_v = 1.5;         // ... a drive at most this far above the start voltage ...
+    double creep_window_s = 0.25;       // ... judged over windows this long
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
@@ -99,6 +106,7 @@ struct ValveSide {
     double start_v = 0.0;         // above this a resting valve starts (c1 of (17))
     int moves = 0;                // finished moves it has learnt from
     int stalls = 0;               // drives that the boom showed nothing of
+    int creeps = 0;               // weak drives that the boom showed much slower than predicted
     std::array<double, 3> cov{};  // covariance of (speed_scale, speed_scale stop_v): xx, xy, yy
 };
 
@@ -159,6 +167,8 @@ class SpraydController final : public Controller {
     void watch_onset(double x_meas, double x_seen);
     void check_stall(double x_meas, double x_seen, double thresh_deg);
     void raise_start(int side);  // a stall: the start voltage goes up (bounded)
+    void watch_creep(double u, double x_meas, double x_seen, double band_deg, double dt);
+    void restart_creep(int side);
     static int side_of(double u) { return u > 0.0 ? 0 : 1; }
 
     SpraydParams p_;
@@ -217,6 +227,15 @@ class SpraydController final : public Controller {
     double stall_bias_from_ = 0.0;
     int stall_side_ = -1;
     double t_s_ = 0;
+    // The creep watch of the current weak drive (creep_window_s windows).
+    struct Creep {
+        int side = -1;              // the side of the weak drive, -1: none
+        double t_begin_s = 0.0;     // when it began
+        double meas_from = 0.0;     // the window's start: the boom's angle ...
+        double seen_from = 0.0;     // ... and the predicted seen angle
+        double volt_s = 0.0;        // integral of |u| over the window, V s
+        double time_s = 0.0;        // the window's length so far, s
+    } creep_;
     // The mount's delay per direction (0 closing, 1 opening), learnt from when the boom starts
     // to show a move from rest against when the prediction does.
     std::array<double, 2> delay_s_{};
