@@ -40,6 +40,8 @@ set_tests_properties(cli.sim_bad_pulse PROPERTIES PASS_REGULAR_EXPRESSION "V:MS"
 
 # The ways sprayd's controller once failed, through the supervisor as the daemon runs it.
 sprayd_test(test_sprayd_regressions)
+# Steps that crept or hunted on plants of the population (seed 4711), as the benchmark runs them.
+sprayd_test(test_sprayd_creep)
 # Sections closing at a high pressure on plants of the population: under the limit.
 sprayd_test(test_boom_switch)
 sprayd_test(test_sprayd_timing)

@@ -32,6 +32,7 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("creep_ratio", p.creep_ratio, 0.0, 1.0);
     t.number("creep_drive_v", p.creep_drive_v, 0.0, 14.0, "V");
     t.number("creep_window_s", p.creep_window_s, 0.01, 5.0, "s");
+    t.number("landing_gain_max", p.landing_gain_max, 1.0, 10.0);
     t.number("idle_guard_s", p.idle_guard_s, 0.1, 60.0, "s");
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
@@ -378,7 +379,7 @@ double SpraydController::update(const ControlInput& in) {
                 alternations_ = 0;
             }
             moving_ = true;
-            aim_ = x_d_;
+            aim_ = new_target ? x_d_ : landing_aim(s, x_now, in, restart);
             // First move up on a valve not yet measured: aimed so that a valve caution_ratio_
             // (first_caution(), more after an overpressure) times faster than predicted stops
             // under the limit. A measured valve moving up past the highest pressure it has shown
@@ -392,10 +393,13 @@ double SpraydController::update(const ControlInput& in) {
                     map, p_.first_move_limit_bar * 1e5 / (1.0 + p_.ripple_margin * ripple_rel_));
                 const double room = (x_lim - x_now) / ratio;
                 if (x_now + ratio * (x_d_ - x_now) > x_lim)
-                    aim_ = x_now + std::max(room, std::min(2.0 * restart, x_d_ - x_now));
+                    aim_ = x_now + std::min(aim_ - x_now,
+                                            std::max(room, std::min(2.0 * restart, x_d_ - x_now)));
             }
             if (!move_pending_) {
                 begin_move(in.nozzles_open);
+                move_correction_ = !new_target;
+                move_setpoint_pa_ = in.setpoint_pa;
                 if (settled) arm_onset(s, std::abs(aim_ - x_now));
             } else if (new_target)
                 move_followed_ = true;  // one pending move over several targets: a ramp
@@ -433,6 +437,38 @@ double SpraydController::update(const ControlInput& in) {
     watch_creep(u, x_meas, x_seen, restart, dt);
     advance(u, dt);
     return u;
+}
+
+void SpraydController::learn_landing(ValveSide& sd, double predicted_deg, double travel_deg,
+                                     double dir) {
+    // A correction lands only if (16) and the map (20) are right to a few per cent of a travel
+    // that is itself a few per cent of the set-point. Where the nozzles fitted are not the
+    // design's, the map's slope is wrong by a different factor at every pressure, and the least
+    // squares, fitting one speed and one stop voltage to moves at every pressure, cannot follow
+    // it: on a fast valve on small nozzles every correction went twice as far as predicted and
+    // hunted. What the last correction at this set-point went beyond its prediction is kept
+    // (at least 1, at most landing_gain_max), and the next correction there aimed that much
+    // shorter.
+    if (dir * predicted_deg < p_.learn_min_deg || dir * travel_deg <= 0.0) return;
+    sd.landing_gain = std::clamp(travel_deg / predicted_deg, 1.0, p_.landing_gain_max);
+    sd.landing_at_pa = move_setpoint_pa_;
+    sd.landing_nozzles = move_nozzles_;
+}
+
+double SpraydController::landing_aim(int side, double x_now, const ControlInput& in,
+                                     double restart) const {
+    // A correction (no new target) at the set-point and nozzles of the last correction of this
+    // side, on a set-point at rest: aimed 1/landing_gain of the way, never shorter than the
+    // restart band (a correction that stops at once would leave the error where it is).
+    const ValveSide& sd = side_[static_cast<std::size_t>(side)];
+    const double e = x_d_ - x_now;
+    if (sd.landing_gain <= 1.0 || sd.landing_nozzles != in.nozzles_open ||
+        std::abs(in.setpoint_pa - sd.landing_at_pa) > 0.02 * in.setpoint_pa ||
+        std::abs(sp_rate_pa_s_) > kRampMinPaS)
+        return x_d_;
+    const double short_deg =
+        std::max(std::abs(e) / sd.landing_gain, std::min(std::abs(e), restart));
+    return x_now + (e > 0.0 ? short_deg : -short_deg);
 }
 
 void SpraydController::restart_creep(int side) {
@@ -713,6 +749,7 @@ void SpraydController::learn_move() {
     const double km = p_.design.km_deg_per_vs;
     const double phi0 = km * move_volt_s_[i], phi1 = -km * move_time_s_[i];
     double th0 = sd.speed_scale, th1 = sd.speed_scale * sd.stop_v;
+    const double model_before = phi0 * th0 + phi1 * th1;  // (16) of this move, as predicted
     auto& P = sd.cov;
     const double err = dir * travel - (phi0 * th0 + phi1 * th1);
     // Measurement noise: the ripple mean and the model's unmodelled lags, a share of the travel.
@@ -737,6 +774,11 @@ void SpraydController::learn_move() {
     // voltage raised by a stall that was not one comes back half way to the stop voltage.
     if (dir * travel > 1.5 * dir * predicted && dir * predicted > p_.learn_min_deg)
         sd.start_v = std::max(sd.stop_v, 0.5 * (sd.start_v + sd.stop_v));
+    // The next correction here is predicted with what was just learnt: the share of this one's
+    // travel that it would still have missed.
+    const double model_after = phi0 * sd.speed_scale + phi1 * sd.speed_scale * sd.stop_v;
+    if (move_correction_ && !censored && model_before > 0.0 && model_after > 0.0)
+        learn_landing(sd, predicted * model_after / model_before, travel, dir);
     ++sd.moves;
     // One valve, one motor: until the other direction has moved, what this one learnt is the
     // best guess for it too (and the prior it will learn from).

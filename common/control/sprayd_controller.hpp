@@ -20,6 +20,8 @@
 //   - watches a weak drive near the target (a creep): where the boom shows the valve moving much
 //     slower than predicted, the stop voltage of that direction goes up to what the boom showed
 //     (bounded by the drive itself) and the bias takes what the boom shows at once;
+//   - shortens a correction at a set-point where the last one went further than predicted
+//     (the map (20) of the nozzles fitted steeper there than the design's; bounded);
 //   - drives x-hat + b to the target with the dead-zone inverse c1 sign(e) + k_p e, and stops
 //     inside a small band (with hysteresis) so that at the set-point the motor is quiet; the
 //     band widens (bounded) when corrections hunt;
@@ -63,10 +65,12 @@ struct SpraydParams {
     double deadzone_scale_min = 0.3;    // the learnt stop and start voltages stay within these
     double deadzone_scale_max = 4.5;    // factors of the model's c1 (17) (and under u_max - 1 V)
     double stall_margin_s = 0.2;        // a drive unseen this long after the boom should show it
-    double creep_ratio = 2.0 / 3.0;     // a weak drive the boom shows moving the valve less than this
-                                        // share of the predicted speed is a creep (0: off) ...
-    double creep_drive_v = 1.5;         // ... a drive at most this far above the start voltage ...
+    double creep_ratio = 2.0 / 3.0;     // a weak drive the boom shows under this share of the
+                                        // predicted speed is a creep (0: off) ...
+    double creep_drive_v = 1.5;         // ... a drive this far above the start voltage at most,
     double creep_window_s = 0.25;       // ... judged over windows this long
+    double landing_gain_max = 3.0;      // a correction that went further than predicted shortens
+                                        // the next one at that set-point by up to this (1: off)
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
@@ -107,6 +111,9 @@ struct ValveSide {
     int moves = 0;                // finished moves it has learnt from
     int stalls = 0;               // drives that the boom showed nothing of
     int creeps = 0;               // weak drives that the boom showed much slower than predicted
+    double landing_gain = 1.0;    // how much further than predicted the last correction went
+    double landing_at_pa = -1.0;  // ... at this set-point (-1: none) ...
+    int landing_nozzles = -1;     // ... with this many nozzles open
     std::array<double, 3> cov{};  // covariance of (speed_scale, speed_scale stop_v): xx, xy, yy
 };
 
@@ -169,6 +176,8 @@ class SpraydController final : public Controller {
     void raise_start(int side);  // a stall: the start voltage goes up (bounded)
     void watch_creep(double u, double x_meas, double x_seen, double band_deg, double dt);
     void restart_creep(int side);
+    void learn_landing(ValveSide& sd, double predicted_deg, double travel_deg, double dir);
+    double landing_aim(int side, double x_now, const ControlInput& in, double restart) const;
     static int side_of(double u) { return u > 0.0 ? 0 : 1; }
 
     SpraydParams p_;
@@ -216,6 +225,8 @@ class SpraydController final : public Controller {
     double move_area_meas_ = 0.0;          // integral of (measured - where it began), deg s
     double move_area_seen_ = 0.0;          // integral of (predicted seen - where it began), deg s
     bool move_followed_ = false;           // the target moved during the move (a ramp)
+    bool move_correction_ = false;         // the move corrects a landing (no new target)
+    double move_setpoint_pa_ = 0.0;        // the set-point it was made for
     double move_peak_pa_ = 0.0;            // the highest boom pressure during the move
     double seen_max_pa_ = 0.0;             // the highest boom pressure seen since start-up
     double ripple_rel_ = 0.0;              // the boom's largest rise above its mean at rest, share
@@ -229,12 +240,12 @@ class SpraydController final : public Controller {
     double t_s_ = 0;
     // The creep watch of the current weak drive (creep_window_s windows).
     struct Creep {
-        int side = -1;              // the side of the weak drive, -1: none
-        double t_begin_s = 0.0;     // when it began
-        double meas_from = 0.0;     // the window's start: the boom's angle ...
-        double seen_from = 0.0;     // ... and the predicted seen angle
-        double volt_s = 0.0;        // integral of |u| over the window, V s
-        double time_s = 0.0;        // the window's length so far, s
+        int side = -1;           // the side of the weak drive, -1: none
+        double t_begin_s = 0.0;  // when it began
+        double meas_from = 0.0;  // the window's start: the boom's angle ...
+        double seen_from = 0.0;  // ... and the predicted seen angle
+        double volt_s = 0.0;     // integral of |u| over the window, V s
+        double time_s = 0.0;     // the window's length so far, s
     } creep_;
     // The mount's delay per direction (0 closing, 1 opening), learnt from when the boom starts
     // to show a move from rest against when the prediction does.
