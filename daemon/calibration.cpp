@@ -221,6 +221,7 @@ json Calibration::handle(const std::string& user, const json& req, const json& i
         stored_ = s;
         stored_problem_.clear();
         pending_.reset();
+        outcome_ = "kept: stored in " + path;
         note("confirmed", user, summary(s.result), t_s);
         log::info("calibration confirmed by " + user + ", stored in " + path + ": " +
                   summary(s.result));
@@ -235,6 +236,7 @@ json Calibration::handle(const std::string& user, const json& req, const json& i
         if (!pending_)
             return protocol::error(id, Error::bad_value, "no result waits for confirmation");
         pending_.reset();
+        outcome_ = "discarded by " + user;
         note("discarded", user, std::nullopt, t_s);
         return with_id({{"ok", true}, {"discarded", true}}, id);
     }

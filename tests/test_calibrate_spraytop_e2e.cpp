@@ -137,6 +137,10 @@ TEST(CalibrateSpraytopE2E, StartedFromTheScreenShowsProgressResultsAndKeepsThem)
     EXPECT_NE(out.find("km_close"), std::string::npos) << out;
     EXPECT_NE(out.find(shown), std::string::npos) << out;
     EXPECT_FALSE(calibration(d).contains("pending"));
+    // The last run's line says what became of it, not "confirm to keep it" any more.
+    EXPECT_EQ(calibration(d).value("outcome", "").rfind("kept: stored in ", 0), 0u)
+        << calibration(d).dump();
+    EXPECT_TRUE(t.shows({"last run: kept: stored in "})) << t.capture();
 }
 
 TEST(CalibrateSpraytopE2E, EscAbortsARunningCalibration) {
