@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "config/toml_reader.hpp"
 #include "local_time.hpp"
 
 namespace sprayd::tui {
@@ -13,23 +14,6 @@ namespace {
 void replace_all(std::string& s, const std::string& from, const std::string& to) {
     for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
         s.replace(at, from.size(), to);
-}
-
-// Levenshtein distance: the edits (insert, delete, change) from a to b.
-std::size_t edits(const std::string& a, const std::string& b) {
-    std::vector<std::size_t> row(b.size() + 1);
-    for (std::size_t j = 0; j <= b.size(); ++j)
-        row[j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i) {
-        std::size_t diagonal = row[0];
-        row[0] = i;
-        for (std::size_t j = 1; j <= b.size(); ++j) {
-            const std::size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
-            diagonal = up;
-        }
-    }
-    return row[b.size()];
 }
 
 }  // namespace
@@ -83,7 +67,7 @@ std::string nearest(const std::string& typed, const std::vector<std::string>& kn
     std::string best;
     std::size_t best_edits = 3;
     for (const auto& k : known) {
-        const std::size_t e = k.rfind(typed, 0) == 0 && !typed.empty() ? 1 : edits(typed, k);
+        const std::size_t e = k.rfind(typed, 0) == 0 && !typed.empty() ? 1 : config::edit_distance(typed, k);
         if (e < best_edits) {
             best = k;
             best_edits = e;

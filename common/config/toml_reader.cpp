@@ -38,23 +38,6 @@ std::string found(const toml::node& n) {
     return "is a date or time";
 }
 
-// Levenshtein distance: the edits (insert, delete, change) from a to b.
-std::size_t edits(std::string_view a, std::string_view b) {
-    std::vector<std::size_t> row(b.size() + 1);
-    for (std::size_t j = 0; j <= b.size(); ++j)
-        row[j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i) {
-        std::size_t diagonal = row[0];
-        row[0] = i;
-        for (std::size_t j = 1; j <= b.size(); ++j) {
-            const std::size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
-            diagonal = up;
-        }
-    }
-    return row[b.size()];
-}
-
 std::string exact(const std::vector<std::string>& v) {
     std::string out = "[";
     for (const auto& s : v)
@@ -227,7 +210,7 @@ void TableReader::finish() {
             std::string near;
             std::size_t near_edits = 3;  // a typo: two edits at most
             for (const auto& s : seen_)
-                if (const std::size_t e = edits(k.str(), s); e < near_edits) {
+                if (const std::size_t e = edit_distance(k.str(), s); e < near_edits) {
                     near = s;
                     near_edits = e;
                 }
@@ -272,6 +255,22 @@ toml::table parse_text(std::string_view text, std::string_view source) {
     } catch (const toml::parse_error& e) {
         throw parse_error(e, source);
     }
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j)
+        row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+            diagonal = up;
+        }
+    }
+    return row[b.size()];
 }
 
 }  // namespace sprayd::config

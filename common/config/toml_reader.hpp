@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <cstddef>
 #include <string_view>
 #include <vector>
 
@@ -86,5 +87,7 @@ toml::table parse_text(std::string_view text, std::string_view source = "<text>"
 
 /// Formats a double compactly for messages ("3", "0.25", "1e-05").
 std::string format_number(double v);
+/// Levenshtein distance: the edits (insert, delete, change) from a to b, for "did you mean".
+std::size_t edit_distance(std::string_view a, std::string_view b);
 
 }  // namespace sprayd::config
