@@ -2,9 +2,11 @@
 
 #include <sys/un.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "control/stability.hpp"
@@ -335,17 +337,28 @@ GainBound gain_bound(const DaemonConfig& c, const model::ReducedParams& design,
                 "Theorem 2, E < pi/(2 h_max) with gains.h_max_s = " + config::format_number(h) +
                     " s",
                 design_name};
-    if (c.gains.delta_max_v > 0.0) {
-        if (auto t4 = control::e_max_theorem4(h, design.c0_v, design.c1_v, c.gains.delta_max_v);
-            t4 && *t4 < b.e_max) {
+    if (c.gains.delta_max_v <= 0.0) return b;
+    const std::string settings = " with h_max = " + config::format_number(h) +
+                                 " s, delta_max = " + config::format_number(c.gains.delta_max_v) +
+                                 " V, c0 = " + config::format_number(design.c0_v) +
+                                 " V, c1 = " + config::format_number(design.c1_v) + " V of " +
+                                 design_name;
+    if (auto t4 = control::e_max_theorem4(h, design.c0_v, design.c1_v, c.gains.delta_max_v)) {
+        if (*t4 < b.e_max) {
             b.e_max = *t4;
-            b.why = "Theorem 4, E < pi (c1 - c0) / (2 h_max (c1 - c0 + delta_max)) with h_max = " +
-                    config::format_number(h) +
-                    " s, delta_max = " + config::format_number(c.gains.delta_max_v) +
-                    " V, c0 = " + config::format_number(design.c0_v) +
-                    " V, c1 = " + config::format_number(design.c1_v) + " V of " + design_name;
+            b.why = "Theorem 4, E < pi (c1 - c0) / (2 h_max (c1 - c0 + delta_max))" + settings;
         }
+        return b;
     }
+    // A design whose gap c1 - c0 is narrower than delta_max (a calibration can measure one; the
+    // configuration's check only sees [design]) is outside (42): Theorem 4 proves nothing there,
+    // and Theorem 2 would ignore the dead zone's uncertainty and raise the bound as the gap
+    // narrows. (47) carried on below (42) keeps it falling with the gap, to 0 with no gap.
+    const double gap_v = std::max(0.0, design.c1_v - design.c0_v);
+    b.e_max = std::numbers::pi * gap_v / (2.0 * h * (gap_v + c.gains.delta_max_v));
+    b.why = "no theorem applies: delta_max is above c1 - c0, outside Theorem 4's (42); the bound is "
+            "(47) carried below it, pi (c1 - c0) / (2 h_max (c1 - c0 + delta_max))" +
+            settings + ". Lower [gains] delta_max_v to at most c1 - c0";
     return b;
 }
 

@@ -155,3 +155,26 @@ TEST(GainBoundE2E, StartUpWarnsWhereTheCalibrationPutsTheConfiguredGainBeyondThe
               std::string::npos)
         << d.log();
 }
+
+// A calibration whose gap c1 - c0 (0.2 V) is narrower than delta_max (0.5 V) is outside Theorem
+// 4's (42). The bound must not fall back to Theorem 2's (pi / (2 0.23) = 6.83, above [design]'s
+// 4.55 although the dead zone is less certain): it goes on falling with the gap, and says why.
+TEST(GainBoundE2E, ACalibrationWithAGapBelowDeltaMaxLowersTheBoundAndSaysNoTheoremApplies) {
+    const std::string cfg = config_text();
+    ASSERT_FALSE(cfg.empty());
+    StateDir state;
+    write_calibration(state.path, 2.9, 3.1);
+    DaemonProcess d(cfg, {}, {}, state.path + "/history.db");
+    Raw c(d.socket());
+    ASSERT_TRUE(c.ok);
+    (void)c.line();
+    const json st = request(c, R"({"class":"status"})");
+    const double bound = std::numbers::pi * 0.2 / (2.0 * kHmax * (0.2 + kDeltaMax));  // 1.95
+    EXPECT_NEAR(st["gain_bound"]["E_max"].get<double>(), bound, 1e-3) << st.dump();
+    EXPECT_LT(st["gain_bound"]["E_max"].get<double>(), theorem4(kDesignC0, kDesignC1));
+    const std::string why = st["gain_bound"].value("why", "");
+    EXPECT_NE(why.find("outside Theorem 4's (42)"), std::string::npos) << why;
+    EXPECT_NE(why.find("delta_max_v to at most c1 - c0"), std::string::npos) << why;
+    const json refused = request(c, R"({"class":"set_gains","E":3.0})");
+    EXPECT_EQ(refused.value("code", ""), "unstable_gains") << refused.dump();
+}
