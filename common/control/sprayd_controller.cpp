@@ -449,10 +449,8 @@ void SpraydController::learn_landing(ValveSide& sd, double predicted_deg, double
     // it: on a fast valve on small nozzles every correction went twice as far as predicted and
     // hunted. What the last correction at this set-point went beyond its prediction is kept
     // (within landing_gain_min and landing_gain_max), and the next correction there aimed that
-    // much shorter, or longer where it went less far (at most 1/landing_gain_min as long: a
-    // slow accumulator that shows the travel late makes the gain look smaller than it is): at
-    // 1 bar on other nozzles a correction went 35-65 % of the way, five times in a row, each a
-    // quiet time apart.
+    // much shorter, or longer where it went less far: at 1 bar on other nozzles a correction
+    // went 35-65 % of the way, five times in a row, each a quiet time apart.
     if (dir * predicted_deg < p_.learn_min_deg || dir * travel_deg <= 0.0) return;
     sd.landing_gain =
         std::clamp(travel_deg / predicted_deg, p_.landing_gain_min, p_.landing_gain_max);

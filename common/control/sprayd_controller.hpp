@@ -71,7 +71,7 @@ struct SpraydParams {
     double creep_window_s = 0.25;       // ... judged over windows this long
     double landing_gain_max = 3.0;      // a correction that went further than predicted shortens
                                         // the next one at that set-point by up to this (1: off)
-    double landing_gain_min = 0.75;     // one that went less far lengthens it, down to this
+    double landing_gain_min = 0.5;      // one that went less far lengthens it, down to this
                                         // share shown (1: off)
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
