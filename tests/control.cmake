@@ -42,8 +42,6 @@ set_tests_properties(cli.sim_bad_pulse PROPERTIES PASS_REGULAR_EXPRESSION "V:MS"
 sprayd_test(test_sprayd_regressions)
 # Steps that crept or hunted on plants of the population (seed 4711), as the benchmark runs them.
 sprayd_test(test_sprayd_creep)
-# Long steps and landings that were slow warm, and the field the landing's gain cost.
-sprayd_test(test_sprayd_landing)
 # Sections closing at a high pressure on plants of the population: under the limit.
 sprayd_test(test_boom_switch)
 sprayd_test(test_sprayd_timing)

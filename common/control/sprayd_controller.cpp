@@ -33,7 +33,6 @@ void read_sprayd_params(config::TableReader& t, SpraydParams& p) {
     t.number("creep_drive_v", p.creep_drive_v, 0.0, 14.0, "V");
     t.number("creep_window_s", p.creep_window_s, 0.01, 5.0, "s");
     t.number("landing_gain_max", p.landing_gain_max, 1.0, 10.0);
-    t.number("landing_gain_min", p.landing_gain_min, 0.1, 1.0);
     t.number("idle_guard_s", p.idle_guard_s, 0.1, 60.0, "s");
     t.number("first_move_ratio", p.first_move_ratio, 1.0, 10.0);
     t.number("first_move_limit_bar", p.first_move_limit_bar, 0.5, 20.0, "bar");
@@ -380,9 +379,7 @@ double SpraydController::update(const ControlInput& in) {
                 alternations_ = 0;
             }
             moving_ = true;
-            const double x_lim = model::angle_of_pressure(
-                map, p_.first_move_limit_bar * 1e5 / (1.0 + p_.ripple_margin * ripple_rel_));
-            aim_ = new_target ? x_d_ : landing_aim(s, x_now, in, restart, x_lim);
+            aim_ = new_target ? x_d_ : landing_aim(s, x_now, in, restart);
             // First move up on a valve not yet measured: aimed so that a valve caution_ratio_
             // (first_caution(), more after an overpressure) times faster than predicted stops
             // under the limit. A measured valve moving up past the highest pressure it has shown
@@ -392,6 +389,8 @@ double SpraydController::update(const ControlInput& in) {
             const bool unmeasured = side_[0].moves == 0;
             if (s == 0 && (unmeasured || in.setpoint_pa > 1.05 * seen_max_pa_)) {
                 const double ratio = unmeasured ? caution_ratio_ : p_.beyond_seen_ratio;
+                const double x_lim = model::angle_of_pressure(
+                    map, p_.first_move_limit_bar * 1e5 / (1.0 + p_.ripple_margin * ripple_rel_));
                 const double room = (x_lim - x_now) / ratio;
                 if (x_now + ratio * (x_d_ - x_now) > x_lim)
                     aim_ = x_now + std::min(aim_ - x_now,
@@ -448,34 +447,28 @@ void SpraydController::learn_landing(ValveSide& sd, double predicted_deg, double
     // squares, fitting one speed and one stop voltage to moves at every pressure, cannot follow
     // it: on a fast valve on small nozzles every correction went twice as far as predicted and
     // hunted. What the last correction at this set-point went beyond its prediction is kept
-    // (within landing_gain_min and landing_gain_max), and the next correction there aimed that
-    // much shorter, or longer where it went less far: at 1 bar on other nozzles a correction
-    // went 35-65 % of the way, five times in a row, each a quiet time apart.
+    // (at least 1, at most landing_gain_max), and the next correction there aimed that much
+    // shorter.
     if (dir * predicted_deg < p_.learn_min_deg || dir * travel_deg <= 0.0) return;
-    sd.landing_gain =
-        std::clamp(travel_deg / predicted_deg, p_.landing_gain_min, p_.landing_gain_max);
+    sd.landing_gain = std::clamp(travel_deg / predicted_deg, 1.0, p_.landing_gain_max);
     sd.landing_at_pa = move_setpoint_pa_;
     sd.landing_nozzles = move_nozzles_;
 }
 
 double SpraydController::landing_aim(int side, double x_now, const ControlInput& in,
-                                     double restart, double x_lim) const {
+                                     double restart) const {
     // A correction (no new target) at the set-point and nozzles of the last correction of this
     // side, on a set-point at rest: aimed 1/landing_gain of the way, never shorter than the
-    // restart band (a correction that stops at once would leave the error where it is). A
-    // correction that went less far than predicted makes the next one longer (at most
-    // 1/landing_gain_min of the error), and a longer one up never beyond the angle of the
-    // limit x_lim.
+    // restart band (a correction that stops at once would leave the error where it is).
     const ValveSide& sd = side_[static_cast<std::size_t>(side)];
     const double e = x_d_ - x_now;
-    if (std::abs(sd.landing_gain - 1.0) < 1e-9 || sd.landing_nozzles != in.nozzles_open ||
+    if (sd.landing_gain <= 1.0 || sd.landing_nozzles != in.nozzles_open ||
         std::abs(in.setpoint_pa - sd.landing_at_pa) > 0.02 * in.setpoint_pa ||
         std::abs(sp_rate_pa_s_) > kRampMinPaS)
         return x_d_;
     const double short_deg =
         std::max(std::abs(e) / sd.landing_gain, std::min(std::abs(e), restart));
-    if (e < 0.0) return x_now - short_deg;
-    return std::min(x_now + short_deg, std::max(x_d_, x_lim));
+    return x_now + (e > 0.0 ? short_deg : -short_deg);
 }
 
 void SpraydController::restart_creep(int side) {

@@ -71,8 +71,6 @@ struct SpraydParams {
     double creep_window_s = 0.25;       // ... judged over windows this long
     double landing_gain_max = 3.0;      // a correction that went further than predicted shortens
                                         // the next one at that set-point by up to this (1: off)
-    double landing_gain_min = 0.5;      // one that went less far lengthens it, down to this
-                                        // share shown (1: off)
     double idle_guard_s = 1.0;          // an error beyond the band is acted on after this at most
     double first_move_ratio = 3.0;      // a first move up is aimed as if the valve were this fast
     double first_move_limit_bar = 6.0;  // ... so as to stay under this pressure
@@ -179,8 +177,7 @@ class SpraydController final : public Controller {
     void watch_creep(double u, double x_meas, double x_seen, double band_deg, double dt);
     void restart_creep(int side);
     void learn_landing(ValveSide& sd, double predicted_deg, double travel_deg, double dir);
-    double landing_aim(int side, double x_now, const ControlInput& in, double restart,
-                       double x_lim) const;
+    double landing_aim(int side, double x_now, const ControlInput& in, double restart) const;
     static int side_of(double u) { return u > 0.0 ? 0 : 1; }
 
     SpraydParams p_;
