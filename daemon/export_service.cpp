@@ -22,8 +22,12 @@ constexpr int kExportChunkRows = 500;
 constexpr std::int64_t kExportChunkReads = 20000;
 }
 
-ExportService::ExportService(asio::io_context& io, const DaemonConfig& cfg, bool enabled)
-    : io_(io), cfg_(cfg), enabled_(enabled), guard_(asio::make_work_guard(work_)) {
+ExportService::ExportService(asio::io_context& io, const DaemonConfig& cfg, history::Writer* hist)
+    : io_(io),
+      cfg_(cfg),
+      hist_(hist),
+      enabled_(hist != nullptr),
+      guard_(asio::make_work_guard(work_)) {
     thread_ = std::thread([this] { work_.run(); });
 }
 
@@ -123,12 +127,25 @@ json ExportService::history(Session& s, const json& req, const json& id, std::in
     return nullptr;
 }
 
+// On the service's thread: what was handed to the writer before the export was asked (a job
+// stopped a moment ago, its last samples) is committed before the export reads, so that it is
+// in the export. Bounded: a writer held back by a full disk or a lock makes the export read
+// what is there.
+void ExportService::wait_for_writer() {
+    if (hist_ == nullptr || !hist_->status().open) return;
+    if (!hist_->flush(kFlushWait_s))
+        log::notice("export: the history writer did not commit within " +
+                    config::format_number(kFlushWait_s) +
+                    " s; the export has what was committed before");
+}
+
 // On the service's thread: the header, or the error to send.
 json ExportService::open_export(const std::shared_ptr<ExportJob>& job, const history::Query& q,
                                 const std::string& table) {
     std::string why;
     if (reader(why) == nullptr)
         return protocol::error(job->id, Error::no_history, "no history to export: " + why);
+    wait_for_writer();
     try {
         job->db = history::open_read_only(cfg_.database);
         job->cursor = std::make_unique<history::Cursor>(job->db, q);
@@ -190,6 +207,7 @@ json ExportService::open_job_export(const std::shared_ptr<ExportJob>& job, std::
     std::string why;
     if (reader(why) == nullptr)
         return protocol::error(job->id, Error::no_history, "no history to export: " + why);
+    wait_for_writer();
     try {
         job->db = history::open_read_only(cfg_.database);
         job->job = std::make_unique<JobExport>(job->db, job_id);

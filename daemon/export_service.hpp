@@ -17,6 +17,7 @@
 #include "daemon_config.hpp"
 #include "history/export.hpp"
 #include "history/sqlite.hpp"
+#include "history/writer.hpp"
 #include "record_export.hpp"
 
 namespace sprayd::daemon {
@@ -39,9 +40,11 @@ struct ExportJob {
 
 class ExportService {
   public:
-    /// `enabled` false: the history is off, and both requests say so. Replies are sent from
-    /// `io`'s thread.
-    ExportService(boost::asio::io_context& io, const DaemonConfig& cfg, bool enabled);
+    /// `hist` null: the history is off, and both requests say so. Replies are sent from
+    /// `io`'s thread. An export first waits (at most kFlushWait_s) for the writer to commit
+    /// what was recorded before it was asked.
+    ExportService(boost::asio::io_context& io, const DaemonConfig& cfg, history::Writer* hist);
+    static constexpr double kFlushWait_s = 2.0;
     ~ExportService();
 
     /// `history`: null when the reply will follow, or the error to send now.
@@ -71,9 +74,11 @@ class ExportService {
     nlohmann::json open_job_export(const std::shared_ptr<ExportJob>& job, std::int64_t job_id);
     static std::string read_chunk(ExportJob& e);
     static std::string read_job_chunk(ExportJob& e);
+    void wait_for_writer();
 
     boost::asio::io_context& io_;
     const DaemonConfig& cfg_;
+    history::Writer* hist_;
     bool enabled_;
     boost::asio::io_context work_;  // the service's thread runs this
     boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard_;

@@ -197,3 +197,8 @@ add_dependencies(test_walk_sprayctl sprayd sprayctl)
 sprayd_test(test_walk_config)
 target_compile_definitions(test_walk_config PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(test_walk_config sprayd)
+
+# The first day again: an export right after a job stops, config errors, units in the output.
+sprayd_test(test_walk2_export)
+target_compile_definitions(test_walk2_export PRIVATE SPRAYD_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(test_walk2_export sprayd sprayctl)

@@ -339,6 +339,8 @@ double Writer::cpu_seconds() const {
 bool Writer::flush(double timeout_s) {
     std::unique_lock lk(m_);
     const std::uint64_t target = handed_in_;
+    if (committed_upto_ >= target) return true;
+    flush_asked_ = true;
     cv_.notify_all();
     return flushed_cv_.wait_for(lk, std::chrono::duration<double>(timeout_s),
                                 [&] { return committed_upto_ >= target; });
@@ -351,13 +353,16 @@ void Writer::run() {
         bool final = false;
         {
             std::unique_lock lk(m_);
-            cv_.wait_until(lk, next, [&] { return stop_; });
+            cv_.wait_until(lk, next, [&] { return stop_ || flush_asked_; });
             final = stop_;
+            flush_asked_ = false;
         }
         commit_batch(final);
         if (final) break;
-        next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(interval);
+        // A commit flush() asked for before its time leaves the interval's own where it was.
         const auto now = std::chrono::steady_clock::now();
+        if (next > now) continue;
+        next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(interval);
         if (next < now) next = now;
     }
 }

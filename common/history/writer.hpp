@@ -119,7 +119,9 @@ class Writer {
     WriterStatus status() const;
     /// CPU time the writer thread has used, s (for benchmarks).
     double cpu_seconds() const;
-    /// Waits until everything handed in so far is committed or `timeout_s` passes (tests).
+    /// Commits now (not at the next interval) and waits until everything handed in so far is
+    /// committed or `timeout_s` passes: an export sees what was recorded before it was asked.
+    /// False when the time passed (the disk or the lock holds the rows back).
     bool flush(double timeout_s);
 
   private:
@@ -189,6 +191,7 @@ class Writer {
     std::vector<Op> in_ops_;
     std::uint64_t handed_in_ = 0, committed_upto_ = 0;  // for flush()
     bool running_ = false, stop_ = false;
+    bool flush_asked_ = false;  // flush() waits: commit without waiting for the interval
     WriterStatus status_;
 
     // The writer thread's own.

@@ -71,7 +71,7 @@ struct Rig final : d::SessionHost {
           rt(loop_options(), plant, sup, controllers(cfg, names), 0),
           history(cfg, nullptr, clock),
           telemetry(cfg, rt, clock, history, intent, names),
-          exports(io, cfg, false),
+          exports(io, cfg, nullptr),
           sequence(cfg.calibrate, cfg.period_s),
           calibration(cfg, rt, history, intent),
           ctx{cfg,     rt,    intent, telemetry, history,
