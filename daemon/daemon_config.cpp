@@ -1,9 +1,13 @@
 #include "daemon_config.hpp"
 
+#include <sys/stat.h>
 #include <sys/un.h>
+#include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -363,7 +367,30 @@ DaemonConfig parse_daemon_config(std::string_view text, std::string_view source)
     return c;
 }
 
+std::optional<std::string> config_file_problem(const std::string& file) {
+    struct stat st {};
+    if (::stat(file.c_str(), &st) != 0) {
+        const int err = errno;
+        if (err == ENOENT)
+            return "there is no such file: give the path of an existing sprayd.toml (the "
+                   "installed one is /etc/sprayd/sprayd.toml; sprayd.toml(5) describes its keys)";
+        return std::string(std::strerror(err)) +
+               ": give a path sprayd can reach (every directory on it searchable)";
+    }
+    if (S_ISDIR(st.st_mode))
+        return "is a directory, not a configuration file: give the path of the sprayd.toml in "
+               "it (for example " +
+               file + "/sprayd.toml)";
+    if (::access(file.c_str(), R_OK) != 0)
+        return std::string(std::strerror(errno)) +
+               ": the file must be readable by the user sprayd runs as (ls -l " + file + ")";
+    return std::nullopt;
+}
+
 DaemonConfig load_daemon_config(const std::string& file) {
+    if (const auto why = config_file_problem(file))
+        throw config::ConfigError(file + ": cannot read the configuration file: " + *why,
+                                  {{file, *why}});
     std::ifstream in(file);
     if (!in)
         throw config::ConfigError(file + ": cannot read the configuration file",

@@ -97,6 +97,9 @@ GainBound gain_bound(const DaemonConfig& c);
 /// Reads every table of sprayd.toml over the defaults. Throws config::ConfigError listing every
 /// problem (unknown keys included).
 DaemonConfig load_daemon_config(const std::string& file);
+/// Why `file` cannot be read as the configuration (missing, a directory, not readable), with
+/// what to do; nothing when it can.
+std::optional<std::string> config_file_problem(const std::string& file);
 DaemonConfig parse_daemon_config(std::string_view text, std::string_view source);
 
 /// Why `path` cannot be the control socket (too long for a Unix socket address), or nullopt.

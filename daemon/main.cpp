@@ -94,8 +94,7 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
                                                       "nor \"max\"";
         });
     app.add_option("--check-config", o.check_file,
-                   "Check a configuration file, print a summary and exit")
-        ->check(CLI::ExistingFile);
+                   "Check a configuration file, print a summary and exit");
     app.add_option("--log-level", o.log_level,
                    "The least important messages logged: error, warning, notice or info")
         ->default_str("info")
