@@ -2,6 +2,8 @@
 // make, and the screen drawn from a status.calibration, read as text.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include "calibrate_keys.hpp"
 #include "input.hpp"
 #include "screen.hpp"
@@ -71,6 +73,8 @@ TEST(CalibrateScreen, EscAbortsARunningOneAndOtherKeysDoNothing) {
 }
 
 TEST(CalibrateScreen, AResultBesideTheDesignWithItsSdAndRefusalsIsKeptWithY) {
+    ::setenv("TZ", "XYZ-1", 1);
+    ::tzset();
     Ui ui;
     Model m = with_calibration({{"state", "idle"},
                                 {"pending", pending_result()},
@@ -110,7 +114,8 @@ TEST(CalibrateScreen, AResultBesideTheDesignWithItsSdAndRefusalsIsKeptWithY) {
     EXPECT_FALSE(calibrate_pending(m));
     const std::string after = render(m, ui, 80, 24).text();
     EXPECT_NE(after.find("kept in /var/lib/sprayd/calibration.toml"), std::string::npos) << after;
-    EXPECT_NE(after.find("stored 2026-12-17T12:00:00Z by root"), std::string::npos) << after;
+    // In local time with the zone, as sprayctl shows it (TZ one hour east of UTC here).
+    EXPECT_NE(after.find("stored 2026-12-17 13:00:00 +01:00 by root"), std::string::npos) << after;
 }
 
 TEST(CalibrateScreen, DiscardAndTheDaemonsRefusalAreShownOnTheScreen) {

@@ -60,10 +60,12 @@ void print_result(const json& r, const json& design) {
     }
     if (r.contains("e_max")) {
         const json s = r["suggested"];
-        std::printf("Theorem 2: E must stay below %.4g 1/s for the larger delay; suggested for "
-                    "paper-smc: E=%.4g a=%.4g hhat=%.4g\n",
-                    r["e_max"].get<double>(), s.value("E", 0.0), s.value("a", 0.0),
-                    s.value("hhat", 0.0));
+        const double E = s.value("E", 0.0), a = s.value("a", 0.0), hhat = s.value("hhat", 0.0);
+        std::printf(
+            "Theorem 2: E must stay below %.4g 1/s for the larger delay; suggested for "
+            "paper-smc: E = %.4g 1/s, a = %.4g 1/s, hhat = %.4g s (to use them: sprayctl "
+            "gains E=%.4g a=%.4g hhat=%.4g)\n",
+            r["e_max"].get<double>(), E, a, hhat, E, a, hhat);
     }
     std::printf("lag measured at %.2f bar; %s\n", r.value("lag_at_bar", 0.0),
                 r.value("angle_reference", false)

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "calibrate_keys.hpp"
+#include "local_time.hpp"
 #include "units.hpp"
 
 namespace sprayd::spraytop {
@@ -103,7 +104,8 @@ void results(Area& a, const json& r, const json& design, const std::string& titl
     }
     if (r.contains("e_max") && r["suggested"].is_object()) {
         const json& s = r["suggested"];
-        a.line(format("Theorem 2: E < %.4g 1/s; suggested for paper-smc E=%.4g a=%.4g hhat=%.4g",
+        // paper-smc's gains, each with its unit, on one line of an 80-column screen.
+        a.line(format("Theorem 2: E < %.4g 1/s; suggested E=%.4g 1/s a=%.4g 1/s hhat=%.4g s",
                       num(r, "e_max"), num(s, "E"), num(s, "a"), num(s, "hhat")),
                Role::normal);
     }
@@ -141,7 +143,8 @@ void idle(Area& a, const json& cal, const CalibrateUi& c) {
     if (cal.contains("stored") && cal["stored"].is_object()) {
         const json& s = cal["stored"];
         results(a, s.value("values", json::object()), design,
-                format("stored %s by %s%s", str(s, "when").c_str(), str(s, "by").c_str(),
+                format("stored %s by %s%s", tui::local_time_text(str(s, "when")).c_str(),
+                       str(s, "by").c_str(),
                        s.value("in_use", false) ? ", in use" : ", in use once the mode is off"));
     } else {
         a.line("no calibration is stored: the controllers run on [design]", Role::dim);
