@@ -74,8 +74,8 @@ TEST(Shapefile, OgrinfoReadsTheFieldsTheCrsAndTheCount) {
     EXPECT_NE(t.find("GEOGCRS[\"WGS 84\""), std::string::npos) << t;
     EXPECT_NE(t.find("ID[\"EPSG\",4326]"), std::string::npos) << t;
     for (const char* field :
-         {"Job: Integer (9.0)", "Section: Integer (4.0)", "AppliedRt: Real (10.1)",
-          "TargetRt: Real (10.1)", "Speed_kmh: Real (8.2)", "Time: String (24.0)",
+         {"Job: Integer (9.0)", "Section: Integer (4.0)", "AppliedLha: Real (10.1)",
+          "TargetLha: Real (10.1)", "Speed_kmh: Real (8.2)", "Time: String (24.0)",
           "TimeEnd: String (24.0)", "Area_m2: Real (14.2)"})
         EXPECT_NE(t.find(field), std::string::npos) << field << " in\n" << t;
     // As many features as the GeoJSON export of the same job has.
@@ -115,10 +115,11 @@ TEST(Shapefile, OgrinfoReadsTheFieldsTheCrsAndTheCount) {
 TEST(Shapefile, EveryFeatureMatchesTheHistoryAndTheAreaTheJob) {
     Exported e;
     export_fixture(e);
-    const auto r = run_command("ogrinfo -q " + e.shp.string() +
-                               " -dialect SQLite -sql \"SELECT Job, Section, AppliedRt, TargetRt, "
-                               "Speed_kmh, Time, TimeEnd, Area_m2, ST_Area(geometry, 1) AS "
-                               "geo_m2 FROM job1\"");
+    const auto r =
+        run_command("ogrinfo -q " + e.shp.string() +
+                    " -dialect SQLite -sql \"SELECT Job, Section, AppliedLha, TargetLha, "
+                    "Speed_kmh, Time, TimeEnd, Area_m2, ST_Area(geometry, 1) AS "
+                    "geo_m2 FROM job1\"");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const auto fs_ = features(r.output);
     ASSERT_GT(fs_.size(), 100u) << r.output.substr(0, 2000);
@@ -141,8 +142,8 @@ TEST(Shapefile, EveryFeatureMatchesTheHistoryAndTheAreaTheJob) {
         mean.bind(1, *t0).bind(2, *t1).bind(3, section - 1);
         ASSERT_TRUE(mean.step());
         ASSERT_GT(mean.int64(3), 0) << f.at("Time");
-        EXPECT_NEAR(num(f, "AppliedRt"), mean.real(0), 0.051) << f.at("Time");
-        EXPECT_NEAR(num(f, "TargetRt"), mean.real(1), 0.051);
+        EXPECT_NEAR(num(f, "AppliedLha"), mean.real(0), 0.051) << f.at("Time");
+        EXPECT_NEAR(num(f, "TargetLha"), mean.real(1), 0.051);
         EXPECT_NEAR(num(f, "Speed_kmh"), mean.real(2), 0.0051);
         mean.reset();
         EXPECT_NEAR(num(f, "Area_m2"), num(f, "geo_m2"), 1e-3 * num(f, "geo_m2") + 0.01);

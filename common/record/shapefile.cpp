@@ -48,7 +48,7 @@ void add_fields(DBFHandle h, const fs::path& p) {
     };
     static constexpr Def defs[kFields] = {
         {"Job", FTInteger, 9, 0},        {"Section", FTInteger, 4, 0},
-        {"AppliedRt", FTDouble, 10, 1},  {"TargetRt", FTDouble, 10, 1},
+        {"AppliedLha", FTDouble, 10, 1}, {"TargetLha", FTDouble, 10, 1},
         {"Speed_kmh", FTDouble, 8, 2},   {"Time", FTString, 24, 0},
         {"TimeEnd", FTString, 24, 0},    {"Area_m2", FTDouble, 14, 2}};
     for (int i = 0; i < kFields; ++i)

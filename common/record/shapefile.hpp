@@ -22,7 +22,7 @@ ShapefilePaths shapefile_paths(const std::filesystem::path& out, std::int64_t jo
 /// Writes `map` of `job` to the files shapefile_paths(out, job.id) names (creating a missing
 /// directory), replacing files of the same name. One polygon per strip (its rings clockwise,
 /// as the format wants outer rings) in longitude/latitude, with the DBF fields Job, Section
-/// (from 1), AppliedRt and TargetRt (L/ha), Speed_kmh, Time and TimeEnd (ISO 8601 UTC) and
+/// (from 1), AppliedLha and TargetLha (L/ha), Speed_kmh, Time and TimeEnd (ISO 8601 UTC) and
 /// Area_m2. Throws std::runtime_error naming the file that could not be written.
 ShapefilePaths write_shapefile(const JobData& job, const AsApplied& map,
                                const std::filesystem::path& out);
