@@ -76,6 +76,29 @@ double parse_quantity(const std::string& typed, const Quantity& q) {
     return *v;
 }
 
+// `set 3bar`, `set 3 bar`, `set 45psi`: a number without the word that says what it sets. The
+// command it takes, the word told by the unit where one is typed; empty when `a` starts with
+// no number.
+std::string set_without_its_word(const std::vector<std::string>& a) {
+    if (a.empty() || a.size() > 2 || a[0].empty() || a[0].find_first_of("0123456789") != 0)
+        return "";
+    const std::string typed = a.size() == 2 ? a[0] + " " + a[1] : a[0];
+    const auto end = typed.find_first_not_of("0123456789.,-");
+    std::string unit = end == std::string::npos ? "" : lower(typed.substr(end));
+    unit.erase(0, unit.find_first_not_of(' '));
+    for (const Quantity* q : {&kPressure, &kRate, &kSpeed}) {
+        bool known =
+            std::find(q->spellings.begin(), q->spellings.end(), unit) != q->spellings.end();
+        for (const auto& other : q->others)
+            known = known || other.first == unit;
+        if (!unit.empty() && known)
+            return "say what " + typed + " sets: sprayctl set " + q->what + " " + typed;
+    }
+    const std::string n = typed.substr(0, end);
+    return "say what " + typed + " sets: sprayctl set pressure " + n + " (bar), set rate " + n +
+           " (L/ha) or set speed " + n + " (km/h)";
+}
+
 // Why requested sections are closed: off mode, or the sprayer stopped (rate mode at 0 km/h).
 std::string closed_why(const json& st) {
     const json req = st.value("sections", json::array());
@@ -115,9 +138,11 @@ void print_status(const json& st) {
         std::printf("            requested, but the valves are closed: %s\n", why.c_str());
     const json g = st.value("gains", json::object());
     const json b = st.value("gain_bound", json::object());
-    std::printf("controller  %s   paper-smc gains E=%g a=%g hhat=%g (E must stay below %.4g: %s)\n",
-                st.value("controller", "?").c_str(), g.value("E", 0.0), g.value("a", 0.0),
-                g.value("hhat", 0.0), b.value("E_max", 0.0), b.value("why", "").c_str());
+    std::printf(
+        "controller  %s   paper-smc gains E=%g 1/s a=%g 1/s hhat=%g s (E must stay below %.4g "
+        "1/s: %s)\n",
+        st.value("controller", "?").c_str(), g.value("E", 0.0), g.value("a", 0.0),
+        g.value("hhat", 0.0), b.value("E_max", 0.0), b.value("why", "").c_str());
     const json alarms = st.value("alarms", json::array());
     if (alarms.empty()) std::printf("alarms      none\n");
     for (const auto& a : alarms) {
@@ -211,13 +236,18 @@ void add_control_commands(CLI::App& app, ControlOptions& opt) {
     w->add_option("--hz", opt.hz, "Frames per second (the daemon caps it at 100)")
         ->check(CLI::Range(0.1, 1000.0));
     w->add_option("--count", opt.count, "Stop after N frames")->check(CLI::PositiveNumber);
-    words(app.add_subcommand(
-              "set", "set pressure BAR | set rate LHA | set speed KMH (the typed speed source)"),
-          "pressure BAR, rate LHA or speed KMH");
+    auto* set = app.add_subcommand(
+        "set", "set pressure BAR | set rate LHA | set speed KMH (the typed speed source)");
+    words(set, "pressure BAR, rate LHA or speed KMH");
+    set->footer(
+        "The number may carry its unit: set pressure 3bar, set pressure 3,5 bar, set rate "
+        "150L/ha, set speed 6km/h.\nAnother unit (psi, kPa, gal/ac, mph, m/s) is not applied: "
+        "sprayctl says what the number is in bar, L/ha or km/h (set pressure 45psi: 45 psi = "
+        "3.103 bar), to be typed alone.");
     words(app.add_subcommand("mode", "mode off|manual|pressure|rate"), "the mode");
     auto* g = app.add_subcommand("gains",
                                  "gains E=.. a=.. hhat=.. [--force]: the paper controller's gains");
-    words(g, "E=VALUE a=VALUE hhat=VALUE (any of them)");
+    words(g, "E=VALUE a=VALUE hhat=VALUE (any of them; E and a in 1/s, hhat in s)");
     g->add_flag("--force", opt.force, "Apply gains beyond the stability bound (recorded)");
     words(app.add_subcommand("section", "section N|all on|off"),
           "section number (or all) and on|off");
@@ -250,6 +280,7 @@ int run_control(CLI::App& app, const ControlOptions& opt) {
         // Check the words before connecting: a usage error needs no daemon.
         json req;
         if (cmd == "set") {
+            if (const std::string fix = set_without_its_word(a); !fix.empty()) throw Usage(fix);
             if (a.size() != 2 && a.size() != 3)
                 throw Usage("usage: sprayctl set pressure BAR | set rate LHA | set speed KMH");
             const std::string typed = a.size() == 3 ? a[1] + " " + a[2] : a[1];  // "3 bar"
