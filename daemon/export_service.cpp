@@ -91,6 +91,7 @@ json ExportService::read_history(const json& id, std::int64_t to_ms, double span
     std::string why;
     history::Db* db = reader(why);
     if (db == nullptr) return protocol::error(id, Error::no_history, "no history to read: " + why);
+    wait_for_writer();
     try {
         const auto series = history::recent_series(
             *db, to_ms, static_cast<std::int64_t>(span_s * 1000), points);
@@ -127,16 +128,17 @@ json ExportService::history(Session& s, const json& req, const json& id, std::in
     return nullptr;
 }
 
-// On the service's thread: what was handed to the writer before the export was asked (a job
-// stopped a moment ago, its last samples) is committed before the export reads, so that it is
-// in the export. Bounded: a writer held back by a full disk or a lock makes the export read
-// what is there.
+// On the service's thread: what was handed to the writer before the export (or history) was
+// asked (a job stopped a moment ago, its last samples, an event) is committed before it reads,
+// so that it is in the reply. Bounded: a writer held back by a full disk or a lock (its last
+// commit failed) is not waited for, and one that takes too long makes it read what is there.
 void ExportService::wait_for_writer() {
-    if (hist_ == nullptr || !hist_->status().open) return;
+    if (hist_ == nullptr) return;
+    if (const auto st = hist_->status(); !st.open || !st.ok) return;
     if (!hist_->flush(kFlushWait_s))
         log::notice("export: the history writer did not commit within " +
                     config::format_number(kFlushWait_s) +
-                    " s; the export has what was committed before");
+                    " s; the reply has what was committed before");
 }
 
 // On the service's thread: the header, or the error to send.

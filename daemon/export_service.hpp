@@ -41,8 +41,8 @@ struct ExportJob {
 class ExportService {
   public:
     /// `hist` null: the history is off, and both requests say so. Replies are sent from
-    /// `io`'s thread. An export first waits (at most kFlushWait_s) for the writer to commit
-    /// what was recorded before it was asked.
+    /// `io`'s thread. `history`, `export` and `job_export` first wait (at most kFlushWait_s)
+    /// for the writer to commit what was recorded before they were asked.
     ExportService(boost::asio::io_context& io, const DaemonConfig& cfg, history::Writer* hist);
     static constexpr double kFlushWait_s = 2.0;
     ~ExportService();
