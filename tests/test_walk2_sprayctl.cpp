@@ -11,6 +11,7 @@
 
 #include "daemon_process.hpp"
 #include "sprayctl_run.hpp"
+#include "wording.hpp"
 
 using sprayd::test::CliRun;
 using sprayd::test::DaemonProcess;
@@ -97,4 +98,22 @@ TEST(Walk2Sprayctl, TheGainsComeWithTheirUnits) {
                           "1/s: Theorem 2"),
               std::string::npos)
         << st.out;
+}
+
+TEST(Walk2Sprayctl, AnAcknowledgementReadsAsWordsNotAJsonList) {
+    DaemonProcess d;
+    const CliRun ack = sprayctl(d, {"ack"});
+    ASSERT_EQ(ack.rc, 0) << ack.err;
+    const CliRun h = sprayctl(d, {"history", "--span", "60"});
+    ASSERT_EQ(h.rc, 0) << h.err;
+    EXPECT_NE(h.out.find("ack          root       nothing to clear\n"), std::string::npos) << h.out;
+    EXPECT_EQ(h.out.find("[]"), std::string::npos) << h.out;
+    // The stored event keeps the list (exports and scripts read it).
+    const CliRun ex = sprayctl(d, {"export", "--table", "events", "--format", "jsonl"});
+    EXPECT_NE(ex.out.find(R"("kind":"ack")"), std::string::npos) << ex.out;
+    EXPECT_NE(ex.out.find(R"("new":"[]")"), std::string::npos) << ex.out;
+    // A list that cleared some and left one, as the daemon writes it.
+    EXPECT_EQ(sprayd::tui::ack_event_text(R"(["pressure_low","sensor_fault"])",
+                                          R"(still active: ["overpressure"])"),
+              "cleared pressure_low, sensor_fault; still active: overpressure");
 }

@@ -215,6 +215,8 @@ int run_history_cmd(const HistoryOptions& opt, const std::string& socket, bool a
         if (e.contains("old")) change = e["old"].get<std::string>() + " -> ";
         if (e.contains("new")) change += e["new"].get<std::string>();
         if (e.contains("note")) change += " (" + e["note"].get<std::string>() + ")";
+        if (e.value("kind", "") == "ack")
+            change = ack_event_text(e.value("new", ""), e.value("note", ""));
         std::printf("%-25s %-12s %-10s %s\n", local_time_text(e.value("time", "")).c_str(),
                     e.value("kind", "").c_str(), e.value("actor", "").c_str(), change.c_str());
     }

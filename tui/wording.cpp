@@ -76,4 +76,27 @@ std::string nearest(const std::string& typed, const std::vector<std::string>& kn
     return best;
 }
 
+namespace {
+// "[\"a\",\"b\"]" as "a, b"; the text itself if it is no JSON list of names.
+std::string code_list(const std::string& list) {
+    const auto j = nlohmann::json::parse(list, nullptr, false);
+    if (!j.is_array()) return list;
+    std::string out;
+    for (const auto& c : j)
+        if (c.is_string()) out += (out.empty() ? "" : ", ") + c.get<std::string>();
+    return out;
+}
+}  // namespace
+
+std::string ack_event_text(const std::string& cleared, const std::string& note) {
+    const std::string codes = code_list(cleared);
+    std::string out = codes.empty() ? "nothing to clear" : "cleared " + codes;
+    const std::string still = "still active: ";
+    if (note.rfind(still, 0) == 0)
+        out += "; still active: " + code_list(note.substr(still.size()));
+    else if (!note.empty())
+        out += " (" + note + ")";
+    return out;
+}
+
 }  // namespace sprayd::tui

@@ -23,6 +23,11 @@ std::string command_line_words(const nlohmann::json& request, std::string messag
 int report_refusal(const nlohmann::json& request, const nlohmann::json& reply, bool print_json,
                    const char* cmd);
 
+/// An `ack` event as a person reads it: its `new` (the JSON list of the alarms it cleared) and
+/// `note` ("still active: [...]") as "cleared pressure_low; still active: overpressure", or
+/// "nothing to clear" (both clients).
+std::string ack_event_text(const std::string& cleared, const std::string& note);
+
 /// The word of `known` nearest to `typed` (at most 2 edits, or a prefix of one); "" if none is.
 std::string nearest(const std::string& typed, const std::vector<std::string>& known);
 

@@ -96,7 +96,7 @@ void job_panel(Frame& f, const RecordView& v, int top, int bottom) {
         if (j.gaps_ha) panel_line(f, y, bottom, "gaps", ha_text(*j.gaps_ha));
         panel_line(f, y, bottom, "volume", format("%.2f L", j.volume_l));
         if (j.area_from == "speed x width")
-            panel_line(f, y, bottom, "", "(speed x width: no fix)", Role::dim);
+            panel_line(f, y, bottom, "", "from speed x width", Role::dim);  // no fix
         if (const auto t = parse_iso_time(j.started))
             panel_line(f, y, bottom, "started", clock_text(*t));
     }

@@ -7,6 +7,7 @@
 #include "calibrate_screen.hpp"
 #include "plot.hpp"
 #include "record_screen.hpp"
+#include "wording.hpp"
 
 namespace sprayd::spraytop {
 
@@ -156,6 +157,7 @@ std::string event_sections(const std::string& value) {
 
 std::string event_text(const Event& e, const Units& u) {
     if (!e.text.empty()) return e.text;
+    if (e.kind == "ack") return "alarms acknowledged: " + tui::ack_event_text(e.new_value, e.note);
     std::string out = kind_word(e.kind) + " ";
     std::string from = event_value(e.kind, e.old_value, u);
     std::string to = event_value(e.kind, e.new_value, u);
