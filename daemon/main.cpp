@@ -59,6 +59,20 @@ std::string default_config_path() {
     return "/etc/sprayd/sprayd.toml";
 }
 
+/// A file option's check (CLI11's own says only "File does not exist"): the path, what is
+/// wrong with it, and what the option takes.
+CLI::Validator existing_file(const std::string& takes) {
+    return CLI::Validator(
+        [takes](std::string& path) -> std::string {
+            std::error_code ec;
+            if (std::filesystem::is_regular_file(path, ec)) return "";
+            const bool there = std::filesystem::exists(path, ec);
+            return path + (there ? ": is not a file" : ": there is no such file") +
+                   ": give the path of " + takes;
+        },
+        "FILE");
+}
+
 /// The command line into `o`; an exit status when there is nothing more to do (--help, an
 /// error, --version).
 std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
@@ -71,7 +85,7 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
     app.add_flag("--sim", o.sim, "Run on the simulated sprayer (the evaluation model in-process)");
     app.add_option("--scenario", o.scenario,
                    "Scenario for the simulated sprayer (docs/SCENARIOS.md)")
-        ->check(CLI::ExistingFile);
+        ->check(existing_file("a scenario file (examples in /usr/share/sprayd/scenarios/)"));
     app.add_option("--socket", o.socket_path,
                    "Control socket (default /run/sprayd/sprayd.sock, or "
                    "$RUNTIME_DIRECTORY/sprayd.sock)");
@@ -82,7 +96,7 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
     app.add_option("--speed-replay", o.speed_replay,
                    "Take the speed from a candump -l log at its own timing (the source \"replay\", "
                    "put first in [speed] order)")
-        ->check(CLI::ExistingFile);
+        ->check(existing_file("a candump -l log (candump -l can0 writes one)"));
     app.add_option("--speed-replay-rate", o.replay_rate,
                    "How fast to replay: a factor of the log's timing (0.1 to 1000), or \"max\": "
                    "every speed frame in a control period of its own, as fast as the loop takes "

@@ -105,3 +105,20 @@ TEST(Walk2Config, AFileSpraydMayNotReadSaysWhoMustReadIt) {
     EXPECT_EQ(ok.rc, 0) << ok.err;
     EXPECT_NE(ok.out.find(file + ": ok"), std::string::npos) << ok.out;
 }
+
+TEST(Walk2Config, AMissingScenarioOrReplayLogIsNamedWithWhatTheOptionTakes) {
+    TempDir t;
+    const std::string none = t.path + "/none.toml";
+    const Ran scenario = run_sprayd(t.path, {"--sim", "--no-rt", "--scenario", none});
+    EXPECT_EQ(scenario.rc, 2);
+    EXPECT_NE(scenario.err.find(none + ": there is no such file: give the path of a scenario file "
+                                       "(examples in /usr/share/sprayd/scenarios/)"),
+              std::string::npos)
+        << scenario.err;
+    EXPECT_EQ(scenario.err.find("File does not exist"), std::string::npos) << scenario.err;
+    const Ran replay = run_sprayd(t.path, {"--sim", "--no-rt", "--speed-replay", t.path});
+    EXPECT_EQ(replay.rc, 2);
+    EXPECT_NE(replay.err.find(t.path + ": is not a file: give the path of a candump -l log"),
+              std::string::npos)
+        << replay.err;
+}
