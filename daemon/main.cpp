@@ -124,6 +124,13 @@ std::optional<int> parse_command_line(int argc, char** argv, Options& o) {
 }
 
 int check_config(const std::string& file) {
+    // A path that is no readable file is the option's value, not the configuration: a usage
+    // error (2), as sprayd(8) says, with what to do.
+    if (const auto why = config_file_problem(file)) {
+        std::fprintf(stderr, "%s: cannot read the configuration file: %s\n", file.c_str(),
+                     why->c_str());
+        return 2;
+    }
     try {
         const DaemonConfig c = load_daemon_config(file);
         // The scenario is part of what start-up refuses, so it is part of the check.

@@ -55,7 +55,7 @@ TEST(Walk2Config, AMissingFileIsNamedAsMissingWithWhatToDo) {
         ": cannot read the configuration file: there is no such file: give the path of "
         "an existing sprayd.toml";
     const Ran check = run_sprayd(t.path, {"--check-config", file});
-    EXPECT_EQ(check.rc, 1);
+    EXPECT_EQ(check.rc, 2);  // the option's value, as cli.usage_exits_2 has it
     EXPECT_NE(check.err.find(said), std::string::npos) << check.err;
     EXPECT_EQ(check.err.find("File does not exist"), std::string::npos) << check.err;
     // Started with it: the same words, and sprayd does not run.
@@ -68,7 +68,7 @@ TEST(Walk2Config, AMissingFileIsNamedAsMissingWithWhatToDo) {
 TEST(Walk2Config, ADirectoryIsNamedSoWithTheFileInIt) {
     TempDir t;
     const Ran check = run_sprayd(t.path, {"--check-config", t.path});
-    EXPECT_EQ(check.rc, 1);
+    EXPECT_EQ(check.rc, 2);  // the option's value, as cli.usage_exits_2 has it
     EXPECT_NE(check.err.find(t.path +
                              ": cannot read the configuration file: is a directory, not "
                              "a configuration file: give the path of the sprayd.toml in "
@@ -91,7 +91,7 @@ TEST(Walk2Config, AFileSpraydMayNotReadSaysWhoMustReadIt) {
     const std::vector<std::string> nobody = {"setpriv", "--reuid=65534", "--regid=65534",
                                              "--clear-groups", "--"};
     const Ran check = run_sprayd(t.path, {"--check-config", file}, nobody);
-    EXPECT_EQ(check.rc, 1);
+    EXPECT_EQ(check.rc, 2);  // the option's value, as cli.usage_exits_2 has it
     EXPECT_NE(check.err.find(file +
                              ": cannot read the configuration file: Permission denied: "
                              "the file must be readable by the user sprayd runs as (ls "
