@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <utility>
 
+#include "calibrate/fit.hpp"
 #include "calibrate/ripple_mean.hpp"
 #include "calibrate/sim_run.hpp"
 #include "model/evaluation_model.hpp"
@@ -314,4 +316,52 @@ TEST(CalibrateSequence, SmallChargesOnSlowPumpsAreMeasured) {
     expect_pct(run2.result.lag_s, truth2.lag_s, 10, "lag_s");
     ASSERT_TRUE(run2.result.delay_open_s.ok());
     EXPECT_NEAR(run2.result.delay_open_s.value, truth2.delay_open_s.value, 0.010);
+}
+
+TEST(CalibrateSequence, OnASmallChargeThePulsesLagDependsOnThePumpsPhase) {
+    // Seed 77 plant 0 (0.24 L, 525 rpm: a 26 ms lag, the node's ripple about 40 % of the
+    // pressure), without noise: one 40 ms pulse each way at 3 bar, the pump's shaft at four
+    // phases. Fitted with a steady pump flow, the lag reads -40 % to +18 % with where in the
+    // ripple the valve moved (the sequence's mean of such pulses: -6 %); carried through the
+    // node at the pump's own phase, the ripple leaves lag and delay as they are.
+    const auto plants = sim::population_plants(1, 77);
+    model::PlantParams p = sim::population_params(plants[0], {});
+    p.sensor.noise_bar = 0.0;
+    const double ripple_hz = 2.0 * p.pump.speed_rpm / 60.0;
+    const double a = model::reduce(p, p.nozzle.count).alpha / 316.227766;
+    const auto W = static_cast<std::size_t>(std::lround(1000.0 / ripple_hz));
+    const double dt = 0.001, t0 = 0.4, T = 0.04;
+    double worst_steady = 0.0;
+    for (const double shaft_rad : {0.0, 0.785, 1.571, 2.356}) {
+        for (const double u : {12.0, -12.0}) {
+            p.pump.phase_rad = shaft_rad;
+            model::EvaluationModel m(p);
+            m.set_nozzles_open(p.nozzle.count);
+            m.reset_steady(m.steady_angle_deg(3.0e5));
+            for (int k = 0; k < 1000; ++k)
+                m.step(0.0, dt);  // the ripple settles
+            const double phase0 = std::numbers::pi * ripple_hz * m.time_s() + shaft_rad;
+            std::vector<double> y(1800);
+            for (std::size_t i = 0; i < y.size(); ++i) {
+                y[i] = m.measured_pressure_pa() * 1e-5;
+                const double t = static_cast<double>(i) * dt;
+                m.step(t >= t0 && t < t0 + T ? u : 0.0, dt);
+            }
+            std::vector<double> s = calibrate::moving_mean(y, W);
+            for (auto& x : s)
+                x = std::sqrt(x);
+            const double h = u > 0 ? p.valve.delay_closing_s : p.valve.delay_opening_s;
+            const auto steady = calibrate::fit_pulse_response(s, dt, W, t0, T, a);
+            const auto rippled =
+                calibrate::fit_pulse_response(s, dt, W, t0, T, a, &steady, ripple_hz, phase0);
+            ASSERT_TRUE(steady.lag_s.ok() && rippled.lag_s.ok());
+            const double at = steady.level_before.value, at_r = rippled.level_before.value;
+            const double truth = calibrate::truth_of(p, at * at).lag_s.value;
+            const double truth_r = calibrate::truth_of(p, at_r * at_r).lag_s.value;
+            worst_steady = std::max(worst_steady, std::abs(steady.lag_s.value / truth - 1.0));
+            EXPECT_NEAR(rippled.lag_s.value / truth_r, 1.0, 0.02) << shaft_rad << " rad, " << u << " V";
+            EXPECT_NEAR(rippled.delay_s.value, h, 0.003) << shaft_rad << " rad, " << u << " V";
+        }
+    }
+    EXPECT_GT(worst_steady, 0.15);
 }

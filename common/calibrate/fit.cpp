@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "model/plant_params.hpp"
+
 namespace sprayd::calibrate {
 
 namespace {
@@ -196,44 +198,71 @@ namespace {
 // settle, s_ss; the node (sqrt(bar)) follows through the accumulator (8)-(10) against the
 // outflow, the return's share at the node and the nozzles' share (13) at the far end of the
 // hose's second-order section (6)-(7), which also gives the transducer its pressure. In flow
-// balance (11) relative to the pump's mean flow, with the nozzles' share s_y / a (a = alpha in
+// balance (11) relative to the pump's mean flow q, with the nozzles' share s_y / a (a = alpha in
 // sqrt(bar), the map's value at the closed valve):
-//   ds/dt = s / tau(s^2) * ((s_ss - s) + s_ss (s - s_y) / a) / s_ss,
+//   ds/dt = s / tau(s^2) * (q - s / s_ss + (s - s_y) / a - relief(s^2))
+// (with q = 1 and no relief: s / tau * ((s_ss - s) + s_ss (s - s_y) / a) / s_ss),
 // tau(p) the accumulator's time constant 2 p C(p) / K_p, `tau` at the level before the pulse.
-// a = 0 leaves the nozzles out (a node that sees the whole outflow at once). RK4 at a quarter
-// of the sample period.
-void simulate(std::vector<double>& out, double dt, double level, double slope, double t0,
-              double T, double h, double tau, double hose_hz, double zeta, double a) {
-    const double w = 2.0 * std::numbers::pi * hose_hz;
-    const double inv_a = a > 0.0 ? 1.0 / a : 0.0;
+// a = 0 leaves the nozzles out (a node that sees the whole outflow at once). With a ripple, q is
+// the pump's (12) at that frequency and the shaft's phase at t = 0 (the relief valve cracks on
+// its peaks), and the node first runs at the level before until its ripple repeats; without,
+// q = 1. RK4 at a quarter of the sample period.
+struct PulseCircuit {
+    double level = 0.0, slope = 0.0, t0 = 0.0, T = 0.0, h = 0.0, tau = 0.0;
+    double hose_hz = 0.0, zeta = 0.0, a = 0.0, ripple_hz = 0.0, pump_phase_rad = 0.0;
+};
+
+void simulate(std::vector<double>& out, double dt, const PulseCircuit& c) {
+    const double w = 2.0 * std::numbers::pi * c.hose_hz;
+    const double inv_a = c.a > 0.0 ? 1.0 / c.a : 0.0;
+    const model::CheckValveParams relief;
     auto target = [&](double t) {
-        return std::max(0.1, level + slope * std::clamp(t - t0 - h, 0.0, T));
+        return std::max(0.1, c.level + c.slope * std::clamp(t - c.t0 - c.h, 0.0, c.T));
     };
-    double x = std::max(0.1, level), y = x * x, v = 0.0;  // node sqrt(bar), hose bar and rate
+    auto pump = [&](double t) {  // (12): |sin| at half the ripple's frequency
+        const double arg = std::numbers::pi * c.ripple_hz * t + c.pump_phase_rad;
+        return std::numbers::pi / 2.0 * std::abs(std::sin(arg));
+    };
+    double x = std::max(0.1, c.level), y = x * x, v = 0.0;  // node sqrt(bar), hose bar and rate
     const int sub = 4;
     const double hs = dt / sub;
     const double tau_ref = accumulator_lag_factor(x * x);
     auto f = [&](double t, double x_, double y_, double v_, double& dx, double& dy, double& dv) {
         const double s = std::max(0.1, x_), s_ss = target(t);
         const double s_y = std::sqrt(std::max(0.0, y_));
-        const double tau_now = tau * accumulator_lag_factor(s * s) / tau_ref;
-        dx = s / tau_now * ((s_ss - s) + s_ss * (s - s_y) * inv_a) / s_ss;
+        const double tau_now = c.tau * accumulator_lag_factor(s * s) / tau_ref;
+        if (c.ripple_hz > 0.0) {
+            const double q_relief =
+                std::max(0.0, s * s - relief.crack_bar) / relief.full_flow_overpressure_bar;
+            dx = s / tau_now * (pump(t) - s / s_ss + (s - s_y) * inv_a - q_relief);
+        } else {
+            dx = s / tau_now * ((s_ss - s) + s_ss * (s - s_y) * inv_a) / s_ss;
+        }
         dy = v_;
-        dv = w * w * (s * s - y_) - 2.0 * zeta * w * v_;
+        dv = w * w * (s * s - y_) - 2.0 * c.zeta * w * v_;
     };
+    auto advance = [&](double t) {
+        double a1, b1, c1, a2, b2, c2, a3, b3, c3, a4, b4, c4;
+        f(t, x, y, v, a1, b1, c1);
+        f(t + hs / 2, x + hs / 2 * a1, y + hs / 2 * b1, v + hs / 2 * c1, a2, b2, c2);
+        f(t + hs / 2, x + hs / 2 * a2, y + hs / 2 * b2, v + hs / 2 * c2, a3, b3, c3);
+        f(t + hs, x + hs * a3, y + hs * b3, v + hs * c3, a4, b4, c4);
+        x += hs / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
+        y += hs / 6 * (b1 + 2 * b2 + 2 * b3 + b4);
+        v += hs / 6 * (c1 + 2 * c2 + 2 * c3 + c4);
+    };
+    if (c.ripple_hz > 0.0) {
+        // Until the ripple repeats: the node's mean moves with the lag, the hose with its own.
+        const double period_s = 1.0 / c.ripple_hz;
+        const double settle_s = 6.0 * std::max(c.tau, 1.0 / std::max(1.0, c.hose_hz));
+        const long steps = static_cast<long>(std::ceil(settle_s / period_s) * period_s / hs);
+        for (long k = 0; k < steps; ++k)
+            advance(static_cast<double>(k - steps) * hs);
+    }
     for (std::size_t i = 0; i < out.size(); ++i) {
         out[i] = y;
-        for (int k = 0; k < sub; ++k) {
-            const double t = static_cast<double>(i) * dt + k * hs;
-            double a1, b1, c1, a2, b2, c2, a3, b3, c3, a4, b4, c4;
-            f(t, x, y, v, a1, b1, c1);
-            f(t + hs / 2, x + hs / 2 * a1, y + hs / 2 * b1, v + hs / 2 * c1, a2, b2, c2);
-            f(t + hs / 2, x + hs / 2 * a2, y + hs / 2 * b2, v + hs / 2 * c2, a3, b3, c3);
-            f(t + hs, x + hs * a3, y + hs * b3, v + hs * c3, a4, b4, c4);
-            x += hs / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
-            y += hs / 6 * (b1 + 2 * b2 + 2 * b3 + b4);
-            v += hs / 6 * (c1 + 2 * c2 + 2 * c3 + c4);
-        }
+        for (int k = 0; k < sub; ++k)
+            advance(static_cast<double>(i) * dt + k * hs);
     }
 }
 
@@ -241,7 +270,8 @@ void simulate(std::vector<double>& out, double dt, double level, double slope, d
 
 PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size_t window,
                                  double t0, double T, double alpha_sqrt_bar,
-                                 const PulseResponse* start) {
+                                 const PulseResponse* start, double ripple_hz,
+                                 double pump_phase_rad) {
     PulseResponse out;
     const std::size_t n = s.size();
     const auto i0 = static_cast<std::size_t>(std::max(0.0, t0 / dt));
@@ -267,7 +297,9 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
                    0.01, 0.5);
     std::vector<double> model(n);
     auto residuals = [&](const Eigen::VectorXd& th, Eigen::VectorXd& r) {
-        simulate(model, dt, th(0), th(1), t0, T, th(2), th(3), th(4), th(5), alpha_sqrt_bar);
+        simulate(model, dt,
+                 {th(0), th(1), t0, T, th(2), th(3), th(4), th(5), alpha_sqrt_bar, ripple_hz,
+                  pump_phase_rad});
         const std::vector<double> f = moving_mean(model, window);  // as the data: sqrt of the mean
         r.resize(static_cast<Eigen::Index>(n - window));
         for (std::size_t i = window; i < n; ++i)
@@ -305,9 +337,10 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
 
 std::vector<double> pulse_model(std::size_t n, double dt, double level, double slope, double t0,
                                 double T, double h, double tau, double hose_hz, double zeta,
-                                double alpha_sqrt_bar) {
+                                double alpha_sqrt_bar, double ripple_hz, double pump_phase_rad) {
     std::vector<double> out(n);
-    simulate(out, dt, level, slope, t0, T, h, tau, hose_hz, zeta, alpha_sqrt_bar);
+    simulate(out, dt,
+             {level, slope, t0, T, h, tau, hose_hz, zeta, alpha_sqrt_bar, ripple_hz, pump_phase_rad});
     return out;
 }
 

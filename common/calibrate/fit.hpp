@@ -69,20 +69,27 @@ struct PulseResponse {
 /// `s` is sqrt of the pressure's trailing mean of `window` samples (bar), from sample 0 at time
 /// 0, sampled every `dt_s`; the pulse runs from `t_start_s` for `pulse_s`. `alpha_sqrt_bar` is
 /// (20)'s alpha in sqrt(bar): the nozzles take sqrt(p) / alpha of the pump's flow (0: leave the
-/// hose out of the flow balance). `start`, if given, is where the fit starts.
+/// hose out of the flow balance). `start`, if given, is where the fit starts. `ripple_hz` > 0
+/// carries the pump's ripple (12) at that frequency through the node (with the relief valve),
+/// the pump's shaft at `pump_phase_rad` at sample 0 (its flow |sin(pi ripple_hz t + phase)|):
+/// the levels are then those of the pump's mean flow, not the held means, and the lag is at
+/// the level before of that model. On a small gas charge the steady-flow model's lag and delay
+/// depend on where in the ripple the valve moved (docs/CALIBRATE.md); this one's do not.
 PulseResponse fit_pulse_response(std::span<const double> s, double dt_s, std::size_t window,
                                  double t_start_s, double pulse_s, double alpha_sqrt_bar = 0.0,
-                                 const PulseResponse* start = nullptr);
+                                 const PulseResponse* start = nullptr, double ripple_hz = 0.0,
+                                 double pump_phase_rad = 0.0);
 
 /// How the accumulator's time constant changes with the pressure, relative: 2 p C(p) against the
 /// outflow's conductance (8)-(10), C of a gas charge at 0 bar gauge, in arbitrary units.
 double accumulator_lag_factor(double p_bar);
 
 /// The model of fit_pulse_response before filtering: the transducer's pressure in bar, `n`
-/// samples (for tests and plots).
+/// samples (for tests and plots); `ripple_hz` > 0 with the pump's ripple at `pump_phase_rad`.
 std::vector<double> pulse_model(std::size_t n, double dt_s, double level_before,
                                 double slope_per_s, double t_start_s, double pulse_s,
                                 double delay_s, double lag_s, double hose_hz, double hose_damping,
-                                double alpha_sqrt_bar = 0.0);
+                                double alpha_sqrt_bar = 0.0, double ripple_hz = 0.0,
+                                double pump_phase_rad = 0.0);
 
 }  // namespace sprayd::calibrate
