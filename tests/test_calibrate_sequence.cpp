@@ -308,14 +308,15 @@ TEST(CalibrateSequence, SmallChargesOnSlowPumpsAreMeasured) {
     expect_pct(run.result.alpha, truth.alpha, 2, "alpha");
     // Seed 77 plant 0 (0.24 L, 525 rpm): a 26 ms lag, shorter than the sequence's window of two
     // ripple periods (114 ms), through which the fits saw it: lag -24 %, opening delay +16 ms.
-    // Through one period: -6 % (the goal is 5 %) and +5 ms.
+    // Through one period: -6.2 % (the goal is 5 %) and +4.8 ms; with the pulses fitted again
+    // with the ripple carried through the node at each pulse's pump phase: -4.7 % and +2.0 ms.
     const model::PlantParams smallest = plant_of(77, 0);
     const auto run2 = calibrate::run_on_sim(smallest, p, model::ReducedParams{});
     ASSERT_EQ(run2.state, calibrate::RunState::done) << calibrate::abort_text(run2.reason);
     const calibrate::Result truth2 = calibrate::truth_of(smallest, run2.result.lag_at_bar);
-    expect_pct(run2.result.lag_s, truth2.lag_s, 10, "lag_s");
+    expect_pct(run2.result.lag_s, truth2.lag_s, 5, "lag_s");
     ASSERT_TRUE(run2.result.delay_open_s.ok());
-    EXPECT_NEAR(run2.result.delay_open_s.value, truth2.delay_open_s.value, 0.010);
+    EXPECT_NEAR(run2.result.delay_open_s.value, truth2.delay_open_s.value, 0.004);
 }
 
 TEST(CalibrateSequence, OnASmallChargeThePulsesLagDependsOnThePumpsPhase) {

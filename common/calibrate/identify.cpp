@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "calibrate/map_fit.hpp"
 #include "calibrate/ripple_mean.hpp"
@@ -27,6 +28,12 @@ constexpr double kAllowanceMap = 0.015;      // alpha, beta, gamma, relative
 constexpr double kAllowanceLag = 0.06;       // the accumulator's lag, relative
 // The pulses are fitted again with the measured alpha where it differs from [design]'s by more.
 constexpr double kRefitAlpha = 0.01;
+// ... and again with the pump's ripple carried through the node where the node's ripple is at
+// least this share of the pressure (ripple_refit).
+constexpr double kRefitRipple = 0.1;
+// How far the pump's phase moves a pulse's steady-flow lag (-40 % to +18 % on a 0.24 L charge,
+// docs/BENCHMARKS.md): the ripple's fit of a pulse may change it by these factors, no more.
+constexpr double kRippleLagRatio[2] = {0.6, 2.0};
 
 std::string format_chi2(double chi2) {
     char b[200];
@@ -91,8 +98,16 @@ Estimate ripple_of(const Record& rec, const std::vector<double>& p_bar) {
 // Each pulse's and probe's response (fit.hpp): the levels before and after, the delay, the lag;
 // `a` is (20)'s alpha in sqrt(bar), which gives the nozzles' share of the flow; `start` an
 // earlier fit of the same moves to start from.
+// With `ripple`, the pump's ripple is carried through the node, each pulse at the pump's phase
+// read off the raw record before it (ripple_refit).
+struct PulseRipple {
+    RippleCircuit circuit;
+    const std::vector<double>* p_bar = nullptr;
+};
+
 std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s, std::size_t W,
-                                   double a, const std::vector<MoveFit>* start = nullptr) {
+                                   double a, const std::vector<MoveFit>* start = nullptr,
+                                   const PulseRipple* ripple = nullptr) {
     const auto& moves = rec.moves;
     const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
@@ -104,10 +119,16 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
         const std::size_t from = m.start - W - 60;
         const PulseResponse* from_fit =
             start && (*start)[k].used ? &(*start)[k].r : nullptr;
+        double hz = 0.0, phase = 0.0;
+        if (ripple && from_fit) {
+            hz = ripple->circuit.ripple_hz;
+            phase = pump_phase_rad({ripple->p_bar->data() + from, m.start - from}, rec.dt_s,
+                                   from_fit->level_before.value, ripple->circuit);
+        }
         fits[k].r = fit_pulse_response({s.data() + from, next - from}, rec.dt_s, W,
                                        static_cast<double>(m.start - from) * rec.dt_s,
                                        static_cast<double>(m.end - m.start) * rec.dt_s, a,
-                                       from_fit);
+                                       from_fit, hz, phase);
         fits[k].used = fits[k].r.level_after.ok();
     }
     return fits;
@@ -230,6 +251,49 @@ void set_ripple_ratios(const RippleCircuit& c, std::vector<SteadyPoint>& points)
     }
 }
 
+// The node's ripple against its pressure, from the base harmonic of (12) through the measured
+// lag: (4/3) / sqrt(1 + (2 pi f tau)^2) (docs/CALIBRATE.md).
+double node_ripple_share(const Result& out) {
+    if (!out.ripple_hz.ok() || !out.lag_s.ok()) return 0.0;
+    const double wt = 2.0 * std::numbers::pi * out.ripple_hz.value * out.lag_s.value;
+    return 4.0 / 3.0 / std::sqrt(1.0 + wt * wt);
+}
+
+// On a small gas charge the node's ripple is a third of its pressure or more, and its mean
+// answers a valve change through the orifices' square roots and C(p) at the pressure of that
+// moment of the ripple: the steady-flow model's lag and delay depend on where in the ripple the
+// valve moved. The delays and the lag are taken from the pulses fitted again with the ripple
+// carried through the node at the pump's phase. Their levels are the pump's mean flow's, so the
+// held means, the steady points and the lag's pressure stay the first fit's; each lag is
+// brought from the one level to the other. A pulse whose second fit leaves larger residuals
+// than its first, or moves its lag further than the phase can, keeps the first.
+void ripple_refit(const Record& rec, const std::vector<double>& s,
+                  const std::vector<double>& p_bar, std::size_t W, const RippleCircuit& c,
+                  const std::vector<MoveFit>& fits, Result& out) {
+    if (node_ripple_share(out) < kRefitRipple || !(c.ripple_hz > 0.0)) return;
+    const PulseRipple ripple{c, &p_bar};
+    std::vector<MoveFit> rf = fit_responses(rec, s, W, c.alpha_sqrt_bar, &fits, &ripple);
+    for (std::size_t k = 0; k < rf.size(); ++k) {
+        // A pulse the ripple's model does not explain better, or whose lag it takes out of
+        // the range the phase can move it by (a phase misread, another minimum), keeps its
+        // first fit.
+        const double ratio = rf[k].r.lag_s.value / fits[k].r.lag_s.value;
+        if (!rf[k].used || !fits[k].used || !(rf[k].r.rms <= fits[k].r.rms) ||
+            !(ratio >= kRippleLagRatio[0] && ratio <= kRippleLagRatio[1])) {
+            rf[k] = fits[k];
+            continue;
+        }
+        const double held = fits[k].r.level_before.value, mean_flow = rf[k].r.level_before.value;
+        const double scale =
+            accumulator_lag_factor(held * held) / accumulator_lag_factor(mean_flow * mean_flow);
+        rf[k].r.lag_s.value *= scale;
+        rf[k].r.lag_s.sd *= scale;
+        rf[k].r.level_before = fits[k].r.level_before;
+        rf[k].r.level_after = fits[k].r.level_after;
+    }
+    delays_and_lag(rec, rf, out);
+}
+
 // K_m, c0, alpha, beta, gamma from the map fit, or the reason it could not tell them.
 void map_estimates(const MapFit& map, const model::ReducedParams& design, Result& out) {
     const NlsResult& fit = map.fit;
@@ -350,8 +414,12 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
         const double a = map.fit.theta(1);
         const std::vector<MoveFit> refit = fit_responses(rec, s, W, a, &fits);
         delays_and_lag(rec, refit, out);
-        set_ripple_ratios(ripple_circuit(out, refit, a), steady.points);
+        const RippleCircuit c = ripple_circuit(out, refit, a);
+        set_ripple_ratios(c, steady.points);
         map = fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
+        ripple_refit(rec, s, p_bar, W, c, refit, out);
+    } else {
+        ripple_refit(rec, s, p_bar, W, ripple_circuit(out, fits, design_a), fits, out);
     }
     map_estimates(map, design, out);
     out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);

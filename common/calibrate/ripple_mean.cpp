@@ -1,5 +1,6 @@
 #include "calibrate/ripple_mean.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -17,6 +18,7 @@ constexpr int kAveragedPeriods = 4;
 struct Periodic {
     double mean_bar = 0.0;
     double amplitude_bar = 0.0;  // of the base harmonic at the transducer
+    double phase_rad = 0.0;      // ... its phase: cos(2 pi f t - phase), the shaft at 0 at t = 0
 };
 
 // The node's pressure p (bar) through the accumulator (8)-(10), in the flow balance (11)
@@ -71,6 +73,7 @@ Periodic simulate_periods(double s_map, const RippleCircuit& c) {
     Periodic out;
     out.mean_bar = sum / n;
     out.amplitude_bar = 2.0 * std::hypot(cs, sn) / n;
+    out.phase_rad = std::atan2(sn, cs);
     return out;
 }
 
@@ -89,6 +92,26 @@ double ripple_mean_ratio(double s_map, const RippleCircuit& c) {
 double ripple_amplitude_bar(double s_map, const RippleCircuit& c) {
     if (!usable(s_map, c)) return 0.0;
     return simulate_periods(s_map, c).amplitude_bar;
+}
+
+double pump_phase_rad(std::span<const double> raw_bar, double dt_s, double s_map,
+                      const RippleCircuit& c) {
+    const auto n = static_cast<Eigen::Index>(raw_bar.size());
+    if (!usable(s_map, c) || n < 8) return 0.0;
+    // The transducer's base harmonic in the record, on a line (the hold may still drift).
+    Eigen::MatrixXd A(n, 4);
+    Eigen::VectorXd y(n);
+    const double w = 2.0 * std::numbers::pi * c.ripple_hz;
+    for (Eigen::Index i = 0; i < n; ++i) {
+        const double t = static_cast<double>(i) * dt_s;
+        A(i, 0) = 1.0, A(i, 1) = t, A(i, 2) = std::cos(w * t), A(i, 3) = std::sin(w * t);
+        y(i) = raw_bar[static_cast<std::size_t>(i)];
+    }
+    const Eigen::VectorXd x = A.colPivHouseholderQr().solve(y);
+    const double measured = std::atan2(x(3), x(2));
+    // The shaft at phi shifts the model's harmonic by 2 phi: 2 phi = model's - measured.
+    const double model = simulate_periods(s_map, c).phase_rad;
+    return std::remainder(0.5 * (model - measured), std::numbers::pi);
 }
 
 }  // namespace sprayd::calibrate

@@ -5,6 +5,8 @@
 // ripple's frequency, the accumulator's lag, the hose's section) and the ratio of the two read off.
 #pragma once
 
+#include <span>
+
 namespace sprayd::calibrate {
 
 /// What the ripple's effect on the mean depends on, all measured but the pump's and the relief
@@ -25,5 +27,12 @@ double ripple_mean_ratio(double s_map, const RippleCircuit& c);
 
 /// The transducer's ripple at that hold: the amplitude (bar) of its base harmonic.
 double ripple_amplitude_bar(double s_map, const RippleCircuit& c);
+
+/// The pump's shaft phase at the first sample of `raw_bar` (the transducer's pressure, unfiltered,
+/// held near `s_map`): the phase of the record's base harmonic against the circuit's with the
+/// shaft at 0, halved (the ripple runs at twice the shaft). For fit_pulse_response's
+/// `pump_phase_rad`; 0 where the circuit has no ripple.
+double pump_phase_rad(std::span<const double> raw_bar, double dt_s, double s_map,
+                      const RippleCircuit& c);
 
 }  // namespace sprayd::calibrate
