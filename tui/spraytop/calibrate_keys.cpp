@@ -68,7 +68,7 @@ std::vector<json> calibrate_key(Ui& ui, const Model& model, int key, const Now& 
     }
     if (running || state == "fitting") {
         c.note = running ? "running: Esc aborts it (the valve holds, the mode goes off)"
-                         : "fitting the record: the result comes in a few seconds";
+                         : "fitting the record: seconds, longer on a small gas charge";
         return {};
     }
     if (key == key::enter || key == '\r') {

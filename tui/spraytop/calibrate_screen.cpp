@@ -126,7 +126,7 @@ void idle(Area& a, const json& cal, const CalibrateUi& c) {
         return;
     }
     if (str(cal, "state") == "fitting") {
-        a.line("fitting the record: the result comes in a few seconds", Role::value);
+        a.line("fitting the record: seconds, longer on a small gas charge", Role::value);
         return;
     }
     const json design = cal.value("design", json::object());
