@@ -6,18 +6,19 @@
 
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
-#include <stdexcept>
 #include <thread>
 
 #include "client.hpp"
 #include "daemon_process.hpp"
 #include "model/plant_params.hpp"
+#include "tmux_session.hpp"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
 using sprayd::test::DaemonProcess;
+using sprayd::test::have_tmux;
 using sprayd::test::run_command;
+using sprayd::test::Tmux;
 
 namespace {
 
@@ -36,66 +37,9 @@ std::string perturbed_config() {
     return b;
 }
 
-// spraytop in a tmux session of its own server; keys in with send-keys, the screen out with
-// capture-pane -p.
-class Tmux {
-  public:
-    Tmux(const std::string& socket, int width, int height) : dir_(sprayd::test::make_temp_dir()) {
-        const std::string command = "env LANG=C.UTF-8 LC_ALL=C.UTF-8 TZ=UTC " SPRAYD_BIN_DIR
-                                    "/spraytop --socket " +
-                                    socket + " 2>" + dir_ + "/top.err";
-        if (run({"new-session", "-d", "-s", "top", "-x", std::to_string(width), "-y",
-                 std::to_string(height), command}) != 0)
-            throw std::runtime_error("tmux new-session failed");
-    }
-    ~Tmux() {
-        run({"kill-server"});
-        std::error_code ec;
-        std::filesystem::remove_all(dir_, ec);
-    }
-    int run(std::vector<std::string> args) {
-        args.insert(args.begin(), {"tmux", "-S", dir_ + "/tmux.sock", "-f", "/dev/null"});
-        return run_command(args, &out_, nullptr, dir_);
-    }
-    std::string capture() {
-        run({"capture-pane", "-p", "-t", "top"});
-        return out_;
-    }
-    void key(const std::string& k) {
-        run({"send-keys", "-t", "top", k});
-        std::this_thread::sleep_for(50ms);
-    }
-    ::testing::AssertionResult shows(const std::vector<std::string>& texts,
-                                     std::chrono::seconds timeout = 10s) {
-        const auto deadline = std::chrono::steady_clock::now() + timeout;
-        std::string screen;
-        for (;;) {
-            screen = capture();
-            bool all = true;
-            for (const auto& t : texts)
-                all = all && screen.find(t) != std::string::npos;
-            if (all) return ::testing::AssertionSuccess();
-            if (std::chrono::steady_clock::now() > deadline) break;
-            std::this_thread::sleep_for(200ms);
-        }
-        std::string wanted;
-        for (const auto& t : texts)
-            wanted += " \"" + t + "\"";
-        return ::testing::AssertionFailure() << "the screen never showed" << wanted << ":\n"
-                                             << screen;
-    }
-
-  private:
-    std::string dir_, out_;
-};
-
 json calibration(const DaemonProcess& d) {
     sprayd::tui::Client c(d.socket());
     return c.request({{"class", "status"}}).value("calibration", json::object());
-}
-
-bool have_tmux() {
-    return run_command({"tmux", "-V"}) == 0;
 }
 
 }  // namespace

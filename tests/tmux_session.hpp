@@ -20,7 +20,7 @@ using namespace std::chrono_literals;
 // spraytop in a tmux server of its own, at `width` x `height`, in the zone `tz`.
 class Tmux {
   public:
-    Tmux(const std::string& socket, int width, int height, const std::string& tz)
+    Tmux(const std::string& socket, int width, int height, const std::string& tz = "UTC")
         : dir_(make_temp_dir()) {
         const std::string command = "env LANG=C.UTF-8 LC_ALL=C.UTF-8 TZ=" + tz +
                                     " " SPRAYD_BIN_DIR "/spraytop --socket " + socket + " 2>" +
@@ -44,9 +44,13 @@ class Tmux {
         run({"capture-pane", "-p", "-t", "top"});
         return out_;
     }
-    void key(const std::string& k) { run({"send-keys", "-t", "top", k}); }
-    ::testing::AssertionResult shows(const std::vector<std::string>& texts) {
-        const auto deadline = std::chrono::steady_clock::now() + 10s;
+    void key(const std::string& k) {
+        run({"send-keys", "-t", "top", k});
+        std::this_thread::sleep_for(50ms);
+    }
+    ::testing::AssertionResult shows(const std::vector<std::string>& texts,
+                                     std::chrono::seconds timeout = 10s) {
+        const auto deadline = std::chrono::steady_clock::now() + timeout;
         std::string screen;
         for (;;) {
             screen = capture();
