@@ -90,6 +90,45 @@ TEST(CalibrateSequence, AFastStickyValveIsMeasuredWithHonestSds) {
     expect_honest(r.alpha, t.alpha, "alpha");
 }
 
+TEST(CalibrateSequence, AStickyValvesBreakawayIsFittedWithItsRunningFriction) {
+    // Seed 3 plant 6: a breakaway 1.95 times the running friction (c1 9.6 V, c0 4.9 V), so the
+    // pulses can only run between 9.6 and 12 V. The bisection's top probe, 0.2 mV above c1, waits
+    // 5.4 ms for its current where the bracket's middle said 2.2 ms: its travel 4 % too long,
+    // carried into c0 and K_m (+7 % and +6 %, at 3-4 sd). c1 is now fitted with them.
+    const auto plants = sim::population_plants(7, 3);
+    const model::PlantParams plant = sim::population_params(plants[6], model::PlantParams{});
+    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
+    expect_all(run.result, t);
+    const auto& r = run.result;
+    expect_honest(r.km_close, t.km_close, "km_close");
+    expect_honest(r.km_open, t.km_open, "km_open");
+    expect_honest(r.c0_close, t.c0_close, "c0_close");
+    expect_honest(r.c0_open, t.c0_open, "c0_open");
+    expect_honest(r.c1_close, t.c1_close, "c1_close");
+    expect_honest(r.c1_open, t.c1_open, "c1_open");
+    // The probes near the bracket's top tell c1 far better than the bracket (0.25 V wide).
+    expect_pct(r.c1_close, t.c1_close, 0.5, "c1_close");
+    expect_pct(r.c1_open, t.c1_open, 0.5, "c1_open");
+}
+
+TEST(CalibrateSequence, LongPulsesAcrossTheMapsBendReadTheDelay) {
+    // Seed 3 plant 12: the largest nozzles drawn (x1.49), so the opening pulses that move the
+    // pressure by the step run 0.2-0.37 s, across the bend of (20). Fitted as a ramp straight in
+    // sqrt(bar), their delay read 25 ms long (0.284 s against 0.258 s; the opening pulses after a
+    // closing one, short, read 0.261 s). The ramp is now straight in the angle, through the map.
+    const auto plants = sim::population_plants(13, 3);
+    const model::PlantParams plant = sim::population_params(plants[12], model::PlantParams{});
+    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
+    expect_all(run.result, t);
+    expect_honest(run.result.delay_open_s, t.delay_open_s, "delay_open_s");
+    expect_honest(run.result.delay_close_s, t.delay_close_s, "delay_close_s");
+    EXPECT_NEAR(run.result.delay_open_s.value, t.delay_open_s.value, 0.005);
+}
+
 TEST(CalibrateSequence, MeasuresAPerturbedValveAndMount) {
     // K_m x1.4, the dead zone x0.75 with a breakaway 1.3 x the running one, other delays, a
     // larger accumulator, a faster pump and smaller nozzles: nothing like [design].

@@ -210,14 +210,42 @@ namespace {
 struct PulseCircuit {
     double level = 0.0, slope = 0.0, t0 = 0.0, T = 0.0, h = 0.0, tau = 0.0;
     double hose_hz = 0.0, zeta = 0.0, a = 0.0, ripple_hz = 0.0, pump_phase_rad = 0.0;
+    MapShape shape{};
+};
+
+// The ramp from `level` to `level + slope T`, a share f in [0, 1] of the way: straight in
+// sqrt(bar), or straight in the angle through the map (20) where a shape is given and both ends
+// are on its branch.
+struct Ramp {
+    double level = 0.0, slope = 0.0, T = 0.0;
+    bool curved = false;
+    double xb = 0.0, xa = 0.0;
+    MapShape m{};
+    Ramp(double level_, double slope_, double T_, const MapShape& shape)
+        : level(level_), slope(slope_), T(T_), m(shape) {
+        const double after = level + slope * T;
+        auto angle = [&](double s) { return (m.a * m.x0 + s * m.g) / (m.a - s); };  // (20)^-1
+        if (m.a > 0.0 && level < m.a && after < m.a && level > 0.0 && after > 0.0) {
+            xb = angle(level);
+            xa = angle(after);
+            curved = xb + m.g > 0.5 && xa + m.g > 0.5;
+        }
+    }
+    double at(double f) const {
+        if (!curved) return level + slope * T * f;
+        const double x = xb + (xa - xb) * f;
+        return m.a * (x - m.x0) / (x + m.g);
+    }
 };
 
 void simulate(std::vector<double>& out, double dt, const PulseCircuit& c) {
     const double w = 2.0 * std::numbers::pi * c.hose_hz;
     const double inv_a = c.a > 0.0 ? 1.0 / c.a : 0.0;
     const model::CheckValveParams relief;
+    const Ramp ramp(c.level, c.slope, c.T, c.shape);
     auto target = [&](double t) {
-        return std::max(0.1, c.level + c.slope * std::clamp(t - c.t0 - c.h, 0.0, c.T));
+        const double f = c.T > 0.0 ? std::clamp((t - c.t0 - c.h) / c.T, 0.0, 1.0) : 1.0;
+        return std::max(0.1, ramp.at(f));
     };
     auto pump = [&](double t) {  // (12): |sin| at half the ripple's frequency
         const double arg = std::numbers::pi * c.ripple_hz * t + c.pump_phase_rad;
@@ -271,7 +299,7 @@ void simulate(std::vector<double>& out, double dt, const PulseCircuit& c) {
 PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size_t window,
                                  double t0, double T, double alpha_sqrt_bar,
                                  const PulseResponse* start, double ripple_hz,
-                                 double pump_phase_rad) {
+                                 double pump_phase_rad, const MapShape& shape) {
     PulseResponse out;
     const std::size_t n = s.size();
     const auto i0 = static_cast<std::size_t>(std::max(0.0, t0 / dt));
@@ -299,7 +327,7 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
     auto residuals = [&](const Eigen::VectorXd& th, Eigen::VectorXd& r) {
         simulate(model, dt,
                  {th(0), th(1), t0, T, th(2), th(3), th(4), th(5), alpha_sqrt_bar, ripple_hz,
-                  pump_phase_rad});
+                  pump_phase_rad, shape});
         const std::vector<double> f = moving_mean(model, window);  // as the data: sqrt of the mean
         r.resize(static_cast<Eigen::Index>(n - window));
         for (std::size_t i = window; i < n; ++i)

@@ -66,6 +66,13 @@ struct PulseResponse {
     double hose_hz = 0.0, hose_damping = 0.0;
     double rms = 0.0;
 };
+/// The static map (20) in sqrt(bar), `s(x) = a (x - x0) / (x + g)`, for the shape of a pulse's
+/// ramp: the valve's angle runs at a constant rate, and on a long pulse across a curved part of
+/// the map the pressure's ramp is not straight (a = 0: a straight ramp in sqrt(bar)).
+struct MapShape {
+    double a = 0.0, x0 = 0.0, g = 0.0;
+};
+
 /// `s` is sqrt of the pressure's trailing mean of `window` samples (bar), from sample 0 at time
 /// 0, sampled every `dt_s`; the pulse runs from `t_start_s` for `pulse_s`. `alpha_sqrt_bar` is
 /// (20)'s alpha in sqrt(bar): the nozzles take sqrt(p) / alpha of the pump's flow (0: leave the
@@ -74,11 +81,13 @@ struct PulseResponse {
 /// the pump's shaft at `pump_phase_rad` at sample 0 (its flow |sin(pi ripple_hz t + phase)|):
 /// the levels are then those of the pump's mean flow, not the held means, and the lag is at
 /// the level before of that model. On a small gas charge the steady-flow model's lag and delay
-/// depend on where in the ripple the valve moved (docs/CALIBRATE.md); this one's do not.
+/// depend on where in the ripple the valve moved (docs/CALIBRATE.md); this one's do not. With
+/// `shape`, the ramp runs straight in the valve's angle through (20) from the level before to
+/// the level after.
 PulseResponse fit_pulse_response(std::span<const double> s, double dt_s, std::size_t window,
                                  double t_start_s, double pulse_s, double alpha_sqrt_bar = 0.0,
                                  const PulseResponse* start = nullptr, double ripple_hz = 0.0,
-                                 double pump_phase_rad = 0.0);
+                                 double pump_phase_rad = 0.0, const MapShape& shape = {});
 
 /// How the accumulator's time constant changes with the pressure, relative: 2 p C(p) against the
 /// outflow's conductance (8)-(10), C of a gas charge at 0 bar gauge, in arbitrary units.

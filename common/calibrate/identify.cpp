@@ -107,7 +107,8 @@ struct PulseRipple {
 
 std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s, std::size_t W,
                                    double a, const std::vector<MoveFit>* start = nullptr,
-                                   const PulseRipple* ripple = nullptr) {
+                                   const PulseRipple* ripple = nullptr,
+                                   const MapShape& shape = {}) {
     const auto& moves = rec.moves;
     const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
@@ -128,7 +129,7 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
         fits[k].r = fit_pulse_response({s.data() + from, next - from}, rec.dt_s, W,
                                        static_cast<double>(m.start - from) * rec.dt_s,
                                        static_cast<double>(m.end - m.start) * rec.dt_s, a,
-                                       from_fit, hz, phase);
+                                       from_fit, hz, phase, shape);
         fits[k].used = fits[k].r.level_after.ok();
     }
     return fits;
@@ -269,10 +270,10 @@ double node_ripple_share(const Result& out) {
 // than its first, or moves its lag further than the phase can, keeps the first.
 void ripple_refit(const Record& rec, const std::vector<double>& s,
                   const std::vector<double>& p_bar, std::size_t W, const RippleCircuit& c,
-                  const std::vector<MoveFit>& fits, Result& out) {
+                  const std::vector<MoveFit>& fits, const MapShape& shape, Result& out) {
     if (node_ripple_share(out) < kRefitRipple || !(c.ripple_hz > 0.0)) return;
     const PulseRipple ripple{c, &p_bar};
-    std::vector<MoveFit> rf = fit_responses(rec, s, W, c.alpha_sqrt_bar, &fits, &ripple);
+    std::vector<MoveFit> rf = fit_responses(rec, s, W, c.alpha_sqrt_bar, &fits, &ripple, shape);
     for (std::size_t k = 0; k < rf.size(); ++k) {
         // A pulse the ripple's model does not explain better, or whose lag it takes out of
         // the range the phase can move it by (a phase misread, another minimum), keeps its
@@ -351,7 +352,13 @@ Estimate breakaway(const Record& rec, const std::vector<double>& s, const MapFit
         }
     }
     const double hi = br[1];
-    return {0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
+    const Estimate bracket{0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
+    // The map fit's c1 (map_fit.cpp, Breakaway), where the bracket was not widened and the
+    // probes near its top told it better than the bracket does.
+    const int j = dir > 0 ? 0 : 1;
+    if (map.fit.ok && lo == br[0] && map.c1_sd[j] > 0.0 && map.c1_sd[j] < bracket.sd)
+        return {map.c1_v[j], map.c1_sd[j], {}};
+    return bracket;
 }
 
 // The fits' sds cover the noise of the record, not the reduced model's own error against the
@@ -362,7 +369,8 @@ void add_model_allowance(Result& out) {
         if (!e.ok()) return;
         e.sd = std::hypot(e.sd, relative * std::abs(e.value), absolute);
     };
-    for (Estimate* e : {&out.km_open, &out.km_close, &out.c0_open, &out.c0_close})
+    for (Estimate* e : {&out.km_open, &out.km_close, &out.c0_open, &out.c0_close, &out.c1_open,
+                        &out.c1_close})
         widen(*e, kAllowanceValve, 0.0);
     for (Estimate* e : {&out.delay_open_s, &out.delay_close_s})
         widen(*e, 0.0, kAllowanceDelayS);
@@ -404,22 +412,27 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
     const std::vector<MoveFit> fits = fit_responses(rec, s, W, design_a);
     delays_and_lag(rec, fits, out);
     Steady steady = steady_points(rec, fits, s, W);
-    const double c1c = 0.5 * (rec.c1_bracket_close[0] + rec.c1_bracket_close[1]);
-    const double c1o = 0.5 * (rec.c1_bracket_open[0] + rec.c1_bracket_open[1]);
     set_ripple_ratios(ripple_circuit(out, fits, design_a), steady.points);
     MapFit map =
-        fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
-    if (map.fit.ok && std::abs(map.fit.theta(1) / design_a - 1.0) > kRefitAlpha) {
-        // Again with the measured alpha: the pulses' nozzle share, then the ripple's.
-        const double a = map.fit.theta(1);
-        const std::vector<MoveFit> refit = fit_responses(rec, s, W, a, &fits);
+        fit_map(rec, steady.points, steady.reference, steady.stop_index, design);
+    if (map.fit.ok) {
+        // Again with what the map measured: the ramp's shape through (20) (a long pulse across
+        // its curved part read the delay 25 ms long with a straight ramp, docs/BENCHMARKS.md),
+        // the measured alpha for the nozzles' share where it differs from [design]'s, then the
+        // ripple's.
+        const bool new_alpha = std::abs(map.fit.theta(1) / design_a - 1.0) > kRefitAlpha;
+        const double a = new_alpha ? map.fit.theta(1) : design_a;
+        const MapShape shape{map.fit.theta(1), map.x_zero_deg, map.fit.theta(2)};
+        const std::vector<MoveFit> refit = fit_responses(rec, s, W, a, &fits, nullptr, shape);
         delays_and_lag(rec, refit, out);
         const RippleCircuit c = ripple_circuit(out, refit, a);
-        set_ripple_ratios(c, steady.points);
-        map = fit_map(rec, steady.points, steady.reference, steady.stop_index, design, c1c, c1o);
-        ripple_refit(rec, s, p_bar, W, c, refit, out);
+        if (new_alpha) {
+            set_ripple_ratios(c, steady.points);
+            map = fit_map(rec, steady.points, steady.reference, steady.stop_index, design);
+        }
+        ripple_refit(rec, s, p_bar, W, c, refit, shape, out);
     } else {
-        ripple_refit(rec, s, p_bar, W, ripple_circuit(out, fits, design_a), fits, out);
+        ripple_refit(rec, s, p_bar, W, ripple_circuit(out, fits, design_a), fits, {}, out);
     }
     map_estimates(map, design, out);
     out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);

@@ -26,15 +26,20 @@ struct SteadyPoint {
 
 struct MapFit {
     bool reference = false;   // the angle reference ran: K_m closing is fitted, not [design]'s
-    NlsResult fit;            // theta: x0, a, gamma, K_open, c0_close, c0_open [, K_close]
+    // theta: x0, a, gamma, K_open, c0_close, c0_open [, K_close], then ln(hi - c1) of the
+    // closing and the opening breakaway (hi the top of the bisection's bracket; 0 where the
+    // bracket is not fitted)
+    NlsResult fit;
     double x_zero_deg = 0.0;  // where the return opens (-beta/alpha of [design])
     double chi2_per_dof = 0.0;
+    double c1_v[2] = {0.0, 0.0};  // the breakaway voltages the fit carried: closing, opening
+    double c1_sd[2] = {0.0, 0.0};  // and their sds (0: not fitted)
 };
 
-/// The fit of `points` (SteadyPoint::moves_upto indexes rec.moves). `c1_close_v`, `c1_open_v`
-/// bound c0 from above.
+/// The fit of `points` (SteadyPoint::moves_upto indexes rec.moves). The breakaway voltages are
+/// fitted within the record's bisection brackets (`Record::c1_bracket_close`, `_open`), whose
+/// middles also bound c0 from above.
 MapFit fit_map(const Record& rec, const std::vector<SteadyPoint>& points, bool reference,
-               std::size_t stop_index, const model::ReducedParams& design, double c1_close_v,
-               double c1_open_v);
+               std::size_t stop_index, const model::ReducedParams& design);
 
 }  // namespace sprayd::calibrate
