@@ -1,5 +1,7 @@
 #include "calibration.hpp"
 
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -21,6 +23,8 @@ namespace {
 
 // A start the loop has not armed by then was lost (the loop takes commands every period).
 constexpr double kStartWait_s = 2.0;
+// The fits' nice value: below the io thread and the history writer.
+constexpr int kFitNice = 10;
 
 std::string now_iso() {
     return history::iso_ms(TimeBase::system_clock_ms());
@@ -310,10 +314,14 @@ void Calibration::poll(double t_s) {
         outcome_ = "fitting";
         const calibrate::Sequence* seq = seq_;
         const model::ReducedParams design = configured_design();
-        // The fit takes tens of milliseconds: off the io thread. The record stays untouched
-        // until the next start, which waits for it.
-        fitting_ = std::async(std::launch::async,
-                              [seq, design] { return calibrate::identify(seq->record(), design); });
+        // The fits take seconds (15-40 s of CPU on the simulated population's plants, on every
+        // core): off the io thread, and below it (nice 10; on Linux a thread's own, and the
+        // fits' threads take it over), so that the socket and the history keep their pace.
+        // The record stays untouched until the next start, which waits for it.
+        fitting_ = std::async(std::launch::async, [seq, design] {
+            (void)setpriority(PRIO_PROCESS, 0, kFitNice);
+            return calibrate::identify(seq->record(), design);
+        });
     }
 }
 

@@ -2,9 +2,12 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <numbers>
+#include <thread>
 
 #include "calibrate/map_fit.hpp"
 #include "calibrate/ripple_mean.hpp"
@@ -34,6 +37,8 @@ constexpr double kRefitRipple = 0.1;
 // How far the pump's phase moves a pulse's steady-flow lag (-40 % to +18 % on a 0.24 L charge,
 // docs/BENCHMARKS.md): the ripple's fit of a pulse may change it by these factors, no more.
 constexpr double kRippleLagRatio[2] = {0.6, 2.0};
+// The pulse fits run on this many threads at most (fit_responses).
+constexpr unsigned kMaxFitThreads = 8;
 
 std::string format_chi2(double chi2) {
     char b[200];
@@ -112,11 +117,11 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
     const auto& moves = rec.moves;
     const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
-    for (std::size_t k = 0; k < moves.size(); ++k) {
+    auto fit_one = [&](std::size_t k) {
         const Move& m = moves[k];
-        if (!m.moved || m.kind == MoveKind::stop || m.kind == MoveKind::approach) continue;
+        if (!m.moved || m.kind == MoveKind::stop || m.kind == MoveKind::approach) return;
         const std::size_t next = k + 1 < moves.size() ? moves[k + 1].start : n;
-        if (m.start < 2 * W + 60 || next <= m.end) continue;
+        if (m.start < 2 * W + 60 || next <= m.end) return;
         const std::size_t from = m.start - W - 60;
         const PulseResponse* from_fit =
             start && (*start)[k].used ? &(*start)[k].r : nullptr;
@@ -131,7 +136,22 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
                                        static_cast<double>(m.end - m.start) * rec.dt_s, a,
                                        from_fit, hz, phase, shape);
         fits[k].used = fits[k].r.level_after.ok();
-    }
+    };
+    // Each pulse's fit is its own (it reads the record and writes its own slot): they run on
+    // every core, which takes the wait after the sequence down by as much (the fits are most of
+    // it, 15-40 s of CPU a run). The result is the same as one after the other.
+    std::atomic<std::size_t> next_k{0};
+    auto work = [&] {
+        for (std::size_t k; (k = next_k.fetch_add(1)) < moves.size();)
+            fit_one(k);
+    };
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    std::vector<std::future<void>> others;
+    for (unsigned w = 1; w < std::min(cores, kMaxFitThreads); ++w)
+        others.push_back(std::async(std::launch::async, work));
+    work();
+    for (auto& f : others)
+        f.get();
     return fits;
 }
 
