@@ -6,6 +6,10 @@
 
 namespace sprayd::daemon {
 
+namespace {
+constexpr std::chrono::seconds kSilentGpsd{5};
+}  // namespace
+
 GpsdClient::GpsdClient(GpsdConfig cfg, std::string who, OnReport on_report, OnLink on_link)
     : cfg_(std::move(cfg)),
       who_(std::move(who)),
@@ -47,18 +51,31 @@ void GpsdClient::run() {
 
 // One connection, until gpsd goes away or stop() is called.
 void GpsdClient::session(gps_data_t& gps) {
-    gps_stream(&gps, WATCH_ENABLE | WATCH_JSON, nullptr);
+    const bool asked = gps_stream(&gps, WATCH_ENABLE | WATCH_JSON, nullptr) == 0;
     if (on_link_) on_link_(true);
     log::info(who_ + ": connected to gpsd at " + where());
     bool lost = false;
+    // gpsd answers a connection with its VERSION and a WATCH with the devices: a connection
+    // that says nothing at all (a listener that is not gpsd yet, or no longer) is left and tried
+    // again rather than waited on for ever.
+    bool heard = false;
+    const auto since = std::chrono::steady_clock::now();
     while (running_) {
+        if (!asked || (!heard && std::chrono::steady_clock::now() - since > kSilentGpsd)) {
+            log::warning(who_ + ": gpsd at " + where() + " said nothing in " +
+                         std::to_string(kSilentGpsd.count()) + " s; reconnecting");
+            lost = true;
+            break;
+        }
         // Wake at least every 100 ms so that stop() is prompt.
         if (!gps_waiting(&gps, 100000)) continue;
-        if (gps_read(&gps, nullptr, 0) < 0) {
+        const int got = gps_read(&gps, nullptr, 0);
+        if (got < 0) {
             log::warning(who_ + ": lost gpsd at " + where() + "; reconnecting");
             lost = true;
             break;
         }
+        if (got > 0) heard = true;
         // Only a report that carries the fix mode (a TPV) says anything about the fix.
         if ((gps.set & MODE_SET) == 0) continue;
         on_report_(gps);

@@ -1,7 +1,8 @@
 // One connection to gpsd through libgps, shared by the speed source and the position source:
 // a thread of its own that connects, asks for JSON reports, hands each report that carries a
-// fix mode (a TPV) to its owner, and reconnects every second while gpsd is away. The owner's
-// callbacks run on that thread.
+// fix mode (a TPV) to its owner, and reconnects every second while gpsd is away (and after
+// 5 s on a connection that says nothing, not even gpsd's VERSION). The owner's callbacks run on
+// that thread.
 #pragma once
 
 #include <gps.h>

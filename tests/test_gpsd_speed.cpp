@@ -4,6 +4,7 @@
 // the speed inside the real daemon.
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -14,6 +15,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "can/j1939.hpp"
 #include "can_speed_source.hpp"
@@ -112,6 +114,38 @@ TEST(GpsdSpeedSource, ReconnectsWhenGpsdComesBack) {
     src.stop();
     fake.reset();
     std::filesystem::remove_all(dir);
+}
+
+TEST(GpsdSpeedSource, AListenerThatSaysNothingIsLeftAndTriedAgain) {
+    // A port that accepts but never answers (not gpsd, or a gpsd that hangs): the source does
+    // not wait on it for ever, it connects again.
+    const int lfd = ::socket(AF_INET, SOCK_STREAM, 0);
+    ASSERT_GE(lfd, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::bind(lfd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    ASSERT_EQ(::listen(lfd, 4), 0);
+    socklen_t len = sizeof a;
+    ::getsockname(lfd, reinterpret_cast<sockaddr*>(&a), &len);
+    GpsdConfig c;
+    c.port = std::to_string(ntohs(a.sin_port));
+    GpsdSpeedSource src(c);
+    src.start();
+    std::vector<int> accepted;
+    const auto start = std::chrono::steady_clock::now();
+    while (accepted.size() < 2 && std::chrono::steady_clock::now() - start < 12s) {
+        pollfd p{lfd, POLLIN, 0};
+        if (::poll(&p, 1, 100) == 1) accepted.push_back(::accept(lfd, nullptr, nullptr));
+    }
+    const double waited =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    src.stop();
+    for (const int fd : accepted)
+        ::close(fd);
+    ::close(lfd);
+    ASSERT_EQ(accepted.size(), 2u) << "one connection in " << waited << " s";
+    EXPECT_GT(waited, 4.0);  // it gave the listener its 5 s
 }
 
 // The loop in real time with three sources: ISOBUS over a SOCK_SEQPACKET pair, gpsd fed by
