@@ -99,7 +99,9 @@ TEST(GpsdSpeedSource, ReconnectsWhenGpsdComesBack) {
         src.poll(t += 0.01, r);
         return r.valid && r.t_s != before;
     };
-    ASSERT_TRUE(wait_for(fresh_valid, 10s));
+    // A bound, not a wait: under load a connection made while gpsd starts may be one that says
+    // nothing, left after 5 s (GpsdClient).
+    ASSERT_TRUE(wait_for(fresh_valid, 20s));
     EXPECT_NEAR(r.kmh, 7.2, 0.01);
     fake.reset();  // gpsd goes away
     ASSERT_TRUE(wait_for([&] { return !src.connected(); }, 5s));
