@@ -372,13 +372,10 @@ Estimate breakaway(const Record& rec, const std::vector<double>& s, const MapFit
         }
     }
     const double hi = br[1];
-    const Estimate bracket{0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
-    // The map fit's c1 (map_fit.cpp, Breakaway), where the bracket was not widened and the
-    // probes near its top told it better than the bracket does.
-    const int j = dir > 0 ? 0 : 1;
-    if (map.fit.ok && lo == br[0] && map.c1_sd[j] > 0.0 && map.c1_sd[j] < bracket.sd)
-        return {map.c1_v[j], map.c1_sd[j], {}};
-    return bracket;
+    // The map fit carries c1 too (map_fit.cpp, Breakaway), for the probes' travel; its sd is
+    // the record's alone, and on the population's sticky valves its value missed by up to 1.5 %
+    // at 4 of those sds: the bracket is what is known.
+    return {0.5 * (lo + hi), (hi - lo) / std::sqrt(12.0), {}};
 }
 
 // The fits' sds cover the noise of the record, not the reduced model's own error against the
@@ -389,8 +386,7 @@ void add_model_allowance(Result& out) {
         if (!e.ok()) return;
         e.sd = std::hypot(e.sd, relative * std::abs(e.value), absolute);
     };
-    for (Estimate* e : {&out.km_open, &out.km_close, &out.c0_open, &out.c0_close, &out.c1_open,
-                        &out.c1_close})
+    for (Estimate* e : {&out.km_open, &out.km_close, &out.c0_open, &out.c0_close})
         widen(*e, kAllowanceValve, 0.0);
     for (Estimate* e : {&out.delay_open_s, &out.delay_close_s})
         widen(*e, 0.0, kAllowanceDelayS);

@@ -207,9 +207,6 @@ MapFit fit_map(const Record& rec, const std::vector<SteadyPoint>& points, bool r
     for (const int j : {0, 1}) {
         const Breakaway& b = j == 0 ? problem.close : problem.open;
         out.c1_v[j] = b.c1(out.fit.theta.size() > nb + j ? out.fit.theta(nb + j) : 0.0);
-        // d c1 / d z = -(hi - c1)
-        if (b.fitted && out.fit.ok)
-            out.c1_sd[j] = (b.hi - out.c1_v[j]) * std::sqrt(std::max(0.0, out.fit.covariance(nb + j, nb + j)));
     }
     // The residuals are the points' and the two priors'; best is their mean square.
     const auto rows = static_cast<double>(points.size() + 2);

@@ -33,7 +33,6 @@ struct MapFit {
     double x_zero_deg = 0.0;  // where the return opens (-beta/alpha of [design])
     double chi2_per_dof = 0.0;
     double c1_v[2] = {0.0, 0.0};  // the breakaway voltages the fit carried: closing, opening
-    double c1_sd[2] = {0.0, 0.0};  // and their sds (0: not fitted)
 };
 
 /// The fit of `points` (SteadyPoint::moves_upto indexes rec.moves). The breakaway voltages are
