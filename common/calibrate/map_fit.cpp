@@ -117,10 +117,14 @@ struct Problem {
                 den > 0.5 ? th(1) * (x - x_zero) / den * points[j].ripple_ratio : 1e3;  // (20)
             r(static_cast<Eigen::Index>(j)) = (model - points[j].s) / std::max(points[j].sd, 2e-3);
         }
-        // The brackets as priors of the two breakaway voltages (0 where they are not fitted).
+        // The brackets as priors of the two breakaway voltages; where one is not fitted its z
+        // is held at 0 (project), and this row keeps the fit determined in it.
         const auto n = static_cast<Eigen::Index>(points.size());
-        r(n) = close.fitted ? (close.c1(th(c1_index)) - close.fixed) / close.prior_sd() : 0.0;
-        r(n + 1) = open.fitted ? (open.c1(th(c1_index + 1)) - open.fixed) / open.prior_sd() : 0.0;
+        for (const int j : {0, 1}) {
+            const Breakaway& b = j == 0 ? close : open;
+            const double z = th(c1_index + j);
+            r(n + j) = b.fitted ? (b.c1(z) - b.fixed) / b.prior_sd() : z;
+        }
     }
 };
 
