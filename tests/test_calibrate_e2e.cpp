@@ -231,10 +231,12 @@ TEST(CalibrateE2E, AStartRightAfterAnAbortIsTheNewRunsAndCanBeAborted) {
         ASSERT_EQ(st["calibration"]["state"], "running") << "start " << k << ": " << st.dump();
         const json ab = r.reply("{\"class\":\"calibrate\",\"action\":\"abort\"}\n");
         ASSERT_EQ(ab.value("ok", false), true) << "abort " << k << ": " << ab.dump();
+        // The calibration's state is the io thread's, the mode the loop's last sample: the mode
+        // may show off a period after the state shows idle (seen under the sanitizers).
         json after;
         for (int i = 0; i < 50; ++i) {
             after = r.reply("{\"class\":\"status\"}\n");
-            if (after["calibration"]["state"] == "idle") break;
+            if (after["calibration"]["state"] == "idle" && after["mode"] == "off") break;
             std::this_thread::sleep_for(std::chrono::milliseconds(20));
         }
         ASSERT_EQ(after["calibration"]["state"], "idle") << after.dump();
