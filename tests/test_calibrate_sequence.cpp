@@ -68,23 +68,40 @@ static void expect_honest(const Estimate& e, const Estimate& truth, const char* 
         << what << " = " << e.value << " +- " << e.sd << ", truth " << truth.value;
 }
 
-TEST(CalibrateSequence, AFastStickyValveIsMeasuredWithHonestSds) {
-    // The population's plant 17 of seed 1: K_m x1.38, the dead zone x1.16, a breakaway twice the
-    // running friction. Its short pulses lose travel to the motor's lags: counted as K_m (u - c0)
-    // T alone, K_m and c0 came out 5 % high with sds of a tenth of that.
-    const auto plants = sim::population_plants(18, 1);
-    const model::PlantParams plant = sim::population_params(plants[17], model::PlantParams{});
-    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
-    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
-    expect_all(run.result, t);
-    const auto& r = run.result;
+// K_m, c0 and c1 each way, each within three of its own sds.
+static void expect_valve_honest(const calibrate::Result& r, const calibrate::Result& t) {
     expect_honest(r.km_close, t.km_close, "km_close");
     expect_honest(r.km_open, t.km_open, "km_open");
     expect_honest(r.c0_close, t.c0_close, "c0_close");
     expect_honest(r.c0_open, t.c0_open, "c0_open");
     expect_honest(r.c1_close, t.c1_close, "c1_close");
     expect_honest(r.c1_open, t.c1_open, "c1_open");
+}
+
+// The population's plant `index` of `seed`, the sequence run on it to its end.
+struct PopulationRun {
+    model::PlantParams plant;
+    calibrate::SimRun run;
+};
+static PopulationRun run_population_plant(std::int64_t seed, int index) {
+    const auto plants = sim::population_plants(index + 1, seed);
+    PopulationRun out{sim::population_params(plants[static_cast<std::size_t>(index)],
+                                             model::PlantParams{}),
+                      {}};
+    out.run = calibrate::run_on_sim(out.plant, {}, model::ReducedParams{});
+    return out;
+}
+
+TEST(CalibrateSequence, AFastStickyValveIsMeasuredWithHonestSds) {
+    // The population's plant 17 of seed 1: K_m x1.38, the dead zone x1.16, a breakaway twice the
+    // running friction. Its short pulses lose travel to the motor's lags: counted as K_m (u - c0)
+    // T alone, K_m and c0 came out 5 % high with sds of a tenth of that.
+    const auto [plant, run] = run_population_plant(1, 17);
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
+    expect_all(run.result, t);
+    const auto& r = run.result;
+    expect_valve_honest(r, t);
     expect_honest(r.delay_close_s, t.delay_close_s, "delay_close_s");
     expect_honest(r.delay_open_s, t.delay_open_s, "delay_open_s");
     expect_honest(r.alpha, t.alpha, "alpha");
@@ -95,19 +112,11 @@ TEST(CalibrateSequence, AStickyValvesBreakawayIsFittedWithItsRunningFriction) {
     // pulses can only run between 9.6 and 12 V. The bisection's top probe, 0.2 mV above c1, waits
     // 5.4 ms for its current where the bracket's middle said 2.2 ms: its travel 4 % too long,
     // carried into c0 and K_m (+7 % and +6 %, at 3-4 sd). c1 is now fitted with them.
-    const auto plants = sim::population_plants(7, 3);
-    const model::PlantParams plant = sim::population_params(plants[6], model::PlantParams{});
-    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    const auto [plant, run] = run_population_plant(3, 6);
     ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
     const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
     expect_all(run.result, t);
-    const auto& r = run.result;
-    expect_honest(r.km_close, t.km_close, "km_close");
-    expect_honest(r.km_open, t.km_open, "km_open");
-    expect_honest(r.c0_close, t.c0_close, "c0_close");
-    expect_honest(r.c0_open, t.c0_open, "c0_open");
-    expect_honest(r.c1_close, t.c1_close, "c1_close");
-    expect_honest(r.c1_open, t.c1_open, "c1_open");
+    expect_valve_honest(run.result, t);
 }
 
 TEST(CalibrateSequence, LongPulsesAcrossTheMapsBendReadTheDelay) {
@@ -115,9 +124,7 @@ TEST(CalibrateSequence, LongPulsesAcrossTheMapsBendReadTheDelay) {
     // pressure by the step run 0.2-0.37 s, across the bend of (20). Fitted as a ramp straight in
     // sqrt(bar), their delay read 25 ms long (0.284 s against 0.258 s; the opening pulses after a
     // closing one, short, read 0.261 s). The ramp is now straight in the angle, through the map.
-    const auto plants = sim::population_plants(13, 3);
-    const model::PlantParams plant = sim::population_params(plants[12], model::PlantParams{});
-    const auto run = calibrate::run_on_sim(plant, {}, model::ReducedParams{});
+    const auto [plant, run] = run_population_plant(3, 12);
     ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
     const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
     expect_all(run.result, t);
