@@ -73,6 +73,8 @@ TEST(CalibrateE2E, SprayctlMeasuresAPerturbedValveAndTheRestartUsesIt) {
         const int rc = sprayd::test::run_command(
             {kCtl, "--socket", d.socket(), "--json", "calibrate", "--yes"}, &out, &err, d.dir());
         ASSERT_EQ(rc, 0) << err << out;
+        // The progress on stderr (with --json), and the wait for the fits said, not silent.
+        EXPECT_NE(err.find("fitting the record"), std::string::npos) << err;
         const json end = last_json_line(out);
         ASSERT_TRUE(end.value("confirmed", false)) << out;
         const json r = end["result"];

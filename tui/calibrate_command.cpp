@@ -126,7 +126,16 @@ json follow(Client& c, bool as_json) {
             }
             continue;
         }
-        if (state == "fitting") continue;
+        if (state == "fitting") {
+            // The fits take seconds after the sequence's last phase: say so once, not nothing.
+            if (last != "fitting") {
+                std::fprintf(as_json ? stderr : stdout,
+                             "fitting the record: seconds, longer on a small gas charge\n");
+                std::fflush(as_json ? stderr : stdout);
+                last = "fitting";
+            }
+            continue;
+        }
         return st;
     }
 }
