@@ -179,8 +179,10 @@ json Telemetry::status_json(std::size_t clients) const {
         {"pressure_bar", round_to(mean_pressure_pa() * 1e-5, 1e-4)},
         {"pressure_raw_bar", round_to(s.pressure_pa * 1e-5, 1e-4)},
         {"setpoint_bar", round_to(setpoint_bar(), 1e-4)},
-        {"pressure_setpoint_bar", s.setpoint_bar},
-        {"target_rate_lha", s.rate_lha},
+        // What was asked (the loop takes it up within a period, the sample shows it after the
+        // next drain): a status right after `set rate` shows the new one.
+        {"pressure_setpoint_bar", g.setpoint_bar},
+        {"target_rate_lha", g.rate_lha},
         {"actual_rate_lha", round_to(s.actual_rate_lha, 0.1)},
         {"area_ha", round_to(s.area_ha, 1e-4)},
         {"volume_l", round_to(s.volume_l, 0.01)},
