@@ -56,8 +56,10 @@ TEST(CalibrateSequence, MeasuresTheTableIIPlant) {
     EXPECT_LT(run.result.duration_s, p.max_s);
     // The holds stay in the limits; only the angle reference takes the pressure away.
     EXPECT_LT(run.max_bar, p.max_bar + p.margin_bar);
-    // Theorem 2 for the larger delay (0.23 s and its uncertainty): E < pi / (2 h) = 6.8.
-    EXPECT_NEAR(run.result.e_max, 6.8, 0.1);
+    // Theorem 2 for the larger delay and its uncertainty: E < pi / (2 h), below the bound of the
+    // true 0.23 s (6.83), and not by more than the 10 ms the delay may miss by (6.54).
+    EXPECT_LT(run.result.e_max, 6.83);
+    EXPECT_GT(run.result.e_max, 6.54);
     EXPECT_NEAR(run.result.suggested.hhat_s, 0.23, 0.01);
 }
 
@@ -92,14 +94,22 @@ static PopulationRun run_population_plant(std::int64_t seed, int index) {
     return out;
 }
 
+// The run came to its end and every estimate is within its goal; `t` is the plant's own.
+static void expect_done_within_goals(const PopulationRun& pr, calibrate::Result& t) {
+    ASSERT_EQ(pr.run.state, calibrate::RunState::done) << calibrate::abort_text(pr.run.reason);
+    t = calibrate::truth_of(pr.plant, pr.run.result.lag_at_bar);
+    expect_all(pr.run.result, t);
+}
+
 TEST(CalibrateSequence, AFastStickyValveIsMeasuredWithHonestSds) {
     // The population's plant 17 of seed 1: K_m x1.38, the dead zone x1.16, a breakaway twice the
     // running friction. Its short pulses lose travel to the motor's lags: counted as K_m (u - c0)
     // T alone, K_m and c0 came out 5 % high with sds of a tenth of that.
-    const auto [plant, run] = run_population_plant(1, 17);
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
-    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
-    expect_all(run.result, t);
+    const PopulationRun pr = run_population_plant(1, 17);
+    calibrate::Result t;
+    expect_done_within_goals(pr, t);
+    if (HasFatalFailure()) return;
+    const auto& run = pr.run;
     const auto& r = run.result;
     expect_valve_honest(r, t);
     expect_honest(r.delay_close_s, t.delay_close_s, "delay_close_s");
@@ -112,10 +122,11 @@ TEST(CalibrateSequence, AStickyValvesBreakawayIsFittedWithItsRunningFriction) {
     // pulses can only run between 9.6 and 12 V. The bisection's top probe, 0.2 mV above c1, waits
     // 5.4 ms for its current where the bracket's middle said 2.2 ms: its travel 4 % too long,
     // carried into c0 and K_m (+7 % and +6 %, at 3-4 sd). c1 is now fitted with them.
-    const auto [plant, run] = run_population_plant(3, 6);
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
-    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
-    expect_all(run.result, t);
+    const PopulationRun pr = run_population_plant(3, 6);
+    calibrate::Result t;
+    expect_done_within_goals(pr, t);
+    if (HasFatalFailure()) return;
+    const auto& run = pr.run;
     expect_valve_honest(run.result, t);
 }
 
@@ -124,13 +135,70 @@ TEST(CalibrateSequence, LongPulsesAcrossTheMapsBendReadTheDelay) {
     // pressure by the step run 0.2-0.37 s, across the bend of (20). Fitted as a ramp straight in
     // sqrt(bar), their delay read 25 ms long (0.284 s against 0.258 s; the opening pulses after a
     // closing one, short, read 0.261 s). The ramp is now straight in the angle, through the map.
-    const auto [plant, run] = run_population_plant(3, 12);
-    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
-    const auto t = calibrate::truth_of(plant, run.result.lag_at_bar);
-    expect_all(run.result, t);
+    const PopulationRun pr = run_population_plant(3, 12);
+    calibrate::Result t;
+    expect_done_within_goals(pr, t);
+    if (HasFatalFailure()) return;
+    const auto& run = pr.run;
     expect_honest(run.result.delay_open_s, t.delay_open_s, "delay_open_s");
     expect_honest(run.result.delay_close_s, t.delay_close_s, "delay_close_s");
     EXPECT_NEAR(run.result.delay_open_s.value, t.delay_open_s.value, 0.005);
+}
+
+TEST(CalibrateSequence, OnANoisyRecordTheHoseDoesNotTradeAgainstTheDelay) {
+    // Seed 9 plant 4: the sensor's noise x4.79, near the draw's top. Each pulse fitted with its
+    // own hose section read it at 6-13 Hz with damping 0.20-0.58 (near 9 Hz and 0.5 on a quiet
+    // record), and a fast, light hose late: the closing pulses' delays 4.4-15 ms long, their
+    // mean 11.7 ms (3.9 sd). The pulses are now fitted again with the circuit's hose.
+    const PopulationRun pr = run_population_plant(9, 4);
+    calibrate::Result t;
+    expect_done_within_goals(pr, t);
+    if (HasFatalFailure()) return;
+    const auto& run = pr.run;
+    expect_honest(run.result.delay_close_s, t.delay_close_s, "delay_close_s");
+    expect_honest(run.result.delay_open_s, t.delay_open_s, "delay_open_s");
+    EXPECT_NEAR(run.result.delay_close_s.value, t.delay_close_s.value, 0.006);
+}
+
+// How many pulses the map phase gave.
+static int map_pulses(const calibrate::SimRun& run) {
+    int n = 0;
+    for (const auto& d : run.drives)
+        n += d.move.phase == calibrate::Phase::map && d.move.kind == calibrate::MoveKind::pulse;
+    return n;
+}
+
+TEST(CalibrateSequence, ANoisyTransducerGetsASecondSweepOfTheMap) {
+    // Seed 100 plant 7: the sensor's noise x4.67 (0.0093 bar a sample). With the map's one
+    // sweep, (20)'s alpha and beta came out 7.7 % high (2.1 sd); the noise measured in the first
+    // hold now gives it a second sweep, to the bottom of the range and back.
+    const PopulationRun pr = run_population_plant(100, 7);
+    calibrate::Result t;
+    expect_done_within_goals(pr, t);
+    if (HasFatalFailure()) return;
+    const auto& run = pr.run;
+    expect_honest(run.result.alpha, t.alpha, "alpha");
+    EXPECT_GT(map_pulses(run), calibrate::CalibrateParams{}.map_points);
+    EXPECT_LT(run.result.duration_s, calibrate::CalibrateParams{}.max_s - 15.0);
+}
+
+TEST(CalibrateSequence, AQuietTransducerSweepsTheMapOnce) {
+    // Table II's transducer, 0.002 bar a sample: one sweep, as many pulses as [calibrate] asks.
+    const auto run = calibrate::run_on_sim(model::PlantParams{}, {}, model::ReducedParams{});
+    ASSERT_EQ(run.state, calibrate::RunState::done) << calibrate::abort_text(run.reason);
+    EXPECT_EQ(map_pulses(run), calibrate::CalibrateParams{}.map_points);
+}
+
+TEST(CalibrateSequence, APulseFitInAnotherMinimumDoesNotTakeTheLag) {
+    // Seed 31415 plant 9: one speed pulse's fit ended at a lag of 2.5 ms (the others 64-79 ms)
+    // with 60 times the others' residuals and an sd that gave it most of the weight: the lag
+    // 13.4 % short. Such a pulse is left out of the delays and the lag.
+    const PopulationRun pr = run_population_plant(31415, 9);
+    calibrate::Result t;
+    expect_done_within_goals(pr, t);
+    if (HasFatalFailure()) return;
+    const auto& run = pr.run;
+    expect_honest(run.result.lag_s, t.lag_s, "lag_s");
 }
 
 TEST(CalibrateSequence, MeasuresAPerturbedValveAndMount) {

@@ -299,7 +299,8 @@ void simulate(std::vector<double>& out, double dt, const PulseCircuit& c) {
 PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size_t window,
                                  double t0, double T, double alpha_sqrt_bar,
                                  const PulseResponse* start, double ripple_hz,
-                                 double pump_phase_rad, const MapShape& shape) {
+                                 double pump_phase_rad, const MapShape& shape,
+                                 const HoseSection& hose) {
     PulseResponse out;
     const std::size_t n = s.size();
     const auto i0 = static_cast<std::size_t>(std::max(0.0, t0 / dt));
@@ -323,30 +324,36 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
         std::clamp(static_cast<double>(i20 - i0) * dt - 0.5 * static_cast<double>(window) * dt -
                        0.06,
                    0.01, 0.5);
+    const bool fixed_hose = hose.hz > 0.0;
+    const Eigen::Index np = fixed_hose ? 4 : 6;
     std::vector<double> model(n);
     auto residuals = [&](const Eigen::VectorXd& th, Eigen::VectorXd& r) {
+        const double hz = fixed_hose ? hose.hz : th(4), zeta = fixed_hose ? hose.damping : th(5);
         simulate(model, dt,
-                 {th(0), th(1), t0, T, th(2), th(3), th(4), th(5), alpha_sqrt_bar, ripple_hz,
+                 {th(0), th(1), t0, T, th(2), th(3), hz, zeta, alpha_sqrt_bar, ripple_hz,
                   pump_phase_rad, shape});
         const std::vector<double> f = moving_mean(model, window);  // as the data: sqrt of the mean
         r.resize(static_cast<Eigen::Index>(n - window));
         for (std::size_t i = window; i < n; ++i)
             r(static_cast<Eigen::Index>(i - window)) = std::sqrt(std::max(0.0, f[i])) - s[i];
     };
-    Eigen::VectorXd th0(6), step(6);
-    th0 << before, (after - before) / T, h0, 0.07, 10.0, 0.6;
+    Eigen::VectorXd init(6);
+    init << before, (after - before) / T, h0, 0.07, 10.0, 0.6;
     if (start && start->level_after.ok())
-        th0 << start->level_before.value,
+        init << start->level_before.value,
             (start->level_after.value - start->level_before.value) / T, start->delay_s.value,
             start->lag_s.value, start->hose_hz, start->hose_damping;
+    const Eigen::VectorXd th0 = init.head(np);
+    Eigen::VectorXd step(6);
     step << 1e-5, std::max(1e-5, std::abs(th0(1)) * 1e-4), 1e-4, 1e-4, 1e-2, 1e-3;
-    auto project = [](Eigen::VectorXd& th) {
+    auto project = [fixed_hose](Eigen::VectorXd& th) {
         th(2) = std::clamp(th(2), 0.0, 1.0);
         th(3) = std::clamp(th(3), 0.002, 2.0);
+        if (fixed_hose) return;
         th(4) = std::clamp(th(4), 2.0, 100.0);
         th(5) = std::clamp(th(5), 0.2, 2.0);
     };
-    const NlsResult fit = gauss_newton(residuals, th0, step, project);
+    const NlsResult fit = gauss_newton(residuals, th0, step.head(np), project);
     out.rms = fit.rms;
     if (!fit.ok) {
         out.delay_s = out.lag_s = out.level_after = out.level_before = Estimate::refuse(fit.problem);
@@ -358,8 +365,8 @@ PulseResponse fit_pulse_response(std::span<const double> s, double dt, std::size
     out.level_after = {end_level, std::sqrt(c(0, 0) + T * T * c(1, 1) + 2.0 * T * c(0, 1)), {}};
     out.delay_s = {fit.theta(2), std::sqrt(c(2, 2)), {}};
     out.lag_s = {fit.theta(3), std::sqrt(c(3, 3)), {}};
-    out.hose_hz = fit.theta(4);
-    out.hose_damping = fit.theta(5);
+    out.hose_hz = fixed_hose ? hose.hz : fit.theta(4);
+    out.hose_damping = fixed_hose ? hose.damping : fit.theta(5);
     return out;
 }
 

@@ -73,6 +73,13 @@ struct MapShape {
     double a = 0.0, x0 = 0.0, g = 0.0;
 };
 
+/// The hose's second-order section (6)-(7), where it is known: a property of the circuit, not of
+/// a pulse. Each pulse's own fit of it trades its frequency and damping against the delay on a
+/// noisy record (docs/CALIBRATE.md); hz = 0: fitted with each pulse.
+struct HoseSection {
+    double hz = 0.0, damping = 0.0;
+};
+
 /// `s` is sqrt of the pressure's trailing mean of `window` samples (bar), from sample 0 at time
 /// 0, sampled every `dt_s`; the pulse runs from `t_start_s` for `pulse_s`. `alpha_sqrt_bar` is
 /// (20)'s alpha in sqrt(bar): the nozzles take sqrt(p) / alpha of the pump's flow (0: leave the
@@ -83,11 +90,12 @@ struct MapShape {
 /// the level before of that model. On a small gas charge the steady-flow model's lag and delay
 /// depend on where in the ripple the valve moved (docs/CALIBRATE.md); this one's do not. With
 /// `shape`, the ramp runs straight in the valve's angle through (20) from the level before to
-/// the level after.
+/// the level after. With `hose`, the hose's section is that one.
 PulseResponse fit_pulse_response(std::span<const double> s, double dt_s, std::size_t window,
                                  double t_start_s, double pulse_s, double alpha_sqrt_bar = 0.0,
                                  const PulseResponse* start = nullptr, double ripple_hz = 0.0,
-                                 double pump_phase_rad = 0.0, const MapShape& shape = {});
+                                 double pump_phase_rad = 0.0, const MapShape& shape = {},
+                                 const HoseSection& hose = {});
 
 /// How the accumulator's time constant changes with the pressure, relative: 2 p C(p) against the
 /// outflow's conductance (8)-(10), C of a gas charge at 0 bar gauge, in arbitrary units.

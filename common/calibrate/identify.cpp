@@ -37,6 +37,10 @@ constexpr double kRefitRipple = 0.1;
 // How far the pump's phase moves a pulse's steady-flow lag (-40 % to +18 % on a 0.24 L charge,
 // docs/BENCHMARKS.md): the ripple's fit of a pulse may change it by these factors, no more.
 constexpr double kRippleLagRatio[2] = {0.6, 2.0};
+// A pulse's fit whose residuals are more than this many times the median pulse's is not used for
+// the delays and the lag (delays_and_lag); nor is a lag this close to the fit's lower bound.
+constexpr double kOutlierRms = 3.0;
+constexpr double kLagFloorS = 0.0025;
 // The pulse fits run on this many threads at most (fit_responses).
 constexpr unsigned kMaxFitThreads = 8;
 
@@ -113,7 +117,7 @@ struct PulseRipple {
 std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>& s, std::size_t W,
                                    double a, const std::vector<MoveFit>* start = nullptr,
                                    const PulseRipple* ripple = nullptr,
-                                   const MapShape& shape = {}) {
+                                   const MapShape& shape = {}, const HoseSection& hose = {}) {
     const auto& moves = rec.moves;
     const std::size_t n = rec.samples;
     std::vector<MoveFit> fits(moves.size());
@@ -134,7 +138,7 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
         fits[k].r = fit_pulse_response({s.data() + from, next - from}, rec.dt_s, W,
                                        static_cast<double>(m.start - from) * rec.dt_s,
                                        static_cast<double>(m.end - m.start) * rec.dt_s, a,
-                                       from_fit, hz, phase, shape);
+                                       from_fit, hz, phase, shape, hose);
         fits[k].used = fits[k].r.level_after.ok();
     };
     // Each pulse's fit is its own (it reads the record and writes its own slot): they run on
@@ -160,12 +164,26 @@ std::vector<MoveFit> fit_responses(const Record& rec, const std::vector<double>&
 void delays_and_lag(const Record& rec, const std::vector<MoveFit>& fits, Result& out) {
     std::vector<Estimate> delays[2], lags;
     std::vector<double> lag_p;  // the pressure each lag is at, bar
+    // A pulse whose fit leaves residuals far above the others' found another minimum (seen: a
+    // lag of 2.5 ms against the others' 64-79 ms at 60 times their residuals; with its small sd
+    // it took the plant's lag 13 % short, and two such pulses another's 57 %): its delay and lag
+    // are not what its record says. Nor is a lag on the fit's lower bound.
+    std::vector<double> rms;
+    for (std::size_t k = 0; k < rec.moves.size(); ++k)
+        if (rec.moves[k].moved && fits[k].used && rec.moves[k].kind == MoveKind::pulse)
+            rms.push_back(fits[k].r.rms);
+    double rms_max = 0.0;
+    if (!rms.empty()) {
+        std::nth_element(rms.begin(), rms.begin() + static_cast<long>(rms.size() / 2), rms.end());
+        rms_max = kOutlierRms * rms[rms.size() / 2];
+    }
     int prev_dir = 0;
     for (std::size_t k = 0; k < rec.moves.size(); ++k) {
         const Move& m = rec.moves[k];
         if (!m.moved) continue;
         const int d = dir_of(m);
-        if (fits[k].used && m.kind == MoveKind::pulse) {
+        if (fits[k].used && m.kind == MoveKind::pulse && fits[k].r.rms <= rms_max &&
+            fits[k].r.lag_s.value > kLagFloorS) {
             if (d == prev_dir) delays[d > 0 ? 0 : 1].push_back(fits[k].r.delay_s);
             lags.push_back(fits[k].r.lag_s);
             const double a = fits[k].r.level_before.value;
@@ -262,6 +280,23 @@ RippleCircuit ripple_circuit(const Result& out, const std::vector<MoveFit>& fits
     return c;
 }
 
+// The hose's section, the circuit's own: the median of the pulses' (the probes' moves are too
+// small to tell it). Fitted with each pulse, on a noisy record it trades against the delay (a
+// pulse read the hose at 12.8 Hz and damping 0.20, the others near 9 Hz and 0.45, and its delay
+// 15 ms long, docs/BENCHMARKS.md): the pulses are fitted again with this one.
+HoseSection hose_of(const Record& rec, const std::vector<MoveFit>& fits) {
+    std::vector<double> hz, damping;
+    for (std::size_t k = 0; k < fits.size(); ++k)
+        if (fits[k].used && rec.moves[k].kind == MoveKind::pulse)
+            hz.push_back(fits[k].r.hose_hz), damping.push_back(fits[k].r.hose_damping);
+    if (hz.size() < 3) return {};
+    auto median = [](std::vector<double>& v) {
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    };
+    return {median(hz), median(damping)};
+}
+
 // Each steady point's held mean against (20)'s level there (ripple_mean.hpp): found from the
 // held level itself, then once more from the level (20) would have.
 void set_ripple_ratios(const RippleCircuit& c, std::vector<SteadyPoint>& points) {
@@ -290,10 +325,22 @@ double node_ripple_share(const Result& out) {
 // than its first, or moves its lag further than the phase can, keeps the first.
 void ripple_refit(const Record& rec, const std::vector<double>& s,
                   const std::vector<double>& p_bar, std::size_t W, const RippleCircuit& c,
-                  const std::vector<MoveFit>& fits, const MapShape& shape, Result& out) {
+                  const std::vector<MoveFit>& fits, const MapShape& shape, bool fix_hose,
+                  Result& out) {
     if (node_ripple_share(out) < kRefitRipple || !(c.ripple_hz > 0.0)) return;
     const PulseRipple ripple{c, &p_bar};
     std::vector<MoveFit> rf = fit_responses(rec, s, W, c.alpha_sqrt_bar, &fits, &ripple, shape);
+    if (fix_hose) {
+        // The hose as this model sees it (the steady-flow model's, on a small charge, is off by
+        // 5-10 % and takes the lag with it), then every pulse again with it.
+        const HoseSection hose = hose_of(rec, rf);
+        if (hose.hz > 0.0) {
+            std::vector<MoveFit> again =
+                fit_responses(rec, s, W, c.alpha_sqrt_bar, &fits, &ripple, shape, hose);
+            for (std::size_t k = 0; k < rf.size(); ++k)
+                if (again[k].used) rf[k] = again[k];
+        }
+    }
     for (std::size_t k = 0; k < rf.size(); ++k) {
         // A pulse the ripple's model does not explain better, or whose lag it takes out of
         // the range the phase can move it by (a phase misread, another minimum), keeps its
@@ -439,16 +486,18 @@ Result identify(const Record& rec, const model::ReducedParams& design) {
         const bool new_alpha = std::abs(map.fit.theta(1) / design_a - 1.0) > kRefitAlpha;
         const double a = new_alpha ? map.fit.theta(1) : design_a;
         const MapShape shape{map.fit.theta(1), map.x_zero_deg, map.fit.theta(2)};
-        const std::vector<MoveFit> refit = fit_responses(rec, s, W, a, &fits, nullptr, shape);
+        const HoseSection hose = hose_of(rec, fits);
+        const std::vector<MoveFit> refit =
+            fit_responses(rec, s, W, a, &fits, nullptr, shape, hose);
         delays_and_lag(rec, refit, out);
         const RippleCircuit c = ripple_circuit(out, refit, a);
         if (new_alpha) {
             set_ripple_ratios(c, steady.points);
             map = fit_map(rec, steady.points, steady.reference, steady.stop_index, design);
         }
-        ripple_refit(rec, s, p_bar, W, c, refit, shape, out);
+        ripple_refit(rec, s, p_bar, W, c, refit, shape, hose.hz > 0.0, out);
     } else {
-        ripple_refit(rec, s, p_bar, W, ripple_circuit(out, fits, design_a), fits, {}, out);
+        ripple_refit(rec, s, p_bar, W, ripple_circuit(out, fits, design_a), fits, {}, false, out);
     }
     map_estimates(map, design, out);
     out.c1_close = breakaway(rec, s, map, rec.c1_bracket_close, out.c0_close, out.km_close, 1);

@@ -11,6 +11,27 @@ constexpr double kStopLowBar = 0.3;  // the pressure is gone: the valve is past 
 constexpr double kBarPerPa = 1e-5;
 constexpr double kSettleS = 1.0;  // after the boom opens, before the ripple hold
 constexpr double kFineMoveBar = 0.3;  // the largest move a fine breakaway probe may make
+// A transducer noisier than this per sample (four times the one of docs/MODEL.md) gets a second
+// sweep of the map, to the end of the range and back: (20)'s alpha is told by the map's points,
+// and with one sweep a plant at 0.0093 bar read it 7.7 %, 2.5 % and 6.0 % high on three draws
+// of the noise, 2.0 %, 1.0 % and 1.6 % with the second (docs/BENCHMARKS.md). The second sweep
+// only starts early enough in the run (kSecondSweepBefore of max_s) that the phases after the
+// map still fit.
+constexpr double kNoisySensorBar = 0.008;
+constexpr double kSecondSweepBefore = 0.45;
+
+// The transducer's noise per sample: the third differences of the raw record, which leave white
+// noise 20 times its variance and take the pump's ripple, smooth at the sample rate, nearly out
+// ((2 pi f dt)^3, 0.7 % of its amplitude at 30 Hz).
+double sensor_noise_bar(const double* p_pa, std::size_t n) {
+    if (n < 10) return 0.0;
+    double s2 = 0.0;
+    for (std::size_t j = 3; j < n; ++j) {
+        const double d = p_pa[j] - 3.0 * p_pa[j - 1] + 3.0 * p_pa[j - 2] - p_pa[j - 3];
+        s2 += d * d;
+    }
+    return std::sqrt(s2 / (20.0 * static_cast<double>(n - 3))) * 1e-5;
+}
 constexpr double kSettleLookS = 0.3;  // a probe starts once the pressure moved less than ...
 constexpr int kSettleMaxWaits = 10;   // ... a quarter of the threshold over this, or 3 s passed
 constexpr double kProbeMoveBar = 0.25;  // the most a coarse breakaway probe should move
@@ -163,6 +184,8 @@ void Sequence::reset(double) {
     ripple_start_ = capacity_;
     last_u_ = 0.0;
     rec_.open_stop_done = false;
+    rec_.noise_bar = 0.0;
+    rec_.map_sweeps = 1;
     rec_.window = ripple_.period_samples();
     n_.store(0, std::memory_order_relaxed);
     ripple_.clear();
@@ -451,6 +474,9 @@ bool Sequence::plan(std::size_t i) {
                 }
                 const double sd = k > 0 ? std::sqrt(s2 / (2.0 * k)) : 0.0;
                 rec_.threshold_bar = std::max(0.008, 6.0 * sd);
+                rec_.noise_bar =
+                    sensor_noise_bar(rec_.pressure_pa.get() + ripple_start_, i - ripple_start_);
+                rec_.map_sweeps = rec_.noise_bar > kNoisySensorBar ? 2 : 1;
                 return false;
             }
             // The boom has just been opened: let it settle before the ripple is measured.
@@ -567,12 +593,38 @@ bool Sequence::plan_speed(std::size_t i) {
 
 bool Sequence::plan_map(std::size_t i) {
     const double p = mean_bar(i);
-    if (count_ >= p_.map_points) return false;
     // The map steepens towards the top faster than the rate's sqrt(p) scaling: turn back with
     // room for a step and a half.
-    if (going_ > 0 && p > p_.max_bar - p_.margin_bar - 1.5 * p_.step_bar) going_ = -1;
-    if (going_ < 0 && p < p_.min_bar + p_.margin_bar + 0.5 * p_.step_bar) return false;
-    ++count_;
+    const double top = p_.max_bar - p_.margin_bar - 1.5 * p_.step_bar;
+    const double bottom = p_.min_bar + p_.margin_bar + 0.5 * p_.step_bar;
+    if (p_.map_points == 0) return false;
+    if (count_ == 0) second_sweep_ = false;
+    if (going_ > 0 && p > top) going_ = -1;
+    if (!second_sweep_) {
+        if (count_ < p_.map_points && !(going_ < 0 && p < bottom)) {
+            ++count_;
+        } else {
+            // On a noisy signal, if there is time: on to the end of the range and back here,
+            // so that the phases after the map start where they would have.
+            if (rec_.map_sweeps < 2 ||
+                static_cast<double>(i) * dt_s_ > kSecondSweepBefore * p_.max_s)
+                return false;
+            second_sweep_ = true;
+            sweep_turned_ = false;
+            sweep_pulses_ = 0;
+            sweep_end_bar_ = p;
+        }
+    }
+    if (second_sweep_) {
+        // To the end of the range the first sweep was going to (the other one if it ended at
+        // one), then back to where it ended.
+        if (going_ < 0 && p < bottom) going_ = 1, sweep_turned_ = sweep_pulses_ > 0;
+        if (going_ > 0 && p > top) going_ = -1, sweep_turned_ = sweep_pulses_ > 0;
+        if (sweep_turned_ && std::abs(p - sweep_end_bar_) < 0.5 * p_.step_bar) return false;
+        if (count_ >= 3 * p_.map_points) return false;
+        ++count_;
+        ++sweep_pulses_;
+    }
     const double u = p_.voltage_max_v;
     begin(going_ * u, samples_for(pulse_s_for(going_, u, p)), samples_for(p_.pulse_hold_s),
           MoveKind::pulse);
@@ -682,7 +734,8 @@ void Sequence::update_percent(std::size_t i) {
             before = 35, weight = 20, frac = count_ / 8.0;
             break;
         case Phase::map:
-            before = 55, weight = 8, frac = count_ / std::max(1.0, double(p_.map_points));
+            before = 55, weight = 8,
+            frac = count_ / std::max(1.0, double(p_.map_points * rec_.map_sweeps));
             break;
         case Phase::breakaway_fine_close:
         case Phase::breakaway_fine_open:

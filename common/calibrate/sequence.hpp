@@ -86,6 +86,8 @@ struct Record {
     std::size_t ripple_end = 0;
     std::size_t window = 1;       // the trailing mean that averages the ripple out
     double threshold_bar = 0.01;  // a change smaller than this is noise
+    double noise_bar = 0.0;       // the transducer's own noise per sample, from the ripple hold
+    int map_sweeps = 1;           // the map's sweeps up and down the range (two on a noisy signal)
     bool open_stop_done = false;  // the angle reference ran to its end
     double c1_bracket_close[2] = {0.0, 0.0};  // the breakaway bisection's last bracket, V
     double c1_bracket_open[2] = {0.0, 0.0};
@@ -177,6 +179,10 @@ class Sequence final : public control::Controller {
     int count_ = 0;            // probes, pulses or steps done in the phase
     double lo_v_ = 0.0, hi_v_ = 0.0;
     int going_ = 1;            // map: +1 up, -1 down
+    bool second_sweep_ = false;   // map: on the second sweep, which ends ...
+    double sweep_end_bar_ = 0.0;  // ... back where the first ended, ...
+    bool sweep_turned_ = false;   // ... once it has turned at an end of the range
+    int sweep_pulses_ = 0;        // its pulses so far
     int pairs_[2] = {0, 0};    // speed pulse pairs done: [closing, opening]
     bool fine_done_[2] = {false, false};
     int pair_dir_ = 1;
