@@ -81,6 +81,12 @@ int dir_of(const Move& m) {
     return m.voltage_v > 0 ? 1 : -1;
 }
 
+// The upper median (reorders v; v not empty).
+double median_of(std::vector<double>& v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
+
 // The steady level after move k: its response fit, or the mean of the end of its hold.
 Estimate level_after(const std::vector<double>& s, std::size_t from, std::size_t to,
                      std::size_t window) {
@@ -172,11 +178,7 @@ void delays_and_lag(const Record& rec, const std::vector<MoveFit>& fits, Result&
     for (std::size_t k = 0; k < rec.moves.size(); ++k)
         if (rec.moves[k].moved && fits[k].used && rec.moves[k].kind == MoveKind::pulse)
             rms.push_back(fits[k].r.rms);
-    double rms_max = 0.0;
-    if (!rms.empty()) {
-        std::nth_element(rms.begin(), rms.begin() + static_cast<long>(rms.size() / 2), rms.end());
-        rms_max = kOutlierRms * rms[rms.size() / 2];
-    }
+    const double rms_max = rms.empty() ? 0.0 : kOutlierRms * median_of(rms);
     int prev_dir = 0;
     for (std::size_t k = 0; k < rec.moves.size(); ++k) {
         const Move& m = rec.moves[k];
@@ -267,15 +269,11 @@ RippleCircuit ripple_circuit(const Result& out, const std::vector<MoveFit>& fits
     for (const auto& f : fits)
         if (f.used) hz.push_back(f.r.hose_hz), damping.push_back(f.r.hose_damping);
     if (hz.empty()) return c;
-    auto median = [](std::vector<double>& v) {
-        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-        return v[v.size() / 2];
-    };
     c.ripple_hz = out.ripple_hz.value;
     c.lag_s = out.lag_s.value;
     c.lag_at_bar = out.lag_at_bar;
-    c.hose_hz = median(hz);
-    c.hose_damping = median(damping);
+    c.hose_hz = median_of(hz);
+    c.hose_damping = median_of(damping);
     c.alpha_sqrt_bar = a;
     return c;
 }
@@ -290,11 +288,7 @@ HoseSection hose_of(const Record& rec, const std::vector<MoveFit>& fits) {
         if (fits[k].used && rec.moves[k].kind == MoveKind::pulse)
             hz.push_back(fits[k].r.hose_hz), damping.push_back(fits[k].r.hose_damping);
     if (hz.size() < 3) return {};
-    auto median = [](std::vector<double>& v) {
-        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-        return v[v.size() / 2];
-    };
-    return {median(hz), median(damping)};
+    return {median_of(hz), median_of(damping)};
 }
 
 // Each steady point's held mean against (20)'s level there (ripple_mean.hpp): found from the
